@@ -1,0 +1,6 @@
+"""Placeholder: being written."""
+from dataclasses import dataclass
+
+@dataclass
+class Config:
+    pass

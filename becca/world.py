@@ -1,0 +1,80 @@
+"""The world adapter interface: the only way the agent meets a world.
+
+A world is anything with the attributes and methods of :class:`World`. The agent
+never sees it directly; the runner (:func:`becca.run`) passes observations and
+rewards to the agent and the agent's actions back to the world.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+class World:
+    """Base class of every BECCA world.
+
+    Attributes:
+        name: the registry name of the world, e.g. ``"grid_1D"``.
+        n_observations: length of the observation vector; every element in [0, 1].
+        n_actions: length of the action vector; every element in [0, 1]. Worlds with
+            discrete actions treat element ``i`` > 0.5 as "command ``i`` issued".
+        options: the keyword options the world was made with (for logs and sweeps).
+        timestep: simulated seconds per step, or ``None`` for worlds without a clock
+            (logs then use the step index at a fixed rate).
+
+    A world draws all its randomness from the generator seeded in :meth:`reset`, so
+    the same seed and the same actions give the same observations and rewards.
+    """
+
+    name: str = "world"
+    n_observations: int = 0
+    n_actions: int = 0
+    timestep: float | None = None
+
+    def __init__(self, **options: Any) -> None:
+        self.options = dict(options)
+        self.rng = np.random.default_rng()
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Start over and return the first observation, shape (n_observations,), in [0, 1]."""
+        raise NotImplementedError
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
+        """Apply ``action`` (shape (n_actions,), in [0, 1]); return (observation, reward in [-1, 1])."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release what the world holds (renderers, simulators). Safe to call twice."""
+
+    # Optional hooks -----------------------------------------------------------------------------
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame, uint8 of shape (height, width, 3), of what a person would want to see; or None."""
+        return None
+
+    def expert_action(self) -> np.ndarray:
+        """A hand-written controller's action for the current state (may use privileged state).
+
+        Worlds without an expert leave this unimplemented; see :attr:`has_expert`.
+        """
+        raise NotImplementedError(f"world {self.name!r} has no expert")
+
+    @property
+    def has_expert(self) -> bool:
+        """True when the world overrides :meth:`expert_action`."""
+        return type(self).expert_action is not World.expert_action
+
+    def state(self) -> dict[str, Any]:
+        """A small dict of the world's true state (numbers or short lists), for logs."""
+        return {}
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        opts = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
+        return f"{type(self).__name__}({opts})"
