@@ -1,0 +1,52 @@
+"""Write a benchmark's results into its own section of docs/benchmarks.md.
+
+Each benchmark script owns one section, delimited by HTML comments, and replaces
+only that section, so scripts can be rerun in any order. Every section is stamped
+with the date and the machine it was measured on.
+"""
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import re
+from pathlib import Path
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
+HEADER = "# Benchmarks\n\nEvery figure here was produced by the script named in its section, on the machine and date stated there.\n"
+
+
+def machine() -> str:
+    """A one-line description of this machine: CPU model, cores, memory, OS, Python."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = ""
+    try:
+        kb = int(Path("/proc/meminfo").read_text().split()[1])
+        mem = f", {kb / 2**20:.0f} GiB"
+    except (OSError, ValueError, IndexError):
+        pass
+    return f"{cpu}, {os.cpu_count()} cores{mem}, {platform.system()} {platform.release()}, Python {platform.python_version()}"
+
+
+def stamp() -> str:
+    return f"Measured {datetime.date.today().isoformat()} on {machine()}."
+
+
+def update_section(name: str, markdown: str, doc: Path = DOC) -> None:
+    """Replace (or append) the section ``name`` of ``doc`` with ``markdown`` plus a date/machine stamp."""
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    text = doc.read_text() if doc.exists() else HEADER
+    begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
+    block = f"{begin}\n{markdown.rstrip()}\n\n_{stamp()}_\n{end}"
+    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
+    text = pattern.sub(lambda _: block, text) if pattern.search(text) else text.rstrip() + "\n\n" + block + "\n"
+    tmp = doc.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(doc)
