@@ -1,0 +1,335 @@
+"""The ``becca`` command line.
+
+    becca worlds                       list the worlds, what they are and where they come from
+    becca run WORLD --steps N ...      run one agent in one world, with a progress bar and a summary
+    becca bench [--worlds ...] ...     run worlds x agents x seeds in parallel; table, JSON and plot
+    becca replay LOG --video OUT.mp4   render a recorded run (MCAP) to a video
+    becca report LOG [--out PNG]       plot a recorded run (MCAP)
+
+Mistakes on the command line (an unknown world, a bad option, a missing file) print
+one line to stderr and exit with status 2. A run ended by Ctrl-C keeps what it did:
+the summary, the plot, the saved agent and the recording cover the completed steps,
+and the exit status is 130.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class UsageError(Exception):
+    """A mistake on the command line: reported on one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line instead of usage + message
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def parse_value(text: str) -> Any:
+    """A command-line literal: ``true``/``false`` -> bool, ``3`` -> int, ``0.5``/``1e-3`` -> float,
+    ``[1, 2]`` or ``{"a": 1}`` -> JSON, ``"quoted"`` -> str without the quotes, anything else -> str."""
+    lowered = text.strip().lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    if text and text[0] in "[{\"":
+        try:
+            return json.loads(text)
+        except json.JSONDecodeError as error:
+            raise UsageError(f"cannot parse {text!r} as JSON: {error.msg}") from None
+    return text
+
+
+def parse_options(pairs: Sequence[str]) -> dict[str, Any]:
+    """``["size=5", "noise=0.1"]`` -> ``{"size": 5, "noise": 0.1}`` (values as :func:`parse_value`)."""
+    options: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise UsageError(f"bad --option {pair!r}: expected name=value, with name a Python identifier")
+        if key in options:
+            raise UsageError(f"--option {key!r} given twice")
+        options[key] = parse_value(value)
+    return options
+
+
+def _writable(path: str | None, what: str, *, force: bool = True) -> Path | None:
+    """Check before a run that ``path`` can be written, so a long run is not lost at the end."""
+    if path is None:
+        return None
+    p = Path(path)
+    if not p.parent.is_dir():
+        raise UsageError(f"{what} {path!r}: directory {str(p.parent)!r} does not exist")
+    if p.is_dir():
+        raise UsageError(f"{what} {path!r} is a directory, expected a file name")
+    if p.exists() and not force:
+        raise UsageError(f"{what} {path!r} already exists; pass --force to overwrite it")
+    return p
+
+
+# becca worlds --------------------------------------------------------------------------------
+
+
+def source_of(entry) -> str:
+    """Where a registry entry comes from: its declared source, or the module defining its factory."""
+    return entry.source if entry.source != "worlds" else getattr(entry.factory, "__module__", entry.source)
+
+
+def cmd_worlds(args: argparse.Namespace) -> int:
+    import worlds
+
+    shown = sorted((e.name + ("<name>" if e.name.endswith(":") else ""), source_of(e), e.description) for e in worlds.entries())
+    if not shown:
+        print("no worlds registered")
+        return 0
+    width = max(len(name) for name, _, _ in shown)
+    source_width = max(len(source) for _, source, _ in shown)
+    for name, source, description in shown:
+        print(f"{name:<{width}}  {source:<{source_width}}  {description}")
+    return 0
+
+
+# becca run -----------------------------------------------------------------------------------
+
+
+def plot_rewards(rewards, path: Path, title: str) -> None:
+    """Write a PNG of the reward's moving average (window means, see :func:`testbed.bench.learning_curve`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .bench import CURVE_POINTS, learning_curve
+
+    ends, means = learning_curve(rewards, CURVE_POINTS)
+    window = len(rewards) / max(1, len(means))
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(ends, means, lw=1.5)
+    ax.set_xlabel("step")
+    ax.set_ylabel(f"mean reward per step\n(windows of {window:.0f} steps)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _resume(path: str, world) -> Any:
+    import becca
+
+    p = Path(path)
+    if not p.is_file():
+        raise UsageError(f"--resume {path!r}: no such file")
+    try:
+        agent = becca.Agent.load(p)
+    except (ValueError, OSError, KeyError, EOFError) as error:
+        raise UsageError(f"--resume {path!r}: cannot load an agent from it ({error})") from None
+    shape = (getattr(agent, "n_observations", None), getattr(agent, "n_actions", None))
+    if shape != (world.n_observations, world.n_actions):
+        raise UsageError(
+            f"--resume {path!r}: the saved agent has {shape[0]} observations and {shape[1]} actions, "
+            f"world {world.name!r} has {world.n_observations} and {world.n_actions}"
+        )
+    return agent
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    import becca
+    import worlds
+
+    from .bench import agent_stats, make_pair, split_seed
+
+    if args.steps < 1:
+        raise UsageError(f"--steps must be a positive integer, got {args.steps}")
+    if (args.save or args.resume) and args.agent != "becca":
+        raise UsageError(f"--save and --resume work with --agent becca only, not with --agent {args.agent}")
+    options = parse_options(args.option)
+    same_file = args.save is not None and args.resume is not None and Path(args.save).resolve() == Path(args.resume).resolve()
+    save = _writable(args.save, "--save", force=args.force or same_file)
+    plot = _writable(args.plot, "--plot")
+    record = _writable(args.record, "--record")  # the recorder itself refuses to overwrite without --force
+
+    if args.resume:
+        world = worlds.make(args.world, **options)
+        world_seed, _ = split_seed(args.seed)
+        try:
+            agent = _resume(args.resume, world)
+        except BaseException:
+            world.close()
+            raise
+    else:
+        world, agent, world_seed = make_pair(args.world, args.agent, args.seed, options=options)
+    try:
+        record_options = None
+        if record is not None:
+            metadata = {"world": args.world, "agent": args.agent, "seed": "" if args.seed is None else str(args.seed), "options": json.dumps(options)}
+            record_options = {"force": args.force, "metadata": metadata}
+        result = becca.run(agent, world, args.steps, seed=world_seed, progress=not args.quiet, record=str(record) if record else None, record_options=record_options)
+    finally:
+        world.close()
+
+    stats = agent_stats(agent)
+    done = f"{result.steps}" if not result.interrupted else f"{result.steps} of {result.steps_requested} (interrupted)"
+    print(f"{args.world}: agent {args.agent}, seed {args.seed}")
+    print(f"  steps           {done}")
+    print(f"  mean reward     {result.mean_reward:+.4f}")
+    print(f"  last-half mean  {result.last_half_mean:+.4f}")
+    if result.steps:
+        agent_ms = float(result.agent_seconds.mean() * 1e3)
+        world_ms = float(result.world_seconds.mean() * 1e3)
+        print(f"  ms/step         {result.ms_per_step:.3f} median (mean: agent {agent_ms:.3f}, world {world_ms:.3f})")
+    if stats:
+        print("  agent           " + ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in stats.items()))
+    if "episodes" in result.extra:
+        print(f"  episodes        {result.extra['episodes']}")
+    if plot is not None and result.steps:
+        plot_rewards(result.rewards, plot, f"{args.world}, {args.agent}, seed {args.seed}")
+        print(f"  plot            {plot}")
+    if record is not None:
+        print(f"  recording       {record}")
+    if save is not None:
+        agent.save(save)
+        print(f"  saved agent     {save}")
+    return EXIT_INTERRUPTED if result.interrupted else 0
+
+
+# becca bench ---------------------------------------------------------------------------------
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    if args.seeds < 1:
+        raise UsageError(f"--seeds must be a positive integer, got {args.seeds}")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be a positive integer, got {args.jobs}")
+    if args.steps < 2:
+        raise UsageError(f"--steps must be at least 2, got {args.steps}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {args.out!r} is a file, expected a directory")
+    results = bench.run_bench(args.worlds, args.agents, range(args.seeds), args.steps, jobs=args.jobs, progress=not args.quiet)
+    print(bench.table_markdown(results["cells"]))
+    paths = bench.write_outputs(results, out)
+    print(f"\nresults: {paths['json']}\ntable:   {paths['table']}\nplot:    {paths['plot']}", file=sys.stderr)
+    if args.doc:
+        bench.write_doc(results)
+        print(f"doc:     {bench._benchdoc().DOC} (section 'classic'), {bench.DOC_FIGURE}", file=sys.stderr)
+    if results["meta"]["interrupted"]:
+        return EXIT_INTERRUPTED
+    return 1 if any(c.get("error") for c in results["cells"]) else 0
+
+
+# becca replay / report -----------------------------------------------------------------------
+
+
+def _log(path: str) -> Path:
+    p = Path(path)
+    if not p.is_file():
+        raise UsageError(f"log {path!r}: no such file")
+    return p
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    log = _log(args.log)
+    video = _writable(args.video, "--video", force=args.force)
+    from .replay import replay_video
+
+    replay_video(log, video)
+    print(f"video: {video}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    log = _log(args.log)
+    out = _writable(args.out or str(log.with_suffix(".png")), "--out")
+    from .report import write_report
+
+    write_report(log, out)
+    print(f"report: {out}")
+    return 0
+
+
+# the parser ----------------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .bench import AGENTS, CLASSIC_WORLDS
+
+    parser = _Parser(prog="becca", description="BECCA and its testbed: run agents in worlds, benchmark, replay and report.")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    commands.required = True
+
+    p = commands.add_parser("worlds", help="list the worlds with descriptions and where they come from")
+    p.set_defaults(func=cmd_worlds)
+
+    p = commands.add_parser("run", help="run one agent in one world")
+    p.add_argument("world", help="world name (see 'becca worlds')")
+    p.add_argument("--steps", type=int, default=1000, help="steps to run (default 1000)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the world and the agent (default: fresh randomness)")
+    p.add_argument("--agent", choices=AGENTS, default="becca", help="agent kind (default becca)")
+    p.add_argument("--plot", metavar="PNG", help="write the reward's moving average to this PNG")
+    p.add_argument("--save", metavar="NPZ", help="save the agent here at the end (becca agent only)")
+    p.add_argument("--resume", metavar="NPZ", help="start from an agent saved with --save (becca agent only)")
+    p.add_argument("--record", metavar="MCAP", help="record the run to this MCAP file")
+    p.add_argument("--force", action="store_true", help="overwrite existing --record and --save files")
+    p.add_argument("--option", action="append", default=[], metavar="NAME=VALUE", help="world option; repeatable; values are int, float, true/false, JSON or text")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = commands.add_parser("bench", help="run worlds x agents x seeds in parallel and tabulate the scores")
+    p.add_argument("--worlds", nargs="+", default=list(CLASSIC_WORLDS), metavar="WORLD", help="default: the classic worlds")
+    p.add_argument("--agents", nargs="+", default=list(AGENTS), choices=AGENTS, metavar="AGENT", help=f"default: {' '.join(AGENTS)}")
+    p.add_argument("--seeds", type=int, default=5, help="number of seeds, 0..N-1 (default 5)")
+    p.add_argument("--steps", type=int, default=20_000, help="steps per run (default 20000)")
+    p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: one per core)")
+    p.add_argument("--out", default="out/bench", metavar="DIR", help="where results.json, table.md and curves.png go (default out/bench)")
+    p.add_argument("--doc", action="store_true", help="also write the table into docs/benchmarks.md (section 'classic') and the plot into docs/figures/bench_classic.png")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_bench)
+
+    p = commands.add_parser("replay", help="render a recorded run to a video")
+    p.add_argument("log", help="MCAP file written by 'becca run --record'")
+    p.add_argument("--video", required=True, metavar="MP4", help="the video to write")
+    p.add_argument("--force", action="store_true", help="overwrite an existing video")
+    p.set_defaults(func=cmd_replay)
+
+    p = commands.add_parser("report", help="plot a recorded run")
+    p.add_argument("log", help="MCAP file written by 'becca run --record'")
+    p.add_argument("--out", metavar="PNG", help="the PNG to write (default: the log's name with .png)")
+    p.set_defaults(func=cmd_report)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except UsageError as error:
+        print(f"becca: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except (ValueError, OSError) as error:
+        # Bad input the libraries caught (unknown world or option, a file that is not what it should be).
+        message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        print(f"becca: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("becca: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,185 @@
+"""The becca command line: every subcommand on a tiny run, its exit status and its output."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+import worlds
+from becca import World
+from testbed import bench
+from testbed.cli import main, parse_options, parse_value, source_of
+
+BECCA = Path(sys.executable).with_name("becca")
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def assert_usage_error(status: int, err: str, *fragments: str) -> None:
+    assert status == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("becca: error: "), err
+    for fragment in fragments:
+        assert fragment in lines[0]
+
+
+def assert_png(path: Path) -> np.ndarray:
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = matplotlib.image.imread(path)
+    assert image.ndim == 3 and image.shape[0] > 100 and image.shape[1] > 100
+    assert image[..., :3].std() > 0.01  # not a blank canvas
+    return image
+
+
+def summary_value(out: str, label: str) -> str:
+    for line in out.splitlines():
+        if line.strip().startswith(label):
+            return line.strip()[len(label) :].strip()
+    raise AssertionError(f"no {label!r} line in:\n{out}")
+
+
+# Option parsing --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "text, value",
+    [("3", 3), ("-2", -2), ("0.5", 0.5), ("1e-3", 1e-3), ("true", True), ("False", False), ("cell", "cell"), ('"7"', "7"), ("[1, 2]", [1, 2]), ("", "")],
+)
+def test_parse_value(text, value):
+    parsed = parse_value(text)
+    assert parsed == value and type(parsed) is type(value)
+
+
+def test_parse_options():
+    assert parse_options(["energy_cost=0", "sensing=axes", "delay=2"]) == {"energy_cost": 0, "sensing": "axes", "delay": 2}
+
+
+# becca worlds ----------------------------------------------------------------------------------
+
+
+def test_worlds_lists_names_descriptions_and_sources(capsys):
+    status, out, _ = run_cli(capsys, "worlds")
+    assert status == 0
+    lines = {line.split()[0]: line for line in out.splitlines()}
+    for entry in worlds.entries():
+        name = entry.name + ("<name>" if entry.name.endswith(":") else "")
+        assert name in lines
+        assert entry.description in lines[name] and source_of(entry) in lines[name]
+    assert set(bench.CLASSIC_WORLDS) <= set(lines)
+    assert "worlds.classic.grid" in lines["grid_1D"]
+
+
+# becca run -------------------------------------------------------------------------------------
+
+
+def test_run_prints_summary_matching_the_benchmark_cell(capsys, tmp_path):
+    plot = tmp_path / "reward.png"
+    status, out, err = run_cli(capsys, "run", "grid_1D", "--steps", "300", "--seed", "4", "--agent", "random", "--plot", str(plot))
+    assert status == 0
+    assert summary_value(out, "steps") == "300"
+    # the progress bar went to stderr
+    assert "300/300" in err and "mean_reward" in err
+    # the same world, agent kind and seed give the same run as the benchmark's cell
+    cell = bench.run_cell("grid_1D", "random", 4, 300)
+    assert float(summary_value(out, "mean reward")) == pytest.approx(cell["mean"], abs=1e-4)
+    assert float(summary_value(out, "last-half mean")) == pytest.approx(cell["last_half_mean"], abs=1e-4)
+    assert float(summary_value(out, "ms/step").split()[0]) > 0
+    assert_png(plot)
+
+
+def test_run_passes_world_options(capsys):
+    # no energy cost and no rewarded cells reachable by chance cannot both hold, so compare two costs
+    status_free, out_free, _ = run_cli(capsys, "run", "grid_1D", "--steps", "300", "--seed", "1", "--agent", "random", "--quiet", "--option", "energy_cost=0")
+    status_dear, out_dear, _ = run_cli(capsys, "run", "grid_1D", "--steps", "300", "--seed", "1", "--agent", "random", "--quiet", "--option", "energy_cost=0.2")
+    assert status_free == status_dear == 0
+    assert float(summary_value(out_dear, "mean reward")) < float(summary_value(out_free, "mean reward")) - 0.1
+
+
+@pytest.mark.parametrize(
+    "argv, fragments",
+    [
+        (["run", "no_such_world"], ["unknown world 'no_such_world'", "grid_1D"]),
+        (["run", "grid_1D", "--option", "bogus=1"], ["has no option 'bogus'", "energy_cost"]),
+        (["run", "grid_1D", "--option", "jump_fraction=1.5"], ["jump_fraction", "1.5", "[0.0, 1.0]"]),
+        (["run", "grid_1D", "--option", "noequals"], ["bad --option 'noequals'", "name=value"]),
+        (["run", "grid_1D", "--option", "a=1", "--option", "a=2"], ["given twice"]),
+        (["run", "grid_1D", "--steps", "0"], ["--steps must be a positive integer"]),
+        (["run", "grid_1D", "--steps", "many"], ["--steps", "invalid int value"]),
+        (["run", "grid_1D", "--agent", "genius"], ["--agent", "invalid choice"]),
+        (["run", "grid_1D", "--agent", "random", "--save", "a.npz"], ["--agent becca only"]),
+        (["run", "grid_1D", "--resume", "/nonexistent/agent.npz"], ["--resume", "no such file"]),
+        (["run", "grid_1D", "--plot", "/nonexistent/dir/reward.png"], ["--plot", "does not exist"]),
+        (["frobnicate"], ["invalid choice", "frobnicate"]),
+        ([], ["required"]),
+        (["replay", "/nonexistent/run.mcap", "--video", "out.mp4"], ["no such file"]),
+        (["report", "/nonexistent/run.mcap"], ["no such file"]),
+        (["bench", "--worlds", "no_such_world", "--steps", "10"], ["unknown world 'no_such_world'"]),
+        (["bench", "--agents", "genius"], ["invalid choice"]),
+        (["bench", "--seeds", "0"], ["--seeds must be a positive integer"]),
+    ],
+)
+def test_bad_input_is_one_line_and_status_2(capsys, argv, fragments):
+    status, out, err = run_cli(capsys, *argv)
+    assert_usage_error(status, err, *fragments)
+    assert out == ""
+
+
+def test_save_refuses_to_overwrite_without_force(capsys, tmp_path):
+    existing = tmp_path / "agent.npz"
+    existing.write_bytes(b"keep me")
+    status, _, err = run_cli(capsys, "run", "grid_1D", "--steps", "5", "--save", str(existing))
+    assert_usage_error(status, err, "already exists", "--force")
+    assert existing.read_bytes() == b"keep me"
+
+
+class Interrupting(World):
+    """A world in which Ctrl-C is pressed during step ``at``."""
+
+    name = "interrupting"
+    n_observations = 2
+    n_actions = 2
+
+    def __init__(self, at: int = 150) -> None:
+        super().__init__(at=at)
+        self.at, self.t = at, 0
+
+    def reset(self, seed=None):
+        self.t = 0
+        return np.array([1.0, 0.0])
+
+    def step(self, action):
+        self.t += 1
+        if self.t == self.at:
+            raise KeyboardInterrupt
+        return np.array([0.0, 1.0]) if self.t % 2 else np.array([1.0, 0.0]), 0.5 * (self.t % 2)
+
+
+def test_ctrl_c_keeps_what_was_done(capsys, tmp_path, monkeypatch):
+    worlds._load()
+    monkeypatch.setitem(worlds._REGISTRY, "interrupting", worlds.Entry("interrupting", Interrupting, "test world", "tests"))
+    plot = tmp_path / "reward.png"
+    status, out, _ = run_cli(capsys, "run", "interrupting", "--steps", "1000", "--agent", "random", "--quiet", "--plot", str(plot), "--option", "at=151")
+    assert status == 130
+    assert summary_value(out, "steps") == "150 of 1000 (interrupted)"
+    assert float(summary_value(out, "mean reward")) == pytest.approx(0.25)
+    assert_png(plot)
+
+
+def test_console_script_errors_without_traceback():
+    done = subprocess.run([str(BECCA), "run", "no_such_world", "--steps", "3"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert done.stderr.strip().startswith("becca: error: unknown world 'no_such_world'")
+    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
+    helped = subprocess.run([str(BECCA), "--help"], capture_output=True, text=True, timeout=120)
+    assert helped.returncode == 0
+    for command in ("worlds", "run", "bench", "replay", "report"):
+        assert command in helped.stdout
