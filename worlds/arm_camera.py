@@ -1,0 +1,142 @@
+"""arm_camera: the reach arm carries a camera at its fingertip and must centre a patch in view.
+
+The arm of :mod:`worlds.reach` (``assets/arm_camera.xml``), its base raised to 0.5 m,
+with both joints limited to [-60, 60] degrees, carries a camera (``eye``, vertical
+field of view 60 degrees) at its fingertip looking along the forearm. In front of it
+is a light checkered wall (its face the plane x = 0.6 m) with a black square patch of
+side ``patch_size`` at the camera's height; every ``target_period`` steps the patch
+jumps to a new random place on the wall, y in [-0.4, 0.4] m. Grey walls and floor fill
+the other directions. Vision and body together: where the patch appears depends on
+both joints and on the parallax of the moving camera.
+
+Actions: as in reach, signed steps of ``magnitudes`` radians on each joint's held
+command (:class:`worlds.encoders.StepActions`).
+
+Observation, in [0, 1], in this order:
+
+- the eye's view rendered at ``view_size`` x ``view_size`` pixels, pixelized to
+  ``pixels`` x ``pixels`` superpixels (:func:`worlds.encoders.pixelize`) and followed
+  by the complements (:func:`worlds.encoders.with_complements`): 2 * pixels**2 elements;
+- the shoulder and elbow angles, scaled from [-60, 60] degrees to [0, 1] and encoded by
+  ``PopulationCode(0, 1, bins)``: 2 * bins elements.
+
+Reward, in [-1, 1]: 1 when the patch centre is within ``tolerance`` degrees of the
+optical axis (horizontally), else ``shaping * max(0, 1 - (|angle| - tolerance) / 30)``
+(falling to 0 as the patch centre leaves the view); minus the effort cost
+``effort * sum(|steps|) / max(magnitudes)``.
+
+The expert points the whole arm at the patch: shoulder at the patch's bearing from the
+shoulder, elbow straight, so the optical axis passes through the patch centre.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from worlds import register
+from worlds.classic.options import check_option
+from worlds.encoders import pixelize, with_complements
+from worlds.reach import ArmWorld
+
+# Where the patch can be: its centre slides along the wall's face in y, metres.
+PATCH_Y = (-0.4, 0.4)
+WALL_X = 0.6
+
+
+@register("arm_camera", "arm with a fingertip camera centres a marked patch of a textured wall in its 5x5 view")
+class ArmCamera(ArmWorld):
+    """The arm_camera world; see the module docstring for observations, actions and reward.
+
+    Options (validated; the error names the allowed range):
+        patch_size: side of the black patch, metres, [0.05, 0.5].
+        tolerance: half-width of the rewarded region around the optical axis, degrees, [0.5, 30].
+        pixels: superpixels per side of the observed view, [2, 16].
+        view_size: side of the rendered eye image, pixels, [pixels, 128].
+        target_period, shaping, effort, magnitudes, bins, substeps, render_size: as in
+            :class:`worlds.reach.Reach` (render_size is the overview frame of :meth:`render`).
+    """
+
+    name = "arm_camera"
+    xml = "arm_camera.xml"
+    render_camera = "overview"
+
+    def __init__(
+        self,
+        *,
+        patch_size: float = 0.2,
+        tolerance: float = 6.0,
+        pixels: int = 5,
+        view_size: int = 20,
+        target_period: int = 100,
+        shaping: float = 0.5,
+        effort: float = 0.1,
+        magnitudes: Sequence[float] = (0.05, 0.2),
+        bins: int = 7,
+        substeps: int = 5,
+        render_size: int = 200,
+    ) -> None:
+        name = self.name
+        patch_size = check_option(name, "patch_size", patch_size, 0.05, 0.5)
+        tolerance = check_option(name, "tolerance", tolerance, 0.5, 30.0)
+        pixels = check_option(name, "pixels", pixels, 2, 16, integer=True)
+        view_size = check_option(name, "view_size", view_size, pixels, 128, integer=True)
+        super().__init__(
+            patch_size=patch_size, tolerance=tolerance, pixels=pixels, view_size=view_size,
+            target_period=target_period, shaping=shaping, effort=effort, magnitudes=magnitudes,
+            bins=bins, substeps=substeps, render_size=render_size,
+        )
+        import mujoco
+
+        from worlds.render import OffscreenCamera
+
+        model = self.physics.model
+        model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "patch"), 1:] = patch_size / 2
+        self.tolerance = math.radians(tolerance)
+        self.pixels = pixels
+        self.half_fov = math.radians(float(model.cam_fovy[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")])) / 2
+        self._eye_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+        self._eye = OffscreenCamera(model, self.physics.data, "eye", view_size, view_size)
+        self._view = np.zeros((pixels, pixels))
+        self.n_observations = 2 * pixels * pixels + 2 * self.bins
+
+    def _new_target(self) -> None:
+        self.physics.set_target(np.array([WALL_X - 0.005, self.rng.uniform(*PATCH_Y)]))
+
+    def _observe(self) -> np.ndarray:
+        self._view = pixelize(self._eye.frame(), self.pixels)
+        return np.concatenate([with_complements(self._view), self.code.encode(self._joint_fractions()).ravel()])
+
+    def pixel_view(self) -> np.ndarray:
+        """The last observed view, (pixels, pixels) floats in [0, 1], row 0 at the top."""
+        return self._view.copy()
+
+    def patch_angle(self) -> float:
+        """Horizontal angle from the eye's optical axis to the patch centre, radians (positive: to the left)."""
+        data = self.physics.data
+        axes = data.cam_xmat[self._eye_id].reshape(3, 3)  # columns: camera x (right), y (up), z (backward)
+        offset = self.physics.target_position() - data.cam_xpos[self._eye_id]
+        return math.atan2(-float(offset @ axes[:, 0]), -float(offset @ axes[:, 2]))
+
+    def _reward(self) -> float:
+        angle = abs(self.patch_angle())
+        if angle <= self.tolerance:
+            return 1.0
+        return self.shaping * max(0.0, 1.0 - (angle - self.tolerance) / self.half_fov)
+
+    def expert_action(self) -> np.ndarray:
+        origin = self.physics.origin
+        target = self.physics.target()
+        bearing = math.atan2(target[1] - origin[1], target[0] - origin[0])
+        angles = np.clip([bearing, 0.0], self.physics.ranges[:, 0], self.physics.ranges[:, 1])
+        return self._expert_toward(angles)
+
+    def state(self) -> dict[str, Any]:
+        return {**super().state(), "patch_angle": round(math.degrees(self.patch_angle()), 3)}
+
+    def close(self) -> None:
+        super().close()
+        if getattr(self, "_eye", None) is not None:
+            self._eye.close()
+            self._eye = None
