@@ -1,0 +1,416 @@
+"""The paper's mural task in MuJoCo: a pan(-tilt) camera head servoing its gaze on a textured wall.
+
+``worlds.make("mural")`` is the paper's visual-tracking task (Fig. 4, 5): a head
+pans a camera along a wall painted white with one black vertical bar; the camera
+frame is averaged down to 5x5 superpixels, and the agent is rewarded while its gaze
+is on the central eighth of the wall. ``worlds.make("mural_2d")`` pans and tilts
+over a square wall and rewards centring in both axes.
+
+The scene is ``assets/mural.xml``: the head is a MuJoCo body on hinge joints driven
+by position servos, so each action is a physical movement (the servo targets move
+and the physics runs until the head has settled); the camera is rendered offscreen
+(:mod:`worlds.render`) and pixelized with :func:`worlds.encoders.pixelize`.
+
+Units: the *gaze* is where the camera's optical axis meets the wall, in wall units:
+``gaze_x`` is the fraction of the wall width from its left edge (0 to 1) and
+``gaze_y`` the fraction of the wall height from its bottom edge. Steps are
+fractions of the view's half-width (the paper's "half field of view").
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from becca.checks import check_vector
+from becca.world import World
+from worlds import register
+from worlds.classic.options import check_option
+from worlds.encoders import StepActions, pixelize, with_complements
+from worlds.render import OffscreenCamera, ensure_backend
+
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
+MODEL = ASSETS / "mural.xml"
+TEXTURE_DIR = ASSETS / "textures"
+# Step sizes as fractions of the view's half-width, largest first (the original's four steps).
+STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
+# Side of the (square) view on the wall at zero pan and tilt, metres; the wall is sized around it.
+VIEW_SIDE = 1.0
+# What the world needs to find in an MJCF scene.
+REQUIRED = {"texture": ["mural"], "geom": ["wall"], "camera": ["eye"], "joint": ["pan", "tilt"], "actuator": ["pan", "tilt"]}
+
+
+def textures() -> dict[str, Path]:
+    """The named wall textures (``assets/textures/*.png``, drawn by scripts/make_textures.py)."""
+    return {path.stem: path for path in sorted(TEXTURE_DIR.glob("*.png"))}
+
+
+def resolve_texture(texture: str | Path) -> Path:
+    """The PNG file for a texture name or path; ``ValueError`` naming the file when it is missing or not a readable image."""
+    import cv2
+
+    named = textures()
+    path = named.get(str(texture), Path(texture))
+    if not path.is_file():
+        raise ValueError(f"texture {str(texture)!r}: no such file {str(path)!r}; give a path to a PNG or one of the named textures: {', '.join(named)}")
+    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if image is None or image.ndim not in (2, 3) or min(image.shape[:2]) < 2:
+        raise ValueError(f"texture {str(path)!r}: not a readable image (expected a PNG of at least 2x2 pixels)")
+    return path.resolve()
+
+
+class Mural(World):
+    """Visual servoing on a wall: move the gaze of a camera head until the rewarded region is centred.
+
+    One world for both tasks; ``axes=1`` is the paper's ``mural`` (pan only) and
+    ``axes=2`` is ``mural_2d`` (pan and tilt).
+
+    Geometry: the head is 10 m from the wall and sees a square of about 1 m, so the
+    view is close to orthographic. For ``axes=1`` the view covers the full wall
+    height and ``view`` of its width (the wall is 1 m high and 1/``view`` m wide);
+    for ``axes=2`` the wall is 1/``view`` m on each side and the view covers
+    ``view`` of it in both axes. The field of view is shrunk by the fraction of a
+    percent needed for the perspective view to stay on the wall at every reachable
+    gaze, and the gaze is clamped to the range that keeps it there.
+
+    Actions (``8 * axes``, :class:`~worlds.encoders.StepActions` order, pan axis
+    first): move the gaze right (up) by 1/2, 1/4, 1/8, 1/16 of the view's
+    half-width, then left (down) by the same. The action vector is decoded as the
+    weighted sum of these steps (one-hot = one step, zeros = stay). The step taken
+    is that times a factor drawn uniformly from [1 - step_noise, 1 + step_noise]
+    per axis; with probability ``jump_fraction`` the gaze target instead jumps to a
+    uniformly random reachable position. The servos' targets move to the new gaze
+    and the physics runs ``substeps`` steps (0.1 s by default; the servos are
+    critically damped and settle to within 1e-6 of the step in that time).
+
+    Observation (``2 * n_pixels**2``): the camera frame, converted to grayscale and
+    area-averaged to ``n_pixels`` x ``n_pixels`` superpixels (row-major, 1 = white),
+    followed by their complements (:func:`~worlds.encoders.with_complements`).
+
+    Reward (:meth:`reward_function`): 1 while the gaze is within the central
+    ``reward_width`` of the wall (in each axis for ``axes=2``), else 0; minus
+    ``step_cost`` x (|step| / largest single step) summed over axes; clipped to [-1, 1].
+
+    Defaults are the paper's task: ±10% step noise as in the original, no random
+    jumps and no step cost (the jumps and the 0.1 step cost came with later BECCA
+    versions; pass ``jump_fraction=0.1, step_cost=0.1`` for them). The camera
+    renders 64x64 pixels (at least 40x40 so that each of the 5x5 superpixels
+    averages a real patch of pixels; the paper used 200x200, which costs about four
+    times as much to render and gives the same 5x5 view to within a few 1/255).
+
+    Args:
+        axes: 1 (pan) or 2 (pan and tilt).
+        texture: a named texture (``bar``, ``bars``, ``natural``, ``cross``; see
+            :func:`textures`) or a path to a PNG; it is stretched over the wall.
+            Default ``bar`` for 1 axis, ``cross`` for 2.
+        resolution: camera image side in pixels, in [40, 200].
+        n_pixels: superpixels per side of the pixelized view, in [2, 20].
+        view: fraction of the wall width (and, for 2 axes, height) in view, in [0.2, 0.8].
+        reward_width: width of the rewarded region, fraction of the wall, in [0.01, 0.5].
+        step_noise: relative step-size noise, in [0, 0.5].
+        jump_fraction: fraction of steps that jump to a random gaze, in [0, 1].
+        step_cost: reward charged for the largest single step, in [0, 1].
+        substeps: physics steps (2 ms each in the default scene) per world step, in [1, 1000].
+        model: path of the MJCF scene (default ``assets/mural.xml``).
+    """
+
+    def __init__(
+        self,
+        *,
+        axes: int = 1,
+        texture: str | Path | None = None,
+        resolution: int = 64,
+        n_pixels: int = 5,
+        view: float = 0.5,
+        reward_width: float = 0.125,
+        step_noise: float = 0.1,
+        jump_fraction: float = 0.0,
+        step_cost: float = 0.0,
+        substeps: int = 50,
+        model: str | Path | None = None,
+    ) -> None:
+        name = "mural" if axes == 1 else "mural_2d"
+        if axes not in (1, 2):
+            raise ValueError(f"mural option 'axes': got {axes!r}, expected 1 (pan) or 2 (pan and tilt)")
+        texture = "bar" if texture is None and axes == 1 else "cross" if texture is None else texture
+        options = dict(
+            texture=str(texture),
+            resolution=check_option(name, "resolution", resolution, 40, 200, integer=True),
+            n_pixels=check_option(name, "n_pixels", n_pixels, 2, 20, integer=True),
+            view=check_option(name, "view", view, 0.2, 0.8),
+            reward_width=check_option(name, "reward_width", reward_width, 0.01, 0.5),
+            step_noise=check_option(name, "step_noise", step_noise, 0.0, 0.5),
+            jump_fraction=check_option(name, "jump_fraction", jump_fraction, 0.0, 1.0),
+            step_cost=check_option(name, "step_cost", step_cost, 0.0, 1.0),
+            substeps=check_option(name, "substeps", substeps, 1, 1000, integer=True),
+            model=str(model or MODEL),
+        )
+        super().__init__(**options)
+        self.name = name
+        self.axes = axes
+        self.n_pixels = options["n_pixels"]
+        self.resolution = options["resolution"]
+        self.step_noise = options["step_noise"]
+        self.jump_fraction = options["jump_fraction"]
+        self.step_cost = options["step_cost"]
+        self.substeps = options["substeps"]
+        self.n_observations = 2 * self.n_pixels**2
+        self._actions = StepActions(STEP_FRACTIONS, n_axes=axes)
+        self.n_actions = self._actions.n_actions
+        self.texture = resolve_texture(texture)
+
+        # The wall, in metres: the view is VIEW_SIDE square; the wall is 1/view times as
+        # wide (and, for 2 axes, as high).
+        view = options["view"]
+        self.wall_size = np.array([VIEW_SIDE / view, VIEW_SIDE if axes == 1 else VIEW_SIDE / view])
+        self.model, self.distance = self._build(Path(options["model"]))
+        # Nominal view as a fraction of the wall in each axis, before fitting.
+        nominal = np.array([view, 1.0 if axes == 1 else view])
+        self.tan_half_fov, self.gaze_low, self.gaze_high = self._fit_view(nominal)
+        self.model.cam_fovy[self._camera_id] = np.degrees(2 * np.arctan(self.tan_half_fov))
+        # Half the view's extent on the wall, in wall units per axis: a step of 1 moves the gaze this far.
+        self.half_view = self.tan_half_fov * self.distance / self.wall_size[:axes]
+        half_reward = options["reward_width"] / 2
+        self.reward_band: tuple[float, float] | tuple[tuple[float, float], tuple[float, float]]
+        band = (0.5 - half_reward, 0.5 + half_reward)
+        self.reward_band = band if axes == 1 else (band, band)
+        self._half_reward = half_reward
+
+        import mujoco
+
+        self._mujoco = mujoco
+        self.data = mujoco.MjData(self.model)
+        self.timestep = self.substeps * float(self.model.opt.timestep)
+        ensure_backend()
+        self._camera = OffscreenCamera(self.model, self.data, self._camera_id, self.resolution, self.resolution)
+        self._target = np.full(axes, 0.5)
+        self._frame = np.zeros((self.resolution, self.resolution, 3), np.uint8)
+        self._pixels = np.zeros((self.n_pixels, self.n_pixels))
+
+    # Building ------------------------------------------------------------------------------------
+
+    def _build(self, path: Path):
+        """Compile the MJCF scene with this world's texture and wall size; errors name the file."""
+        import mujoco
+
+        if not path.is_file():
+            raise ValueError(f"MJCF file {str(path)!r}: no such file")
+        try:
+            spec = mujoco.MjSpec.from_file(str(path))
+        except ValueError as error:
+            raise ValueError(f"MJCF file {str(path)!r} is malformed: {str(error).strip()}") from None
+        missing = [f"{kind} {name!r}" for kind, names in REQUIRED.items() for name in names if getattr(spec, kind)(name) is None]
+        if missing:
+            raise ValueError(f"MJCF file {str(path)!r} lacks what the mural world needs: {', '.join(missing)}")
+        spec.texture("mural").file = str(self.texture)
+        wall = spec.geom("wall")
+        wall.size = [self.wall_size[0] / 2, self.wall_size[1] / 2, wall.size[2]]
+        for key in ("offwidth", "offheight"):
+            setattr(spec.visual.global_, key, max(getattr(spec.visual.global_, key), self.resolution))
+        if self.axes == 1:
+            spec.delete(spec.actuator("tilt"))
+            spec.delete(spec.joint("tilt"))
+        try:
+            model = spec.compile()
+        except ValueError as error:
+            raise ValueError(f"MJCF file {str(path)!r} does not compile: {str(error).strip()}") from None
+        self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+        joints = ["pan"] if self.axes == 1 else ["pan", "tilt"]
+        self._qpos = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints])
+        self._dof = np.array([model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints])
+        self._ctrl = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in joints])
+        distance = float(model.geom_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall")][0])
+        if distance <= 0:
+            raise ValueError(f"MJCF file {str(path)!r}: the wall must be in front of the head (x > 0), got x = {distance}")
+        return model, distance
+
+    def _corners(self, pan: float, tilt: float, tan_half_fov: float) -> np.ndarray:
+        """Wall coordinates (wall units, shape (4, 2)) of the four image corners at the given joint angles."""
+        cp, sp, ct, st = np.cos(pan), np.sin(pan), np.cos(tilt), np.sin(tilt)
+        forward = np.array([ct * cp, -ct * sp, st])
+        right = np.array([-sp, -cp, 0.0])
+        up = np.array([-st * cp, st * sp, ct])
+        signs = np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]], float) * tan_half_fov
+        rays = forward + signs[:, :1] * right + signs[:, 1:] * up
+        hits = rays * (self.distance / rays[:, :1])
+        return 0.5 + np.column_stack([-hits[:, 1], hits[:, 2]]) / self.wall_size
+
+    def _fit_view(self, nominal: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """The field of view (tan of half its angle) and the gaze range that keep the whole view on the wall.
+
+        The gaze may range over [nominal / 2, 1 - nominal / 2] of the wall in each
+        axis; the field of view starts at the nominal view and is shrunk (by
+        bisection, typically by under 1%) until the image corners stay on the wall at
+        every extreme of that range.
+        """
+        low = nominal / 2
+        high = 1 - low
+        if self.axes == 1:
+            low, high = low[:1], high[:1]
+        nominal_tan = nominal[0] * self.wall_size[0] / (2 * self.distance)
+
+        def fits(scale: float) -> bool:
+            tan = nominal_tan * scale
+            for gaze in np.array(np.meshgrid(*zip(low, high))).reshape(self.axes, -1).T:
+                corners = self._corners(*self._angles(gaze), tan)
+                if corners.min() < 0 or corners.max() > 1:
+                    return False
+            return True
+
+        lo, hi = 0.5, 1.0
+        if fits(hi):
+            lo = hi
+        for _ in range(40):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        return nominal_tan * lo, low, high
+
+    # Gaze <-> joint angles ----------------------------------------------------------------------
+
+    def _angles(self, gaze: np.ndarray) -> tuple[float, float]:
+        """(pan, tilt) in radians that put the optical axis on ``gaze`` (wall units); tilt is 0 for one axis."""
+        offset = (np.asarray(gaze, float) - 0.5) * self.wall_size[: len(gaze)]
+        pan = float(np.arctan(offset[0] / self.distance))
+        tilt = float(np.arctan(offset[1] * np.cos(pan) / self.distance)) if len(gaze) > 1 else 0.0
+        return pan, tilt
+
+    def _gaze(self, pan: float, tilt: float = 0.0) -> np.ndarray:
+        """Where the optical axis meets the wall, wall units, shape (axes,)."""
+        gaze = 0.5 + np.array([self.distance * np.tan(pan), self.distance * np.tan(tilt) / np.cos(pan)]) / self.wall_size
+        return gaze[: self.axes]
+
+    @property
+    def joint_angles(self) -> np.ndarray:
+        """(pan[, tilt]) in radians; positive pan looks right, positive tilt up."""
+        return self.data.qpos[self._qpos].copy()
+
+    @property
+    def gaze(self) -> np.ndarray:
+        """The gaze now, from the joint angles, wall units, shape (axes,)."""
+        return self._gaze(*self.joint_angles)
+
+    # Reward ---------------------------------------------------------------------------------------
+
+    def reward_function(self, gaze_x, gaze_y=None) -> np.ndarray:
+        """Reward for a gaze (before any step cost): 1 inside the rewarded band, 0 outside.
+
+        ``gaze_x`` (and, for ``mural_2d``, ``gaze_y``) in wall units, scalars or
+        arrays of the same shape; returns a float array of that shape. This is the
+        function of Fig. 4a.
+        """
+        inside = np.abs(np.asarray(gaze_x, float) - 0.5) <= self._half_reward
+        if self.axes == 2:
+            if gaze_y is None:
+                raise ValueError("mural_2d.reward_function needs gaze_y as well as gaze_x")
+            inside &= np.abs(np.asarray(gaze_y, float) - 0.5) <= self._half_reward
+        return inside.astype(float)
+
+    # World interface ------------------------------------------------------------------------------
+
+    def reset(self, seed: int | None = None) -> np.ndarray:
+        """Place the head, still, at a uniformly random reachable gaze and return the first observation."""
+        self.rng = np.random.default_rng(seed)
+        self._mujoco.mj_resetData(self.model, self.data)
+        self._target = self.rng.uniform(self.gaze_low, self.gaze_high)
+        angles = np.array(self._angles(self._target))[: self.axes]
+        self.data.qpos[self._qpos] = angles
+        self.data.ctrl[self._ctrl] = angles
+        self._mujoco.mj_forward(self.model, self.data)
+        return self._observe()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
+        action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
+        step = self._actions.decode(action)
+        moved = step * (1.0 + self.rng.uniform(-self.step_noise, self.step_noise, self.axes))
+        if self.rng.random() < self.jump_fraction:
+            self._target = self.rng.uniform(self.gaze_low, self.gaze_high)
+        else:
+            self._target = np.clip(self._target + moved * self.half_view, self.gaze_low, self.gaze_high)
+        self.data.ctrl[self._ctrl] = np.array(self._angles(self._target))[: self.axes]
+        self._mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        observation = self._observe()
+        gaze = self.gaze
+        reward = float(self.reward_function(*gaze)) - self.step_cost * float(np.abs(step).sum()) / STEP_FRACTIONS[0]
+        return observation, float(np.clip(reward, -1.0, 1.0))
+
+    def _observe(self) -> np.ndarray:
+        self._frame = self._camera.frame()
+        self._pixels = pixelize(self._frame, self.n_pixels)
+        return with_complements(self._pixels)
+
+    def expert_action(self) -> np.ndarray:
+        """Servo to the centre of the rewarded region from the joint angles.
+
+        Per axis, the wanted step (in half-view units) is the distance from the gaze
+        to the wall centre; the expert issues the single command that best closes
+        it, and stays still once the gaze is within the inner half of the band.
+        Two-axis worlds correct the axis that is further off first.
+        """
+        error = (0.5 - self.gaze) / self.half_view
+        if np.all(np.abs(0.5 - self.gaze) <= self._half_reward / 2):
+            return np.zeros(self.n_actions)
+        return self._actions.encode(error)
+
+    def pixel_view(self) -> np.ndarray:
+        """The last pixelized view, (n_pixels, n_pixels) floats in [0, 1], row 0 at the top, 1 = white."""
+        return self._pixels.copy()
+
+    def render(self) -> np.ndarray:
+        """The last camera frame before pixelization: uint8 RGB, (resolution, resolution, 3)."""
+        return self._frame.copy()
+
+    def state(self) -> dict[str, Any]:
+        """Joint angles (radians) and gaze (wall units) of the head now."""
+        angles, gaze = self.joint_angles, self.gaze
+        state = {"pan": float(angles[0]), "gaze_x": float(gaze[0])}
+        if self.axes == 2:
+            state.update(tilt=float(angles[1]), gaze_y=float(gaze[1]))
+        return state
+
+    def close(self) -> None:
+        camera = getattr(self, "_camera", None)
+        if camera is not None:
+            camera.close()
+
+
+@register("mural", "the paper's mural task in MuJoCo: pan a camera head to centre a black bar (50 sensors, 8 actions)")
+def mural(
+    *,
+    texture: str = "bar",
+    resolution: int = 64,
+    n_pixels: int = 5,
+    view: float = 0.5,
+    reward_width: float = 0.125,
+    step_noise: float = 0.1,
+    jump_fraction: float = 0.0,
+    step_cost: float = 0.0,
+    substeps: int = 50,
+    model: str | None = None,
+) -> Mural:
+    """The paper's visual-tracking task (Fig. 4): see :class:`Mural` with ``axes=1``."""
+    return Mural(
+        axes=1, texture=texture, resolution=resolution, n_pixels=n_pixels, view=view, reward_width=reward_width,
+        step_noise=step_noise, jump_fraction=jump_fraction, step_cost=step_cost, substeps=substeps, model=model,
+    )
+
+
+@register("mural_2d", "the mural task with pan and tilt: centre a black cross in both axes (50 sensors, 16 actions)")
+def mural_2d(
+    *,
+    texture: str = "cross",
+    resolution: int = 64,
+    n_pixels: int = 5,
+    view: float = 0.5,
+    reward_width: float = 0.125,
+    step_noise: float = 0.1,
+    jump_fraction: float = 0.0,
+    step_cost: float = 0.0,
+    substeps: int = 50,
+    model: str | None = None,
+) -> Mural:
+    """Pan and tilt over a square wall: see :class:`Mural` with ``axes=2``."""
+    return Mural(
+        axes=2, texture=texture, resolution=resolution, n_pixels=n_pixels, view=view, reward_width=reward_width,
+        step_noise=step_noise, jump_fraction=jump_fraction, step_cost=step_cost, substeps=substeps, model=model,
+    )
