@@ -22,6 +22,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from collections import defaultdict
@@ -132,11 +133,12 @@ def run_cell(
     options: dict[str, Any] | None = None,
     config: dict[str, Any] | None = None,
     curve_points: int = CURVE_POINTS,
+    callbacks: Sequence[Any] = (),
 ) -> dict[str, Any]:
     """Run one agent kind in one world from one seed for ``steps`` steps.
 
-    Builds the world by name in the calling process (so it works in a fresh worker) and
-    returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
+    Builds the world by name in the calling process (so it works in a fresh worker),
+    runs it with ``callbacks`` (:class:`becca.Callback`) and returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
     options, last_half_mean, mean, ms_per_step (median wall-clock, agent + world),
     agent_ms_per_step and world_ms_per_step (medians), wall_seconds, interrupted,
     curve and curve_steps (see :func:`learning_curve`), stats (:func:`agent_stats`) and
@@ -147,7 +149,7 @@ def run_cell(
     started = time.perf_counter()
     world_obj, agent_obj, world_seed = make_pair(world, agent, seed, options=options, config=config)
     try:
-        result = becca.run(agent_obj, world_obj, steps, seed=world_seed)
+        result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks)
     finally:
         world_obj.close()
     ends, means = learning_curve(result.rewards, curve_points)
@@ -201,8 +203,9 @@ def run_cells(specs: Iterable[dict[str, Any]], *, jobs: int | None = None, progr
     processes start with forkserver (or spawn) so MuJoCo works in them, and use
     single-threaded BLAS since the pool already fills every core. A cell that raises
     becomes a cell with an ``error`` message (and a warning on stderr); the others go on.
-    Returns (cells in the order of ``specs``, interrupted): on Ctrl-C the cells not yet
-    started are dropped, and those that finished are kept.
+    Returns (cells in the order of ``specs``, interrupted): on Ctrl-C the running cells
+    stop within a few steps and are kept with the steps they completed (marked
+    ``interrupted``), the finished ones are kept, and those not started are dropped.
     """
     specs = list(specs)
     jobs = int(jobs or os.cpu_count() or 1)
@@ -245,36 +248,91 @@ def run_cells(specs: Iterable[dict[str, Any]], *, jobs: int | None = None, progr
     return [results[i] for i in sorted(results)], interrupted
 
 
+# Ctrl-C in a pool: workers ignore SIGINT, and the parent sets this event instead; a
+# worker's running cell then stops at its next check (keeping its steps) and the cells
+# queued behind it are skipped. So a Ctrl-C sent to the parent alone, or to the whole
+# process group from a terminal, ends the benchmark the same way.
+_stop_event = None
+_STOP_CHECK_EVERY = 100  # steps
+
+
+class _StopOnEvent:
+    """A :class:`becca.Callback` that ends the run as Ctrl-C would once ``event`` is set."""
+
+    def __init__(self, event) -> None:
+        self.event = event
+
+    def on_start(self, *args) -> None:
+        pass
+
+    def on_step(self, step, agent, world) -> None:
+        if step.index % _STOP_CHECK_EVERY == 0 and self.event.is_set():
+            raise KeyboardInterrupt
+
+    def on_end(self, *args) -> None:
+        pass
+
+
+def _init_worker(event) -> None:
+    global _stop_event
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _stop_event = event
+
+
+def _worker_cell(spec: dict[str, Any]) -> dict[str, Any] | None:
+    if _stop_event.is_set():
+        return None
+    spec = dict(spec)
+    callbacks = [*spec.pop("callbacks", ()), _StopOnEvent(_stop_event)]
+    return run_cell(**spec, callbacks=callbacks)
+
+
 def _run_pool(specs: list[dict[str, Any]], jobs: int, finish) -> bool:
+    context = multiprocessing.get_context(_start_method())
+    stop = context.Event()
     saved = {key: os.environ.get(key) for key in _SINGLE_THREADED}
     os.environ.update({key: value for key, value in _SINGLE_THREADED.items() if saved[key] is None})
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context(_start_method()))
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,))
     try:
-        futures = {pool.submit(run_cell, **spec): i for i, spec in enumerate(specs)}
+        futures = {pool.submit(_worker_cell, spec): i for i, spec in enumerate(specs)}
         pending = set(futures)
         try:
             while pending:
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for future in done:
-                    i = futures[future]
                     try:
-                        finish(i, future.result())
+                        finish(futures[future], future.result())
                     except Exception as error:
-                        finish(i, _failed_cell(specs[i], error))
+                        finish(futures[future], _failed_cell(specs[futures[future]], error))
             return False
         except KeyboardInterrupt:
+            stop.set()
             for future in pending:
                 future.cancel()
-            pool.shutdown(wait=True, cancel_futures=True)
-            for future, i in futures.items():
-                if future.done() and not future.cancelled() and future.exception() is None:
-                    finish(i, future.result())
+            for future in pending:
+                try:
+                    cell = future.result()
+                except Exception:  # cancelled before it started, or the pool broke
+                    continue
+                if cell is not None:
+                    finish(futures[future], cell)
             return True
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
         for key, value in saved.items():
             if value is None:
                 os.environ.pop(key, None)
+
+
+def revision() -> str | None:
+    """The git commit the code ran from, with ``-dirty`` when the working tree has changes; None outside git."""
+    import subprocess
+
+    try:
+        done = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=REPO, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return done.stdout.strip() or None if done.returncode == 0 else None
 
 
 def run_bench(
@@ -317,6 +375,7 @@ def run_bench(
         "wall_seconds": time.perf_counter() - started,
         "interrupted": interrupted,
         "command": " ".join(["becca", *sys.argv[1:]]) if Path(sys.argv[0]).name == "becca" else None,
+        "revision": revision(),
     }
     return {"meta": meta, "cells": cells}
 
@@ -543,7 +602,8 @@ def write_doc(bench: dict[str, Any], *, section: str = "classic", doc: str | os.
         "",
         f"{len(meta['worlds'])} worlds x {len(meta['agents'])} agents x {len(meta['seeds'])} seeds, "
         f"{meta['steps']} steps per run, {meta['jobs']} parallel jobs, {meta['wall_seconds'] / 60:.1f} min wall-clock. "
-        f"Made with `{command}` (testbed/bench.py).",
+        f"Made with `{command}` (testbed/bench.py)"
+        + (f" at revision `{meta['revision']}`." if meta.get("revision") else "."),
     ]
     if meta.get("interrupted"):
         parts += ["", "**The run was interrupted: the table holds only the runs that finished.**"]

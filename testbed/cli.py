@@ -145,6 +145,9 @@ def _resume(path: str, world) -> Any:
     return agent
 
 
+_STAT_NAMES = {"pairs": "model pairs"}
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     import becca
     import worlds
@@ -174,7 +177,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         record_options = None
         if record is not None:
-            metadata = {"world": args.world, "agent": args.agent, "seed": "" if args.seed is None else str(args.seed), "options": json.dumps(options)}
+            # The recorder logs the world's seed and options itself; add what only the command line knows.
+            metadata = {"agent": args.agent, "run_seed": args.seed, "resumed_from": args.resume}
             record_options = {"force": args.force, "metadata": metadata}
         result = becca.run(agent, world, args.steps, seed=world_seed, progress=not args.quiet, record=str(record) if record else None, record_options=record_options)
     finally:
@@ -191,7 +195,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         world_ms = float(result.world_seconds.mean() * 1e3)
         print(f"  ms/step         {result.ms_per_step:.3f} median (mean: agent {agent_ms:.3f}, world {world_ms:.3f})")
     if stats:
-        print("  agent           " + ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in stats.items()))
+        print("  agent           " + ", ".join(f"{v} {_STAT_NAMES.get(k, k.replace('_', ' '))}" for k, v in stats.items()))
     if "episodes" in result.extra:
         print(f"  episodes        {result.extra['episodes']}")
     if plot is not None and result.steps:

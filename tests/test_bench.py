@@ -3,6 +3,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
+import threading
 
 import matplotlib.image
 import numpy as np
@@ -140,3 +143,32 @@ def test_write_doc_section_and_figure(tmp_path):
     assert "![learning curves](figures/bench_classic.png)" in section
     assert "_Measured " in section
     assert matplotlib.image.imread(figure).shape[0] > 100
+
+
+def test_ctrl_c_in_the_parent_stops_workers_and_keeps_their_steps():
+    # Four cells far too long to finish; Ctrl-C reaches only this (the parent) process.
+    steps = 2_000_000
+    specs = [{"world": "grid_1D", "agent": "random", "seed": s, "steps": steps} for s in range(4)]
+    timer = threading.Timer(5.0, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        cells, interrupted = bench.run_cells(specs, jobs=2)
+    finally:
+        timer.cancel()
+    assert interrupted
+    # the two running cells came back cut short with what they did; the two queued never started
+    assert [c["seed"] for c in cells] == [0, 1]
+    for c in cells:
+        assert c["interrupted"] and c["error"] is None
+        assert 0 < c["steps"] < steps and len(c["curve"]) == 100
+
+
+def test_a_rendering_mujoco_world_runs_in_worker_processes():
+    # arm_camera renders its 5x5 view with MuJoCo's offscreen OpenGL at every step
+    specs = [{"world": "arm_camera", "agent": agent, "seed": 0, "steps": 60} for agent in ("random", "expert")]
+    cells, interrupted = bench.run_cells(specs, jobs=2)
+    assert not interrupted
+    assert [c["error"] for c in cells] == [None, None] and [c["steps"] for c in cells] == [60, 60]
+    assert cells[1]["last_half_mean"] > cells[0]["last_half_mean"]
+    here = bench.run_cell("arm_camera", "random", 0, 60)
+    assert here["curve"] == pytest.approx(cells[0]["curve"])

@@ -183,3 +183,52 @@ def test_console_script_errors_without_traceback():
     assert helped.returncode == 0
     for command in ("worlds", "run", "bench", "replay", "report"):
         assert command in helped.stdout
+
+
+# --save / --resume / --record ------------------------------------------------------------------
+
+
+def test_save_then_resume_continues_the_same_agent(capsys, tmp_path):
+    import becca
+
+    saved = tmp_path / "agent.npz"
+    status, out, _ = run_cli(capsys, "run", "grid_1D", "--steps", "150", "--seed", "0", "--quiet", "--save", str(saved))
+    assert status == 0 and summary_value(out, "saved agent") == str(saved)
+    # becca reports what it has built
+    assert summary_value(out, "agent").endswith("model pairs")
+    first = becca.Agent.load(saved)
+    assert (first.n_observations, first.n_actions, first.steps) == (9, 8, 150)
+
+    # resuming into the same file is allowed without --force; the agent goes on counting
+    status, out, _ = run_cli(capsys, "run", "grid_1D", "--steps", "50", "--seed", "1", "--quiet", "--resume", str(saved), "--save", str(saved))
+    assert status == 0
+    assert becca.Agent.load(saved).steps == 200
+
+    # an agent saved for one world does not fit another
+    status, _, err = run_cli(capsys, "run", "fruit", "--steps", "10", "--resume", str(saved))
+    assert_usage_error(status, err, "--resume", "9 observations and 8 actions", "world 'fruit'")
+
+    corrupt = tmp_path / "corrupt.npz"
+    corrupt.write_bytes(saved.read_bytes()[:100])
+    status, _, err = run_cli(capsys, "run", "grid_1D", "--steps", "10", "--resume", str(corrupt))
+    assert_usage_error(status, err, "corrupt.npz")
+
+
+def test_record_writes_a_log_and_never_overwrites_without_force(capsys, tmp_path):
+    from becca.logs import read
+
+    log = tmp_path / "run.mcap"
+    status, out, _ = run_cli(capsys, "run", "grid_1D", "--steps", "120", "--seed", "2", "--agent", "expert", "--quiet", "--record", str(log))
+    assert status == 0 and summary_value(out, "recording") == str(log)
+    episode = read(log)
+    assert episode.rewards.shape == (120,) and episode.actions.shape == (120, 8)
+    assert float(summary_value(out, "mean reward")) == pytest.approx(episode.rewards.mean(), abs=1e-4)
+    assert episode.metadata["world"] == "grid_1D" and episode.metadata["agent"] == "expert"
+    assert episode.end["steps"] == 120
+
+    before = log.read_bytes()
+    status, _, err = run_cli(capsys, "run", "grid_1D", "--steps", "10", "--quiet", "--record", str(log))
+    assert_usage_error(status, err, "already exists")
+    assert log.read_bytes() == before
+    status, _, _ = run_cli(capsys, "run", "grid_1D", "--steps", "10", "--quiet", "--record", str(log), "--force")
+    assert status == 0 and read(log).rewards.shape == (10,)
