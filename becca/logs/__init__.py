@@ -1,0 +1,16 @@
+"""Recorded episode logs: every run as one MCAP file, read back as numpy arrays.
+
+- :class:`Recorder` (a :class:`becca.Callback`) writes the log; ``becca.run(...,
+  record=PATH)`` adds one.
+- :func:`read` loads a log into an :class:`Episode`; :func:`iter_steps` streams it
+  step by step; :func:`read_metadata` reads only its metadata record.
+- :func:`load_snapshot` extracts an attached agent snapshot for ``becca.Agent.load``.
+
+The files open in Foxglove: every topic is protobuf with its schema embedded, and
+the camera and pixel-view topics are ``foxglove.RawImage``. See
+:mod:`becca.logs.recorder` for the topics and the time base.
+"""
+from .reader import Episode, Snapshot, StepRecord, iter_steps, load_snapshot, read, read_metadata
+from .recorder import Recorder
+
+__all__ = ["Recorder", "Episode", "StepRecord", "Snapshot", "read", "iter_steps", "read_metadata", "load_snapshot"]

@@ -1,0 +1,378 @@
+"""Read a BECCA log (an MCAP file written by :class:`becca.logs.Recorder`).
+
+- :func:`read` loads a whole run into an :class:`Episode` of numpy arrays.
+- :func:`iter_steps` streams it one :class:`StepRecord` at a time, for logs larger
+  than memory (memory use is bounded by one chunk, a few hundred steps).
+- :func:`read_metadata` reads only the metadata record at the start of the file.
+- :func:`load_snapshot` writes an attached agent snapshot to a file for ``becca.Agent.load``.
+
+A log whose writer was killed reads up to its last complete chunk, with a warning.
+A file that is not MCAP, or an MCAP file that is not a BECCA log, raises
+``ValueError`` naming the file.
+"""
+from __future__ import annotations
+
+import json
+import struct
+import tempfile
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.writer import MCAP0_MAGIC
+from mcap.stream_reader import CRCValidationError, StreamReader
+from zstandard import ZstdError
+from mcap_protobuf.decoder import DecoderFactory
+
+from .recorder import FORMAT, FORMAT_VERSION
+from .schemas import StateField
+
+__all__ = ["Episode", "StepRecord", "Snapshot", "read", "iter_steps", "read_metadata", "load_snapshot"]
+
+_STEP_TOPICS = ("/observation", "/action", "/reward", "/agent", "/world/state")
+_IMAGE_TOPICS = ("/camera", "/view")
+_CHANNELS = {"mono8": 1, "rgb8": 3, "rgba8": 4}
+# What the mcap package raises on a cut-off or damaged stream.
+_STREAM_ERRORS = (McapError, struct.error, CRCValidationError, ZstdError, UnicodeDecodeError)
+
+
+@dataclass
+class StepRecord:
+    """One step of a log, as :func:`iter_steps` yields it.
+
+    ``time`` is the log time in seconds; ``agent`` holds ``attended_feature`` (-1 for
+    none), ``n_groups``, ``n_features``, ``n_pairs``, ``active_features`` and
+    ``activity``; ``frame`` is the camera image (H, W, C) uint8 and ``view`` the
+    pixel view (n, n) uint8, each None when not recorded at this step.
+    """
+
+    step: int
+    time: float
+    observation: np.ndarray
+    action: np.ndarray
+    reward: float
+    state: dict[str, Any]
+    agent: dict[str, Any]
+    frame: np.ndarray | None = None
+    view: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """An agent snapshot attached to a log: taken after ``steps`` steps, ``size`` bytes."""
+
+    steps: int
+    name: str
+    size: int
+
+
+@dataclass
+class Episode:
+    """A whole recorded run.
+
+    Arrays have one row per recorded step (T rows): ``steps`` (T,) the step indices,
+    ``times`` (T,) log times in seconds, ``observations`` (T, n_observations),
+    ``actions`` (T, n_actions), ``rewards`` (T,). ``states`` maps each key of
+    ``world.state()`` to a (T, ...) array (a list when its shape varies).
+    ``agent`` maps ``attended_feature`` (-1 for none), ``n_groups``, ``n_features``,
+    ``n_pairs`` to (T,) int arrays and ``active_features``, ``activity`` to lists of
+    T arrays. ``frames`` (F, H, W, C) and ``views`` (V, n, n) are uint8 images with
+    their step indices in ``frame_steps`` and ``view_steps`` (None unless read with
+    ``images=True``). ``metadata`` is the start record, ``end`` the end record (None
+    when the run was killed), ``snapshots`` the attached agent snapshots.
+    """
+
+    path: Path
+    metadata: dict[str, Any]
+    end: dict[str, Any] | None
+    steps: np.ndarray
+    times: np.ndarray
+    observations: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    states: dict[str, Any]
+    agent: dict[str, Any]
+    snapshots: list[Snapshot] = field(default_factory=list)
+    frames: np.ndarray | None = None
+    frame_steps: np.ndarray | None = None
+    views: np.ndarray | None = None
+    view_steps: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return int(self.steps.shape[0])
+
+    @property
+    def complete(self) -> bool:
+        """True when the recorder finished the file (the run ended, normally or not, without being killed)."""
+        return self.end is not None
+
+    @property
+    def world(self) -> str:
+        return self.metadata["world"]
+
+    @property
+    def seed(self) -> int | None:
+        return self.metadata["seed"]
+
+    @property
+    def initial_observation(self) -> np.ndarray:
+        """The observation ``world.reset`` returned, before the first step."""
+        return np.asarray(self.metadata["initial_observation"], dtype=np.float64)
+
+
+class _Scanner:
+    """One pass over a log's records: validates the start, then yields (topic, step, log_time, message)."""
+
+    def __init__(self, path: str | Path, *, images: bool = True, messages: bool = True) -> None:
+        self.path = Path(path)
+        self.images = images
+        self.end: dict[str, Any] | None = None
+        self.snapshots: list[Snapshot] = []
+        self.attachments: list[Attachment] = []
+        self.keep_attachment_data = False
+        self.truncated = False
+        self._file = open(self.path, "rb")
+        try:
+            self._records = StreamReader(self._file, emit_chunks=not messages, validate_crcs=True).records
+            self.metadata = self._read_start()
+        except BaseException:
+            self._file.close()
+            raise
+        self.step_ns = int(self.metadata["step_ns"])
+        self.state_fields = [StateField.from_dict(d) for d in self.metadata["state_fields"]]
+
+    def _read_start(self) -> dict[str, Any]:
+        name = str(self.path)
+        magic = self._file.read(len(MCAP0_MAGIC))
+        self._file.seek(0)
+        if magic != MCAP0_MAGIC:
+            raise ValueError(f"{name!r} is not an MCAP file (it does not start with the MCAP magic bytes); expected a BECCA log written by becca.logs.Recorder")
+        try:
+            first = next(self._records)
+        except _STREAM_ERRORS as error:
+            raise ValueError(f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start") from None
+        if not isinstance(first, Header):
+            raise ValueError(f"{name!r} is not a valid MCAP file (no header after the magic bytes); expected a BECCA log")
+        meta = None
+        try:
+            for record in self._records:
+                if isinstance(record, Metadata) and record.name == "becca":
+                    try:
+                        meta = {k: json.loads(v) for k, v in record.metadata.items()}
+                    except json.JSONDecodeError:
+                        raise ValueError(f"{name!r} is an MCAP file but not a BECCA log (its 'becca' metadata is not JSON)") from None
+                    break
+                if isinstance(record, (Schema, Channel, Message, Chunk, Footer)):
+                    break
+        except _STREAM_ERRORS as error:
+            raise ValueError(f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start") from None
+        if meta is None:
+            raise ValueError(f"{name!r} is an MCAP file but not a BECCA log (no 'becca' metadata record before its data)")
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"{name!r} is an MCAP file but not a BECCA log (metadata format is {meta.get('format')!r}, expected {FORMAT!r})")
+        if int(meta.get("format_version", 0)) > FORMAT_VERSION:
+            raise ValueError(f"{name!r} is a BECCA log of format version {meta['format_version']}; this reader knows versions up to {FORMAT_VERSION}")
+        return meta
+
+    def __iter__(self) -> Iterator[tuple[str, int, int, Any]]:
+        schemas: dict[int, Schema] = {}
+        decoders: dict[int, Any] = {}
+        topics: dict[int, str] = {}
+        factory = DecoderFactory()
+        try:
+            for record in self._records:
+                if isinstance(record, Message):
+                    topic = topics.get(record.channel_id)
+                    decode = decoders.get(record.channel_id)
+                    if decode is None or (not self.images and topic in _IMAGE_TOPICS):
+                        continue
+                    yield topic, record.sequence, record.log_time, decode(record.data)
+                elif isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    topics[record.id] = record.topic
+                    decoders[record.id] = factory.decoder_for(record.message_encoding, schemas.get(record.schema_id))
+                elif isinstance(record, Attachment):
+                    if record.name.startswith("snapshot/"):
+                        self.snapshots.append(Snapshot(int(record.name.split("/")[1]), record.name, len(record.data)))
+                        if self.keep_attachment_data:
+                            self.attachments.append(record)
+                elif isinstance(record, Metadata) and record.name == "becca.end":
+                    self.end = {k: json.loads(v) for k, v in record.metadata.items()}
+        except _STREAM_ERRORS:
+            self.truncated = True
+        finally:
+            self._file.close()
+
+
+def _vector(values) -> np.ndarray:
+    return np.array(values, dtype=np.float64)
+
+
+def _image(message) -> np.ndarray:
+    channels = _CHANNELS[message.encoding]
+    image = np.frombuffer(message.data, dtype=np.uint8).reshape(message.height, message.width, channels)
+    return image[:, :, 0] if channels == 1 else image
+
+
+def _state(message, fields: list[StateField]) -> dict[str, Any]:
+    state: dict[str, Any] = {}
+    for f in fields:
+        value = getattr(message, f.field)
+        if f.kind == "doubles":
+            array = _vector(value)
+            state[f.key] = array.reshape(f.shape) if array.size == int(np.prod(f.shape)) else array
+        elif f.kind == "strings":
+            state[f.key] = list(value)
+        else:
+            state[f.key] = value
+    return state
+
+
+def _step_record(step: int, messages: dict[str, Any], fields: list[StateField], step_ns: int) -> StepRecord:
+    agent = messages["/agent"]
+    return StepRecord(
+        step=step,
+        time=(step + 1) * step_ns * 1e-9,
+        observation=_vector(messages["/observation"].values),
+        action=_vector(messages["/action"].values),
+        reward=messages["/reward"].value,
+        state=_state(messages["/world/state"], fields),
+        agent={
+            "attended_feature": agent.attended_feature,
+            "n_groups": agent.n_groups,
+            "n_features": agent.n_features,
+            "n_pairs": agent.n_pairs,
+            "active_features": np.array(agent.active_features, dtype=np.int64),
+            "activity": _vector(agent.activity),
+        },
+        frame=_image(messages["/camera"]) if "/camera" in messages else None,
+        view=_image(messages["/view"]) if "/view" in messages else None,
+    )
+
+
+def _iter_steps(scanner: _Scanner) -> Iterator[StepRecord]:
+    current, messages = -1, {}
+    count = 0
+    for topic, step, _, message in scanner:
+        if step != current:
+            if messages and all(t in messages for t in _STEP_TOPICS):
+                count += 1
+                yield _step_record(current, messages, scanner.state_fields, scanner.step_ns)
+            current, messages = step, {}
+        messages[topic] = message
+    if messages and all(t in messages for t in _STEP_TOPICS):
+        count += 1
+        yield _step_record(current, messages, scanner.state_fields, scanner.step_ns)
+    if scanner.truncated:
+        warnings.warn(
+            f"{str(scanner.path)!r} ends early (the recording was killed or the file was cut); read {count} complete steps",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
+def iter_steps(path: str | Path, *, images: bool = True) -> Iterator[StepRecord]:
+    """Yield the steps of the log at ``path`` in order, one :class:`StepRecord` each.
+
+    ``images=False`` skips decoding the camera and view images. A truncated log
+    yields its complete steps and then warns (``RuntimeWarning``).
+    """
+    return _iter_steps(_Scanner(path, images=images))
+
+
+def read_metadata(path: str | Path) -> dict[str, Any]:
+    """The ``becca`` metadata record of the log at ``path`` (world, options, seed, config, versions, ...)."""
+    scanner = _Scanner(path, messages=False)
+    scanner._file.close()
+    return scanner.metadata
+
+
+def _stack(values: list, kind: str) -> Any:
+    if kind == "doubles":
+        shapes = {np.shape(v) for v in values}
+        return np.stack(values) if len(shapes) == 1 and values else values
+    if kind == "strings":
+        return values
+    dtype = {"double": np.float64, "int": np.int64, "bool": bool, "string": str}[kind]
+    return np.array(values, dtype=dtype)
+
+
+def read(path: str | Path, *, images: bool = False) -> Episode:
+    """Read the log at ``path`` into an :class:`Episode` (``images=True`` also loads frames and views).
+
+    A truncated log reads up to its last complete chunk and warns (``RuntimeWarning``).
+    Raises ``ValueError`` naming the file when it is not MCAP or not a BECCA log.
+    """
+    scanner = _Scanner(path, images=images)
+    meta = scanner.metadata
+    columns: dict[str, list] = {k: [] for k in ("steps", "observations", "actions", "rewards", "attended_feature", "n_groups", "n_features", "n_pairs", "active_features", "activity")}
+    states: dict[str, list] = {f.key: [] for f in scanner.state_fields}
+    frames: list[np.ndarray] = []
+    frame_steps: list[int] = []
+    views: list[np.ndarray] = []
+    view_steps: list[int] = []
+    for record in _iter_steps(scanner):
+        columns["steps"].append(record.step)
+        columns["observations"].append(record.observation)
+        columns["actions"].append(record.action)
+        columns["rewards"].append(record.reward)
+        for key in ("attended_feature", "n_groups", "n_features", "n_pairs", "active_features", "activity"):
+            columns[key].append(record.agent[key])
+        for key, value in record.state.items():
+            states[key].append(value)
+        if record.frame is not None:
+            frames.append(record.frame)
+            frame_steps.append(record.step)
+        if record.view is not None:
+            views.append(record.view)
+            view_steps.append(record.step)
+    steps = np.array(columns["steps"], dtype=np.int64)
+    return Episode(
+        path=Path(path),
+        metadata=meta,
+        end=scanner.end,
+        steps=steps,
+        times=(steps + 1) * scanner.step_ns * 1e-9,
+        observations=np.array(columns["observations"], dtype=np.float64).reshape(len(steps), int(meta["n_observations"])),
+        actions=np.array(columns["actions"], dtype=np.float64).reshape(len(steps), int(meta["n_actions"])),
+        rewards=np.array(columns["rewards"], dtype=np.float64),
+        states={f.key: _stack(states[f.key], f.kind) for f in scanner.state_fields},
+        agent={
+            **{k: np.array(columns[k], dtype=np.int64) for k in ("attended_feature", "n_groups", "n_features", "n_pairs")},
+            "active_features": columns["active_features"],
+            "activity": columns["activity"],
+        },
+        snapshots=scanner.snapshots,
+        frames=np.stack(frames) if frames else None,
+        frame_steps=np.array(frame_steps, dtype=np.int64) if frames else None,
+        views=np.stack(views) if views else None,
+        view_steps=np.array(view_steps, dtype=np.int64) if views else None,
+    )
+
+
+def load_snapshot(path: str | Path, index: int = -1, *, out: str | Path | None = None) -> Path:
+    """Write agent snapshot ``index`` (default: the last) of the log at ``path`` to a file and return its path.
+
+    The file is what ``agent.save`` wrote, so ``becca.Agent.load(load_snapshot(log))``
+    resumes the agent. ``out`` names the file to write; by default it goes to a new
+    temporary directory under the snapshot's own file name. Raises ``ValueError``
+    when the log has no snapshots or ``index`` is out of range.
+    """
+    scanner = _Scanner(path, messages=False)
+    scanner.keep_attachment_data = True
+    for _ in scanner:
+        pass
+    found = scanner.attachments
+    if not found:
+        raise ValueError(f"{str(path)!r} has no agent snapshots (recorded with snapshot_every=0, or the agent has no save())")
+    if not -len(found) <= index < len(found):
+        raise ValueError(f"snapshot index {index} is out of range: {str(path)!r} has {len(found)} snapshots (index -{len(found)} to {len(found) - 1})")
+    attachment = found[index]
+    target = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="becca-snapshot-")) / attachment.name.rsplit("/", 1)[-1]
+    target.write_bytes(attachment.data)
+    return target
