@@ -29,7 +29,7 @@ class Entry:
 _REGISTRY: dict[str, Entry] = {}
 _PREFIXES: dict[str, Entry] = {}
 # Modules that register worlds when imported; loaded on first use of the registry.
-_MODULES = ["worlds.classic", "worlds.reach", "worlds.arm_camera", "worlds.mural"]
+_MODULES = ["worlds.classic", "worlds.reach", "worlds.arm_camera", "worlds.mural", "worlds.dmc", "worlds.gym_adapter"]
 _loaded = False
 
 

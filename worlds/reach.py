@@ -47,6 +47,7 @@ import numpy as np
 from becca.world import World
 from worlds import register
 from worlds.classic.options import check_option
+from worlds.continuous import check_magnitudes
 from worlds.encoders import PopulationCode, StepActions
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
@@ -146,17 +147,6 @@ class ArmPhysics:
         return np.array([shoulder, elbow])
 
 
-def check_magnitudes(world: str, magnitudes: Sequence[float]) -> tuple[float, ...]:
-    """Validate the step sizes option: 1 to 6 numbers in [0.001, 1] radians."""
-    try:
-        values = tuple(magnitudes)
-    except TypeError:
-        raise ValueError(f"{world} option 'magnitudes': expected a sequence of 1 to 6 step sizes in [0.001, 1.0] rad, got {magnitudes!r}") from None
-    if not 1 <= len(values) <= 6:
-        raise ValueError(f"{world} option 'magnitudes': expected 1 to 6 step sizes in [0.001, 1.0] rad, got {len(values)}")
-    return tuple(check_option(world, f"magnitudes[{i}]", m, 0.001, 1.0) for i, m in enumerate(values))
-
-
 class ArmWorld(World):
     """What the arm worlds share: the arm, its step actions, effort, the target schedule, rendering.
 
@@ -173,7 +163,7 @@ class ArmWorld(World):
             target_period=check_option(name, "target_period", target_period, 0, 1_000_000, integer=True),
             shaping=check_option(name, "shaping", shaping, 0.0, 1.0),
             effort=check_option(name, "effort", effort, 0.0, 1.0),
-            magnitudes=check_magnitudes(name, magnitudes),
+            magnitudes=check_magnitudes(name, magnitudes, 0.001, 1.0, "rad"),
             bins=check_option(name, "bins", bins, 3, 25, integer=True),
             substeps=check_option(name, "substeps", substeps, 1, 50, integer=True),
             render_size=check_option(name, "render_size", render_size, 16, 480, integer=True),

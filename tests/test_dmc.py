@@ -1,0 +1,132 @@
+"""dm_control suite tasks as BECCA worlds: real suite environments, real MuJoCo."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import becca
+import worlds
+from worlds.dmc import DmcWorld
+
+
+def one_hot_actions(n_actions: int, steps: int, seed: int) -> np.ndarray:
+    return np.eye(n_actions + 1, n_actions)[np.random.default_rng(seed).integers(n_actions + 1, size=steps)]
+
+
+@pytest.fixture(scope="module")
+def reacher():
+    world = worlds.make("dmc:reacher-easy", time_limit=1.0, warmup=500)
+    yield world
+    world.close()
+
+
+def test_reacher_shapes_and_encoding(reacher):
+    assert isinstance(reacher, DmcWorld)
+    assert reacher.element_names == ["position[0]", "position[1]", "to_target[0]", "to_target[1]", "velocity[0]", "velocity[1]"]
+    assert reacher.n_observations == 6 * 7
+    assert reacher.n_actions == 2 * 2 * 2  # two actuators, two magnitudes, both directions
+    assert reacher.timestep == pytest.approx(0.02)
+    assert not reacher.has_expert
+    observation = reacher.reset(seed=0)
+    raw = reacher._flatten(reacher._time_step.observation)
+    np.testing.assert_allclose(reacher.code.decode(observation), np.clip(raw, reacher.code.low, reacher.code.high), atol=1e-9)
+    # Warm-up ranges contain what the warm-up saw and are finite.
+    assert np.isfinite(reacher.code.low).all() and (reacher.code.high > reacher.code.low).all()
+
+
+def test_reacher_short_run_counts_episodes(reacher):
+    # time_limit=1 s at 0.02 s per step: an episode every 50 steps.
+    result = becca.run(becca.Agent(reacher.n_observations, reacher.n_actions, seed=0), reacher, 260, seed=1)
+    assert result.steps == 260
+    assert result.extra["episodes"] == 5 == reacher.episodes
+    assert result.rewards.min() >= 0.0 and result.rewards.max() <= 1.0
+
+
+def test_reacher_same_seed_same_run(reacher):
+    actions = one_hot_actions(reacher.n_actions, 80, 0)
+
+    def rollout(seed):
+        observations = [reacher.reset(seed=seed)]
+        rewards = []
+        for action in actions:
+            observation, reward = reacher.step(action)
+            observations.append(observation)
+            rewards.append(reward)
+        return np.array(observations), np.array(rewards)
+
+    first, second = rollout(3), rollout(3)
+    np.testing.assert_array_equal(first[0], second[0])
+    np.testing.assert_array_equal(first[1], second[1])
+    assert not np.array_equal(first[0], rollout(4)[0])
+
+
+def test_levels_and_increment_commands(reacher):
+    reacher.reset(seed=0)
+    reacher.step(np.eye(reacher.n_actions)[1])  # actuator 0, +1.0 of the half-range
+    assert reacher.state()["command"] == [1.0, 0.0]
+    reacher.step(np.zeros(reacher.n_actions))
+    assert reacher.state()["command"] == [0.0, 0.0]  # levels: no action is zero torque
+    with worlds.make("dmc:reacher-easy", mode="increment", magnitudes=(0.25,), warmup=50) as held:
+        held.reset(seed=0)
+        for _ in range(3):
+            held.step(np.eye(held.n_actions)[2])  # actuator 1, +0.25
+        held.step(np.zeros(held.n_actions))
+        assert held.state()["command"] == [0.0, 0.75]
+
+
+def test_reward_mapping_is_affine(reacher):
+    actions = one_hot_actions(reacher.n_actions, 60, 1)
+    with worlds.make("dmc:reacher-easy", time_limit=1.0, warmup=500, reward_offset=0.5, reward_scale=2.0) as signed:
+        reacher.reset(seed=2)
+        signed.reset(seed=2)
+        native = np.array([reacher.step(a)[1] for a in actions])
+        mapped = np.array([signed.step(a)[1] for a in actions])
+    np.testing.assert_allclose(mapped, 2 * native - 1)
+
+
+def test_render(reacher):
+    reacher.reset(seed=0)
+    frame = reacher.render()
+    assert frame.shape == (120, 120, 3) and frame.dtype == np.uint8 and frame.std() > 5
+
+
+def test_cartpole_balance_short_run():
+    with worlds.make("dmc:cartpole-balance", time_limit=0.5, warmup=200) as world:
+        assert world.n_actions == 4 and world.n_observations == 5 * 7
+        result = becca.run(becca.Agent(world.n_observations, world.n_actions, seed=0), world, 120, seed=0)
+        # 0.01 s per step: an episode every 50 steps.
+        assert result.extra["episodes"] == 2
+        assert 0.0 <= result.rewards.min() and result.rewards.max() <= 1.0
+        assert result.rewards.mean() > 0.5  # the pole starts upright; balance pays for it
+
+
+def test_ranges_option_replaces_the_warm_up():
+    ranges = {"position": (-4.0, 4.0), "to_target": (-0.5, 0.5), "velocity": (-20.0, 20.0)}
+    with worlds.make("dmc:reacher-easy", ranges=ranges, warmup=0) as world:
+        np.testing.assert_array_equal(world.code.low, [-4, -4, -0.5, -0.5, -20, -20])
+        np.testing.assert_array_equal(world.code.high, [4, 4, 0.5, 0.5, 20, 20])
+
+
+def test_unknown_suite_task_lists_the_tasks():
+    with pytest.raises(ValueError, match=r"unknown dm_control suite task 'reacher-medium'.*reacher-easy.*cartpole-balance|cartpole-balance.*reacher-easy"):
+        worlds.make("dmc:reacher-medium")
+    with pytest.raises(ValueError, match="the suite's tasks are"):
+        worlds.make("dmc:reacher")
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"bins": 1}, r"bins.*\[3, 25\]"),
+        ({"magnitudes": (0.5, 2.0)}, r"magnitudes\[1\].*\[0.01, 1.0\]"),
+        ({"mode": "torque"}, "mode.*'levels', 'increment'"),
+        ({"ranges": {"speed": (0, 1)}}, "no observation 'speed'.*position, to_target, velocity"),
+        ({"ranges": {"position": (1, -1)}}, "low < high"),
+        ({"warmup": 0}, "warmup"),
+        ({"reward_scale": 0}, "reward_scale"),
+        ({"colour": 1}, "no option 'colour'"),
+    ],
+)
+def test_bad_options_are_rejected(options, message):
+    with pytest.raises(ValueError, match=message):
+        worlds.make("dmc:reacher-easy", **options)

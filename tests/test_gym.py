@@ -1,0 +1,173 @@
+"""Gymnasium both ways: BECCA worlds as real gymnasium.Env, real Gymnasium envs as BECCA worlds."""
+from __future__ import annotations
+
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import becca
+import worlds
+from worlds import gym_adapter
+from worlds.gym_adapter import BeccaEnv, GymWorld
+
+BECCA_IDS = gym_adapter.register_envs()
+
+
+def test_every_registered_world_is_a_gymnasium_env():
+    names = [entry.name for entry in worlds.entries() if not entry.name.endswith(":")]
+    assert names and sorted(BECCA_IDS) == sorted(f"becca/{name}-v0" for name in names)
+    assert {"becca/reach-v0", "becca/arm_camera-v0", "becca/grid_1D-v0"} <= set(gymnasium.registry)
+
+
+@pytest.mark.parametrize("env_id", BECCA_IDS)
+def test_check_env_passes(env_id):
+    env = gymnasium.make(env_id)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UserWarning)  # check_env reports problems as warnings too
+            check_env(env.unwrapped)
+        world = env.unwrapped.world
+        assert env.observation_space == gymnasium.spaces.Box(0.0, 1.0, (world.n_observations,), np.float32)
+        assert env.action_space == gymnasium.spaces.Discrete(world.n_actions + 1)
+        assert env.spec.max_episode_steps == 1000
+    finally:
+        env.close()
+
+
+def test_multibinary_actions_and_rgb_array_render():
+    env = gymnasium.make("becca/reach-v0", render_mode="rgb_array", action_type="multibinary")
+    try:
+        check_env(env.unwrapped)
+        observation, info = env.reset(seed=0)
+        assert observation.dtype == np.float32 and set(info) >= {"joint_angles", "target"}
+        action = np.zeros(8, dtype=np.int8)
+        action[1] = 1
+        before = info["command"][0]
+        _, reward, terminated, truncated, info = env.step(action)
+        assert info["command"][0] == pytest.approx(before + 0.2)
+        assert -1.0 <= reward <= 1.0 and not terminated and not truncated
+        frame = env.render()
+        assert frame.shape == (200, 200, 3) and frame.dtype == np.uint8
+        with pytest.raises(ValueError, match="zeros and ones"):
+            env.step(np.full(8, 0.5))
+    finally:
+        env.close()
+
+
+def test_discrete_action_zero_is_no_action_and_k_is_command_k_minus_1():
+    with BeccaEnv("grid_1D") as env:
+        env.reset(seed=1)
+        world_actions = []
+        env.world.step = lambda action: (world_actions.append(action), (np.zeros(env.world.n_observations), 0.0))[1]
+        env.step(0)
+        env.step(3)
+        np.testing.assert_array_equal(world_actions[0], np.zeros(env.world.n_actions))
+        np.testing.assert_array_equal(world_actions[1], np.eye(env.world.n_actions)[2])
+        with pytest.raises(ValueError, match=r"integer in \[0, 9\)"):
+            env.step(9)
+
+
+def test_worlds_that_draw_nothing_render_their_observation():
+    with BeccaEnv("grid_1D", render_mode="rgb_array") as env:
+        observation, _ = env.reset(seed=0)
+        env.world.render = lambda: None  # as World.render does by default
+        frame = env.render()
+        assert frame.shape == (8, 8 * env.world.n_observations, 3)
+        np.testing.assert_array_equal(frame[0, ::8, 0], np.round(observation * 255).astype(np.uint8))
+
+
+def test_module_prefixed_id_imports_the_adapter_and_human_mode_is_refused():
+    env = gymnasium.make("worlds.gym_adapter:becca/grid_2D-v0")
+    env.close()
+    with pytest.raises(ValueError, match="offscreen only"):
+        BeccaEnv("grid_1D", render_mode="human")
+    with pytest.raises(ValueError, match="action_type"):
+        BeccaEnv("grid_1D", action_type="box")
+
+
+def test_cartpole_driven_by_becca():
+    world = worlds.make("gym:CartPole-v1", terminal_reward=-1.0)
+    assert isinstance(world, GymWorld)
+    assert world.n_observations == 4 * 7 and world.n_actions == 2
+    # Bounded elements use the space's bounds; the velocities, unbounded, a warm-up range.
+    assert world.code.low[0] == pytest.approx(-4.8) and world.code.high[2] == pytest.approx(0.41887903)
+    assert 0.5 < world.code.high[1] < 100 and 0.5 < world.code.high[3] < 100
+    result = becca.run(becca.Agent(world.n_observations, world.n_actions, seed=0), world, 400, seed=0)
+    falls = int((result.rewards == -1.0).sum())
+    assert falls > 3 and result.extra["episodes"] == falls
+    assert set(np.unique(result.rewards)) == {-1.0, 1.0}
+    world.close()
+
+
+def test_gym_world_is_deterministic_and_maps_rewards():
+    actions = np.eye(2)[np.random.default_rng(0).integers(2, size=100)]
+
+    def rollout(world, seed):
+        observations = [world.reset(seed=seed)]
+        rewards = []
+        for action in actions:
+            observation, reward = world.step(action)
+            observations.append(observation)
+            rewards.append(reward)
+        return np.array(observations), np.array(rewards)
+
+    with worlds.make("gym:CartPole-v1", reward_scale=0.5) as world:
+        first, second = rollout(world, 5), rollout(world, 5)
+        np.testing.assert_array_equal(first[0], second[0])
+        assert not np.array_equal(first[0], rollout(world, 6)[0])
+        np.testing.assert_array_equal(first[1], 0.5)
+        assert world.episodes > 0
+
+
+def test_discrete_actions_default_when_none_is_issued():
+    with worlds.make("gym:CartPole-v1", default_action=1) as world:
+        assert world._env_action(np.zeros(2)) == 1
+        assert world._env_action(np.array([0.9, 0.6])) == 0
+        assert world._env_action(np.array([0.2, 0.4])) == 1
+
+
+def test_discrete_observations_are_one_hot():
+    with worlds.make("gym:FrozenLake-v1") as world:
+        assert world.n_observations == 16 and world.n_actions == 4
+        np.testing.assert_array_equal(world.reset(seed=0), np.eye(16)[0])
+        observation, reward = world.step(np.eye(4)[2])
+        assert observation.sum() == 1.0 and 0.0 <= reward <= 1.0
+
+
+def test_box_actions_are_levels_of_the_torque():
+    with worlds.make("gym:Pendulum-v1", reward_scale=1 / 16.2736044) as world:
+        assert world.n_actions == 4 and world.n_observations == 3 * 7
+        world.reset(seed=0)
+        _, reward = world.step(np.eye(4)[1])  # +1.0 of the half-range: the full 2 N m
+        assert world.env.unwrapped.last_u == pytest.approx(2.0)
+        assert -1.0 <= reward <= 0.0
+        world.step(np.eye(4)[2])
+        assert world.env.unwrapped.last_u == pytest.approx(-1.0)
+        world.step(np.zeros(4))
+        assert world.env.unwrapped.last_u == pytest.approx(0.0)
+
+
+def test_unsupported_spaces_and_unknown_envs_are_rejected():
+    with pytest.raises(ValueError, match=r"observation space Tuple.*supported spaces are Box and Discrete"):
+        worlds.make("gym:Blackjack-v1")
+    with pytest.raises(ValueError, match="cannot make the Gymnasium env 'NoSuchEnv-v0'"):
+        worlds.make("gym:NoSuchEnv-v0")
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"bins": 0}, r"bins.*\[3, 25\]"),
+        ({"terminal_reward": 2.0}, r"terminal_reward.*\[-1.0, 1.0\]"),
+        ({"default_action": 5}, r"default_action.*\[0, 1\]"),
+        ({"mode": "torque"}, "mode"),
+        ({"warmup": 0}, r"warmup.*\[1, 1000000\]"),
+        ({"speed": 3}, "no option 'speed'"),
+    ],
+)
+def test_bad_options_are_rejected(options, message):
+    with pytest.raises(ValueError, match=message):
+        worlds.make("gym:CartPole-v1", **options)
