@@ -105,20 +105,20 @@ def cmd_worlds(args: argparse.Namespace) -> int:
 
 
 def plot_rewards(rewards, path: Path, title: str) -> None:
-    """Write a PNG of the reward's moving average (window means, see :func:`testbed.bench.learning_curve`)."""
+    """Write a PNG of the reward's trailing moving average over a twentieth of the run (1 to 1000 steps)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
-    from .bench import CURVE_POINTS, learning_curve
+    from .report import moving_average
 
-    ends, means = learning_curve(rewards, CURVE_POINTS)
-    window = len(rewards) / max(1, len(means))
+    window = int(np.clip(len(rewards) // 20, 1, 1000))
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    ax.plot(ends, means, lw=1.5)
+    ax.plot(np.arange(window, len(rewards) + 1), moving_average(rewards, window), lw=1.5)
     ax.set_xlabel("step")
-    ax.set_ylabel(f"mean reward per step\n(windows of {window:.0f} steps)")
+    ax.set_ylabel(f"reward, moving average\nover {window} steps")
     ax.set_title(title)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -248,11 +248,11 @@ def _log(path: str) -> Path:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     log = _log(args.log)
-    video = _writable(args.video, "--video", force=args.force)
+    video = _writable(args.video, "--video")
     from .replay import replay_video
 
-    replay_video(log, video)
-    print(f"video: {video}")
+    frames = replay_video(log, video)
+    print(f"video: {video} ({frames} frames)")
     return 0
 
 
@@ -306,13 +306,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("replay", help="render a recorded run to a video")
     p.add_argument("log", help="MCAP file written by 'becca run --record'")
-    p.add_argument("--video", required=True, metavar="MP4", help="the video to write")
-    p.add_argument("--force", action="store_true", help="overwrite an existing video")
+    p.add_argument("--video", required=True, metavar="MP4", help="the video to write (overwritten)")
     p.set_defaults(func=cmd_replay)
 
     p = commands.add_parser("report", help="plot a recorded run")
     p.add_argument("log", help="MCAP file written by 'becca run --record'")
-    p.add_argument("--out", metavar="PNG", help="the PNG to write (default: the log's name with .png)")
+    p.add_argument("--out", metavar="PNG", help="the PNG to write, overwritten (default: the log's name with .png)")
     p.set_defaults(func=cmd_report)
     return parser
 

@@ -232,3 +232,30 @@ def test_record_writes_a_log_and_never_overwrites_without_force(capsys, tmp_path
     assert log.read_bytes() == before
     status, _, _ = run_cli(capsys, "run", "grid_1D", "--steps", "10", "--quiet", "--record", str(log), "--force")
     assert status == 0 and read(log).rewards.shape == (10,)
+
+
+def test_replay_and_report_a_recorded_run(capsys, tmp_path):
+    import cv2
+
+    log, video, report = tmp_path / "run.mcap", tmp_path / "run.mp4", tmp_path / "run.png"
+    status, _, _ = run_cli(capsys, "run", "image_1D", "--steps", "60", "--seed", "0", "--agent", "random", "--quiet", "--record", str(log))
+    assert status == 0
+
+    status, out, _ = run_cli(capsys, "replay", str(log), "--video", str(video))
+    assert status == 0 and out.strip() == f"video: {video} (60 frames)"
+    capture = cv2.VideoCapture(str(video))
+    frames = 0
+    while capture.read()[0]:
+        frames += 1
+    capture.release()
+    assert frames == 60
+
+    status, out, _ = run_cli(capsys, "report", str(log))  # the default name: the log's, with .png
+    assert status == 0 and out.strip() == f"report: {report}"
+    assert_png(report)
+
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_text("not a log")
+    for argv in (["replay", str(garbage), "--video", str(video)], ["report", str(garbage)]):
+        status, _, err = run_cli(capsys, *argv)
+        assert_usage_error(status, err, "garbage.mcap", "not an MCAP file")
