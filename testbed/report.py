@@ -1,0 +1,234 @@
+"""A one-page report of a recorded run (a BECCA log, :mod:`becca.logs`), as a PNG.
+
+Left column, against the step: the reward and its moving average; the world's
+numeric state (gaze, joint angles, ...) with the rewarded band shaded where the
+world defines one; the size of the agent's model (groups, features, model pairs).
+Right column: the learned features as small images, when the observation starts
+with pixels (the log has a pixel view) and the log holds a snapshot of a BECCA
+agent; and a summary of the run.
+
+The rewarded band comes from the log's metadata (``world.reward_band`` or the
+world option ``reward_band``): a dict ``{state key: [low, high]}``; one pair
+``[low, high]``, drawn on the first state key containing ``gaze`` (else the first
+numeric key); or a list of pairs, drawn on the ``gaze`` keys in order.
+"""
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from becca.logs import Episode, load_snapshot, read
+
+__all__ = ["write_report", "moving_average", "feature_images"]
+
+MAX_STATE_LINES = 6
+
+
+def moving_average(values: np.ndarray, window: int) -> np.ndarray:
+    """Means of ``values`` over each run of ``window`` consecutive elements: shape (len - window + 1,)."""
+    values = np.asarray(values, dtype=np.float64)
+    if window < 1:
+        raise ValueError(f"moving_average: window must be >= 1, got {window}")
+    if values.size < window:
+        return np.empty(0)
+    total = np.concatenate([[0.0], np.cumsum(values)])
+    return (total[window:] - total[:-window]) / window
+
+
+def _numeric_state(episode: Episode) -> dict[str, np.ndarray]:
+    """Plottable state series: numeric scalars, and the elements of short numeric arrays as ``key[i]``."""
+    series: dict[str, np.ndarray] = {}
+    kinds = {f["key"]: f["kind"] for f in episode.metadata["state_fields"]}
+    for key, values in episode.states.items():
+        if kinds[key] in ("double", "int"):
+            series[key] = np.asarray(values, dtype=np.float64)
+        elif kinds[key] == "doubles" and isinstance(values, np.ndarray) and values.ndim >= 1:
+            flat = values.reshape(len(values), -1)
+            if flat.shape[1] <= 4:
+                for i in range(flat.shape[1]):
+                    series[f"{key}[{i}]"] = flat[:, i]
+    return dict(list(series.items())[:MAX_STATE_LINES])
+
+
+def _bands(band: Any, keys: list[str]) -> dict[str, tuple[float, float]]:
+    """The rewarded band per state key (see the module docstring)."""
+    if band is None or not keys:
+        return {}
+    if isinstance(band, dict):
+        return {k: (float(v[0]), float(v[1])) for k, v in band.items() if k in keys}
+    band = np.asarray(band, dtype=np.float64)
+    gaze = [k for k in keys if "gaze" in k] or keys
+    if band.shape == (2,):
+        return {gaze[0]: (band[0], band[1])}
+    if band.ndim == 2 and band.shape[1] == 2:
+        return {k: (b[0], b[1]) for k, b in zip(gaze, band)}
+    return {}
+
+
+def feature_images(episode: Episode, log_path: str | Path) -> tuple[list[tuple[int, np.ndarray]], str | None]:
+    """The learned features as (index, (h, w) image) pairs, from the log's last agent snapshot.
+
+    Each image is the feature's weight on each pixel; where the observation is
+    pixels followed by their complements (checked on the recorded observations),
+    the weight on a pixel minus the weight on its complement, so bright means "this
+    pixel light" and dark "this pixel dark". Features built on lower features are
+    projected through them. Returns ([], reason) when there is nothing to show.
+    """
+    meta = episode.metadata
+    view = meta.get("view")
+    if view is None:
+        return [], "the observation is not pixels"
+    if not episode.snapshots:
+        return [], "the log holds no agent snapshot"
+    if not str(meta.get("agent_class", "")).startswith("becca."):
+        return [], f"agent {meta.get('agent_class')} has no features"
+    import becca
+
+    with tempfile.TemporaryDirectory(prefix="becca-report-") as tmp:
+        agent = becca.Agent.load(load_snapshot(log_path, out=Path(tmp) / "agent"))
+    vectors = agent.feature_vectors() if hasattr(agent, "feature_vectors") else []
+    if not vectors:
+        return [], "the agent had made no features"
+    h, w = int(view["height"]), int(view["width"])
+    p = h * w
+    n_obs, n_act = int(meta["n_observations"]), int(meta["n_actions"])
+    obs = episode.observations
+    complements = n_obs >= 2 * p and len(obs) > 0 and np.allclose(obs[:, :p] + obs[:, p : 2 * p], 1.0)
+    offset = n_obs + n_act  # lower features follow the observation and the previous action
+    images: list[np.ndarray] = []
+    for index, vector in enumerate(vectors):
+        vector = np.asarray(vector, dtype=np.float64)
+        image = vector[:p] - vector[p : 2 * p] if complements else vector[:p].copy()
+        for j in np.flatnonzero(vector[offset:]):
+            if j < index:
+                image = image + vector[offset + j] * images[j]
+        images.append(image)
+    return [(i, image.reshape(h, w)) for i, image in enumerate(images)], None
+
+
+def write_report(log_path: str | Path, out_png: str | Path, *, window: int | None = None, max_features: int = 36) -> Path:
+    """Plot the log at ``log_path`` to the PNG ``out_png`` (overwritten; its directory is created) and return its path.
+
+    ``window`` is the moving-average window in steps (default: a twentieth of the
+    run, 1 to 1000); ``max_features`` caps the feature images drawn (1 to 400).
+    """
+    if window is not None and (not isinstance(window, (int, np.integer)) or window < 1):
+        raise ValueError(f"write_report: window must be an integer >= 1 (steps), got {window!r}")
+    if not isinstance(max_features, (int, np.integer)) or not 1 <= max_features <= 400:
+        raise ValueError(f"write_report: max_features must be an integer in [1, 400], got {max_features!r}")
+    episode = read(log_path)
+    meta = episode.metadata
+    steps = episode.steps + 1  # steps done
+    T = len(episode)
+    window = window or int(np.clip(T // 20, 1, 1000))
+
+    fig = Figure(figsize=(13, 8.5), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(3, 2, width_ratios=[2.3, 1])
+    ax_reward = fig.add_subplot(grid[0, 0])
+    ax_state = fig.add_subplot(grid[1, 0], sharex=ax_reward)
+    ax_agent = fig.add_subplot(grid[2, 0], sharex=ax_reward)
+    title = f"{meta['world']}  (seed {meta['seed']}, {T} steps{'' if episode.complete else ', log cut off'})"
+    fig.suptitle(title, fontsize=13)
+
+    # Reward.
+    if T:
+        if T <= 1000:  # longer runs show only the average: the raw trace would be a solid block
+            ax_reward.plot(steps, episode.rewards, color="0.75", lw=0.5, label="reward")
+        average = moving_average(episode.rewards, window)
+        ax_reward.plot(steps[window - 1 :], average, color="C0", lw=1.8, label=f"moving average ({window} steps)")
+        ax_reward.legend(loc="lower right", fontsize=8)
+    ax_reward.set_ylabel("reward")
+    ax_reward.set_title("reward", fontsize=10, loc="left")
+
+    # World state.
+    series = _numeric_state(episode)
+    bands = _bands(meta.get("reward_band"), list(series))
+    for n, (key, values) in enumerate(series.items()):
+        color = f"C{n}"
+        ax_state.plot(steps, values, color=color, lw=0.7, label=key)
+        if key in bands:
+            low, high = bands[key]
+            ax_state.axhspan(low, high, color=color, alpha=0.15, lw=0, label=f"rewarded band ({key})")
+    if series:
+        ax_state.legend(loc="upper right", fontsize=8, ncol=2)
+    else:
+        ax_state.text(0.5, 0.5, "the world records no numeric state", ha="center", va="center", transform=ax_state.transAxes)
+    ax_state.set_title("world state", fontsize=10, loc="left")
+
+    # Agent.
+    agent = episode.agent
+    if T and agent["n_features"].any():
+        ax_agent.plot(steps, agent["n_features"], color="C0", label="features")
+        ax_agent.plot(steps, agent["n_groups"], color="C1", label="groups")
+        ax_agent.set_ylabel("features, groups")
+        pairs = ax_agent.twinx()
+        pairs.plot(steps, agent["n_pairs"], color="C2", lw=1, label="model pairs")
+        pairs.set_ylabel("model pairs", color="C2")
+        ax_agent.legend(loc="upper left", fontsize=8)
+    else:
+        ax_agent.text(0.5, 0.5, "the agent reports no features", ha="center", va="center", transform=ax_agent.transAxes)
+    ax_agent.set_title("agent model", fontsize=10, loc="left")
+    ax_agent.set_xlabel("step")
+
+    # Features.
+    features, reason = feature_images(episode, log_path)
+    cell = grid[0:2, 1]
+    if features:
+        attended = agent["attended_feature"]
+        share = np.bincount(attended[attended >= 0], minlength=len(features)) / max(T, 1)
+        order = sorted(range(len(features)), key=lambda i: (-share[i], i))  # most attended first
+        shown = [features[i] for i in order[:max_features]]
+        cols = math.ceil(math.sqrt(len(shown)))
+        rows = math.ceil(len(shown) / cols)
+        sub = cell.subgridspec(rows + 1, cols, height_ratios=[0.25] + [1] * rows)
+        head = fig.add_subplot(sub[0, :])
+        head.axis("off")
+        head.set_title(f"learned features: {len(shown)} of {len(features)}, most attended first\n(index: % of steps attended)", fontsize=10)
+        for k, (index, image) in enumerate(shown):
+            ax = fig.add_subplot(sub[1 + k // cols, k % cols])
+            scale = float(np.abs(image).max()) or 1.0
+            ax.imshow(image, cmap="gray", vmin=-scale, vmax=scale, interpolation="nearest")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_title(f"{index}: {100 * share[index]:.0f}%", fontsize=7, pad=2)
+    else:
+        ax = fig.add_subplot(cell)
+        ax.axis("off")
+        ax.text(0.5, 0.5, f"no feature images:\n{reason}", ha="center", va="center", fontsize=9)
+
+    # Summary.
+    ax = fig.add_subplot(grid[2, 1])
+    ax.axis("off")
+    lines = [
+        f"world      {meta['world']}",
+        f"agent      {str(meta.get('agent_class', '?')).rsplit('.', 1)[-1]}",
+        f"steps      {T} of {meta.get('steps_requested')}",
+        f"ended      {_ending(episode)}",
+    ]
+    if T:
+        half = episode.rewards[T // 2 :]
+        lines += [f"mean reward     {episode.rewards.mean():+.3f}", f"last-half mean  {half.mean():+.3f}"]
+        if agent["n_features"].any():
+            lines.append(f"final model     {agent['n_groups'][-1]} groups, {agent['n_features'][-1]} features, {agent['n_pairs'][-1]} pairs")
+    lines.append(f"time base  {meta.get('time_base')}")
+    ax.text(0.0, 1.0, "\n".join(lines), ha="left", va="top", family="monospace", fontsize=8.5, transform=ax.transAxes)
+
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, format="png")
+    return out
+
+
+def _ending(episode: Episode) -> str:
+    if episode.end is None:
+        return "killed (no end record)"
+    if episode.end.get("error"):
+        return f"error: {episode.end['error']}"[:60]
+    return "interrupted (Ctrl-C)" if episode.end.get("interrupted") else "normally"
