@@ -36,7 +36,8 @@ multisampling are off: the fingertip camera renders every step. -->
   <worldbody>
     <light name="top" pos="0 0 2" dir="0 0 -1" directional="true" castshadow="false" diffuse=".4 .4 .4"/>
     <camera name="overview" pos="-.55 0 1.15" xyaxes="0 -1 0 .7 0 .95" fovy="60"/>
-    <geom name="floor" type="plane" size="1 1 .01" material="arm_camera_grey"/>
+    <!-- A plane's third size is its rendering grid spacing: a fine grid (.01) costs ~0.3 ms a frame. -->
+    <geom name="floor" type="plane" size="1 1 .25" material="arm_camera_grey"/>
     <geom name="wall" type="box" pos=".62 0 .5" size=".02 .8 .5" material="arm_camera_wall"/>
     <geom name="wall_left" type="box" pos="0 .82 .5" size=".6 .02 .5" material="arm_camera_grey"/>
     <geom name="wall_right" type="box" pos="0 -.82 .5" size=".6 .02 .5" material="arm_camera_grey"/>

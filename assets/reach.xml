@@ -35,7 +35,8 @@ well under a millisecond on a CPU. -->
   <worldbody>
     <light name="top" pos="0 0 1" dir="0 0 -1" directional="true" castshadow="false"/>
     <camera name="top" pos="0 0 .75" quat="1 0 0 0" fovy="45"/>
-    <geom name="floor" type="plane" size=".3 .3 .01" material="reach_floor"/>
+    <!-- A plane's third size is its rendering grid spacing: a fine grid (.01) costs ~0.3 ms a frame. -->
+    <geom name="floor" type="plane" size=".3 .3 .1" material="reach_floor"/>
     <geom name="base" type="cylinder" fromto="0 0 0 0 0 .02" size=".015" material="base"/>
 
     <body name="upper_arm" pos="0 0 .01">
