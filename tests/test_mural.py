@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 
@@ -60,6 +61,18 @@ def test_view_shows_the_bar_where_the_gaze_puts_it(mural):
     assert abs(mural.state()["gaze_x"] - 0.5) < 0.04
     row = mural.pixel_view().mean(axis=0)
     assert row[2] < 0.2 and row[0] > 0.9 and row[4] > 0.9, f"expected a dark centre column, got {row.round(2)}"
+
+
+def test_look_at_places_the_head(mural):
+    mural.reset(seed=0)
+    mural.look_at(0.5)
+    assert mural.state()["gaze_x"] == pytest.approx(0.5, abs=1e-9)
+    assert float(mural.reward_function(mural.state()["gaze_x"])) == 1.0
+    assert mural.pixel_view()[:, 2].max() < 0.05, "the bar should fill the centre column"
+    mural.look_at(2.0)
+    assert mural.state()["gaze_x"] == pytest.approx(mural.gaze_high[0])
+    with pytest.raises(ValueError, match="finite"):
+        mural.look_at(float("nan"))
 
 
 def test_image_changes_when_the_head_pans_and_not_otherwise(mural):
@@ -341,3 +354,41 @@ def test_egl_and_osmesa_render_the_same_picture_and_exit_cleanly():
     assert frames[0].std() > 10
     assert np.abs(frames[0] - frames[1]).max() <= 2
     np.testing.assert_allclose(egl["observation"], osmesa["observation"], atol=0.01)
+
+
+# Scripts -------------------------------------------------------------------------------------------
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def test_reproduce_paper_runs_end_to_end(tmp_path):
+    done = subprocess.run(
+        [sys.executable, str(SCRIPTS / "reproduce_paper.py"), "--steps", "150", "--seeds", "1", "--no-doc", "--figures", str(tmp_path)],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    for name in ("fig4_mural.png", "fig5_features.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    assert "Normalized score" in done.stdout and "| becca |" in done.stdout
+
+
+def test_feature_images_expand_lower_features():
+    sys.path.insert(0, str(SCRIPTS))
+    try:
+        import reproduce_paper
+    finally:
+        sys.path.remove(str(SCRIPTS))
+    low = np.zeros(58 + 2)
+    low[0] = 1.0  # pixel 0 bright
+    high = np.zeros(58 + 2)
+    high[58] = 1.0  # made of feature 0 only
+    weights = reproduce_paper.pixel_weights([low, high], n_actions=8)
+    np.testing.assert_allclose(weights[1], weights[0])
+    image = reproduce_paper.feature_image(weights[1])
+    assert image[0, 0] == 1.0 and image[2, 2] == 0.5
+
+
+def test_bench_worlds_times_the_named_worlds():
+    done = subprocess.run([sys.executable, str(SCRIPTS / "bench_worlds.py"), "mural_2d", "--steps", "10", "--no-doc"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "mural_2d" in done.stdout and "ms median" in done.stdout

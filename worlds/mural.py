@@ -147,6 +147,7 @@ class Mural(World):
             model=str(model or MODEL),
         )
         super().__init__(**options)
+        ensure_backend()  # before anything binds PyOpenGL to a platform
         self.name = name
         self.axes = axes
         self.n_pixels = options["n_pixels"]
@@ -182,7 +183,6 @@ class Mural(World):
         self._mujoco = mujoco
         self.data = mujoco.MjData(self.model)
         self.timestep = self.substeps * float(self.model.opt.timestep)
-        ensure_backend()
         self._camera = OffscreenCamera(self.model, self.data, self._camera_id, self.resolution, self.resolution)
         self._target = np.full(axes, 0.5)
         self._frame = np.zeros((self.resolution, self.resolution, 3), np.uint8)
@@ -311,13 +311,28 @@ class Mural(World):
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Place the head, still, at a uniformly random reachable gaze and return the first observation."""
         self.rng = np.random.default_rng(seed)
+        self._place(self.rng.uniform(self.gaze_low, self.gaze_high))
+        return self._observe()
+
+    def look_at(self, gaze_x: float, gaze_y: float | None = None) -> np.ndarray:
+        """Place the head, still, looking at a gaze (wall units, clamped to the reachable range); return the observation.
+
+        For figures and tests: it moves the head directly, as :meth:`reset` does, not
+        through an action. ``gaze_y`` is used by ``mural_2d`` only (default 0.5).
+        """
+        gaze = np.array([gaze_x, 0.5 if gaze_y is None else gaze_y], dtype=float)[: self.axes]
+        if not np.isfinite(gaze).all():
+            raise ValueError(f"{self.name}.look_at: gaze must be finite, got {gaze.tolist()}")
+        self._place(np.clip(gaze, self.gaze_low, self.gaze_high))
+        return self._observe()
+
+    def _place(self, gaze: np.ndarray) -> None:
         self._mujoco.mj_resetData(self.model, self.data)
-        self._target = self.rng.uniform(self.gaze_low, self.gaze_high)
-        angles = np.array(self._angles(self._target))[: self.axes]
+        self._target = gaze
+        angles = np.array(self._angles(gaze))[: self.axes]
         self.data.qpos[self._qpos] = angles
         self.data.ctrl[self._ctrl] = angles
         self._mujoco.mj_forward(self.model, self.data)
-        return self._observe()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")

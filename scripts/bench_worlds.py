@@ -1,0 +1,116 @@
+"""Per-step cost of every registered world, written to docs/benchmarks.md section "worlds".
+
+A world step is what ``world.step(action)`` costs: for the MuJoCo worlds that is
+actuation, physics, offscreen rendering and pixelization. Each world is reset, warmed
+up for 50 steps, then timed over ``--steps`` steps of random one-hot actions; the
+table gives the median and 90th-percentile milliseconds per step. The mural world is
+also timed at several camera resolutions, to show what its default costs.
+
+Prefix adapters (``dmc:``, ``gym:``) are skipped unless named on the command line::
+
+    python scripts/bench_worlds.py                      # every registered world
+    python scripts/bench_worlds.py mural dmc:reacher-easy --steps 500
+    python scripts/bench_worlds.py --no-doc             # print only
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import benchdoc  # noqa: E402
+
+import worlds  # noqa: E402
+from worlds.render import ensure_backend  # noqa: E402
+
+MURAL_RESOLUTIONS = (40, 64, 100, 200)
+SPEED_BAR_MS = 1.0
+
+
+def time_world(name: str, steps: int, **options) -> dict:
+    """Median and 90th-percentile ms per ``world.step`` of world ``name`` over ``steps`` random one-hot actions."""
+    world = worlds.make(name, **options)
+    try:
+        rng = np.random.default_rng(0)
+        world.reset(seed=0)
+        actions = np.eye(world.n_actions)[rng.integers(world.n_actions, size=steps + 50)]
+        seconds = np.empty(steps)
+        for i, action in enumerate(actions):
+            t0 = time.perf_counter()
+            world.step(action)
+            if i >= 50:
+                seconds[i - 50] = time.perf_counter() - t0
+        return {
+            "world": name,
+            "options": options,
+            "n_observations": world.n_observations,
+            "n_actions": world.n_actions,
+            "median_ms": float(np.median(seconds) * 1e3),
+            "p90_ms": float(np.percentile(seconds, 90) * 1e3),
+        }
+    finally:
+        world.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("names", nargs="*", help="worlds to time (default: every registered world without a prefix)")
+    parser.add_argument("--steps", type=int, default=2000, help="timed steps per world (default 2000)")
+    parser.add_argument("--no-doc", action="store_true", help="print the table without writing docs/benchmarks.md")
+    args = parser.parse_args(argv)
+    if args.steps < 10:
+        parser.error(f"--steps must be at least 10, got {args.steps}")
+
+    backend = ensure_backend()
+    names = args.names or [name for name in worlds.available() if not name.endswith(":<name>")]
+    rows = []
+    for name in names:
+        try:
+            rows.append(time_world(name, args.steps))
+        except Exception as error:  # a broken world is reported, not fatal to the table
+            rows.append({"world": name, "error": f"{type(error).__name__}: {error}"})
+        row = rows[-1]
+        print(f"{name:28s} " + (f"{row['median_ms']:8.3f} ms median  {row['p90_ms']:8.3f} ms p90" if "error" not in row else row["error"]), flush=True)
+
+    sweep = []
+    if "mural" in names:
+        for resolution in MURAL_RESOLUTIONS:
+            sweep.append(time_world("mural", args.steps, resolution=resolution))
+            print(f"mural resolution={resolution:<4d} {sweep[-1]['median_ms']:8.3f} ms median", flush=True)
+
+    lines = [
+        f"Milliseconds per `world.step` (median and 90th percentile over {args.steps} steps of random one-hot actions, "
+        f"after 50 warm-up steps; one process; OpenGL backend `{backend}`). "
+        f"MuJoCo worlds include actuation, physics, offscreen rendering and pixelization. "
+        f"Produced by `scripts/bench_worlds.py`.",
+        "",
+        "| world | observations | actions | median ms/step | p90 ms/step |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for row in rows:
+        if "error" in row:
+            lines.append(f"| {row['world']} | | | failed: {row['error']} | |")
+        else:
+            lines.append(f"| {row['world']} | {row['n_observations']} | {row['n_actions']} | {row['median_ms']:.3f} | {row['p90_ms']:.3f} |")
+    if sweep:
+        lines += [
+            "",
+            f"The mural world at other camera resolutions (the default is 64x64; the speed bar is {SPEED_BAR_MS:g} ms median):",
+            "",
+            "| camera resolution | median ms/step | p90 ms/step |",
+            "|---:|---:|---:|",
+        ]
+        lines += [f"| {r['options']['resolution']}x{r['options']['resolution']} | {r['median_ms']:.3f} | {r['p90_ms']:.3f} |" for r in sweep]
+    markdown = "## World step cost\n\n" + "\n".join(lines)
+    if not args.no_doc:
+        benchdoc.update_section("worlds", markdown)
+        print(f"wrote section 'worlds' of {benchdoc.DOC}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
