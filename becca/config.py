@@ -1,6 +1,198 @@
-"""Placeholder: being written."""
-from dataclasses import dataclass
+"""Every threshold, rate and cap of the BECCA agent, with documented defaults.
 
-@dataclass
+The paper (Rohrer, "An Implemented Architecture for Feature Creation and General
+Reinforcement Learning") names four thresholds and one rate; here they are fields
+named for what they do:
+
+==============  ==============================  =========================================
+paper           field                           what it does
+==============  ==============================  =========================================
+threshold1      ``nucleation_threshold``        correlation that nucleates a new group
+threshold2      ``growth_threshold``            mean correlation for an input to join
+threshold3      ``novelty_threshold``           cosine distance that makes a new feature
+threshold4      ``similarity_threshold``        cause similarity below which a pair is new
+alpha           ``exploration``                 fraction of steps with a random action
+==============  ==============================  =========================================
+
+Starting points come from the original MATLAB implementation (v0.3.11, see
+REFERENCE.md section 2). Where the paper leaves a detail open, the field's
+comment says so and what was chosen.
+
+``Config.paper()`` is the algorithm as the paper describes it. The default
+``Config()`` keeps the architecture and changes what the benchmark showed to help
+(see docs/benchmarks.md, "agent variants"): the learner also sees the raw
+observation as primitive features, plans with learned values instead of the
+immediate reward of the next feature, and estimates correlations faster.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Literal
+
+
+@dataclass(frozen=True)
 class Config:
-    pass
+    """Configuration of :class:`becca.Agent`. Frozen: make variants with :meth:`replace`."""
+
+    # --- Feature creator (Algorithm 1) -----------------------------------------------------------
+    correlation_rate: float = 1e-2
+    """Update rate of the incremental correlation estimate, per step, in (0, 1].
+    The estimate is an exponential moving average with this rate (MATLAB: 1e-3)."""
+
+    correlation_warmup: float = 1.0
+    """Groups may nucleate only after ``correlation_warmup / correlation_rate`` steps, so that
+    the estimate rests on enough samples (the paper: the estimate "was incremented very
+    gradually ... to avoid spurious groupings"). Not in the paper as a number; chosen."""
+
+    nucleation_threshold: float = 0.3
+    """threshold1: a new group nucleates from the most correlated pair of ungrouped inputs
+    when their correlation exceeds this (MATLAB new-group threshold 0.3). In [0, 1]."""
+
+    growth_threshold: float = 0.2
+    """threshold2: the group grows by the ungrouped input whose mean correlation with the
+    members is highest, while that mean exceeds this. In [0, 1]. Paper leaves it open."""
+
+    novelty_threshold: float = 0.3
+    """threshold3: the normalized group input becomes a new feature when its cosine distance
+    to every existing feature of the group exceeds this (MATLAB new-feature margin 0.3)."""
+
+    min_feature_size: float = 0.2
+    """A group input with a Euclidean norm below this makes no feature (MATLAB new-feature
+    min size 0.2): it is too faint to be a pattern."""
+
+    max_group_size: int = 100
+    """Cap on the inputs in one group (MATLAB 100)."""
+
+    max_groups: int = 100
+    """Cap on the number of groups; none nucleate beyond it."""
+
+    max_features: int = 700
+    """Cap on the number of features over all groups (MATLAB 700); none are made beyond it.
+    Memory and per-step cost grow with it."""
+
+    feature_activity: Literal["cosine", "dot"] = "cosine"
+    """Feature activity: ``"dot"`` is the paper's feature . input; ``"cosine"`` divides by the
+    norm of the group input so activity stays in [0, 1] and can be fed back as an input
+    (the paper leaves the range open; chosen: cosine in both presets)."""
+
+    # --- Reinforcement learner (Algorithm 2) -----------------------------------------------------
+    learner_inputs: Literal["features", "observation+features"] = "observation+features"
+    """What the learner attends to: ``"features"`` is the paper (only created features);
+    ``"observation+features"`` also treats each observation element as a primitive feature,
+    so the agent can act before any group has formed."""
+
+    attend_action_features: bool = False
+    """Whether the learner may attend to features that involve the agent's own previous action
+    (directly or through lower features). The paper attends to every feature (True). Such
+    features mostly record what the policy did, and attending to them splits each world state
+    by the action that led there; with False they are still made and fed back, but attention
+    goes to features of the world."""
+
+    working_memory_input: Literal["attended", "active"] = "active"
+    """What is added to working memory each step: ``"attended"`` is the paper (the one attended
+    feature); ``"active"`` adds the activity of every attendable feature, so working memory
+    holds conjunctions (size and colour, row and column) that no single feature carries."""
+
+    working_memory_decay: float = 0.4
+    """Each step working memory is multiplied by (1 - decay) before the attended feature is
+    added (MATLAB working-memory decay 0.4), then clipped to [0, 1]. In [0, 1]."""
+
+    working_memory_floor: float = 0.01
+    """Working-memory entries that decay below this are set to zero, which keeps working memory
+    sparse and the similarity computations cheap. Not in the paper; chosen."""
+
+    similarity_threshold: float = 0.9
+    """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
+    to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
+
+    max_pairs: int = 10_000
+    """Cap on cause-effect pairs (MATLAB max entries 1e4); when full, the least counted pair
+    is replaced."""
+
+    exploration: float = 0.2
+    """alpha: fraction of steps on which a random exploratory action replaces the chosen one
+    (MATLAB planner exploration 0.2)."""
+
+    reward_rate: float = 0.1
+    """Rate at which the reward map moves toward the reward received, weighted by each
+    feature's modified activity (MATLAB model update rate 0.1)."""
+
+    planner: Literal["pair", "value"] = "value"
+    """Action selection. ``"pair"`` is the paper: the action of the pair with the highest
+    expected reward (prediction weight x reward map of its effect). ``"value"``: each pair
+    also learns the discounted value of what follows it (a temporal-difference update), and
+    the action whose matching pairs promise the highest count-weighted value is chosen."""
+
+    discount: float = 0.8
+    """Discount of future reward for the ``"value"`` planner, in [0, 1)."""
+
+    value_rate: float = 0.2
+    """Rate of the temporal-difference update of pair values (``"value"`` planner)."""
+
+    unknown_value: float = 0.0
+    """Value the ``"value"`` planner assumes for an action never tried in the current context;
+    above the costs of moving, so untried actions get tried (optimism)."""
+
+    idle_action: bool = True
+    """Whether "no action" (all zeros) is one of the agent's choices, beside the one-hot
+    actions. The paper's actions are one-hot; chosen: allow idling, as the worlds do."""
+
+    def replace(self, **changes: Any) -> "Config":
+        """A copy with ``changes`` applied (validated)."""
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def paper(cls) -> "Config":
+        """The algorithm as the paper describes it, with the MATLAB constants."""
+        return cls(
+            correlation_rate=1e-3,
+            learner_inputs="features",
+            planner="pair",
+            attend_action_features=True,
+            working_memory_input="attended",
+        )
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> "Config":
+        """Build from a dict such as :meth:`to_dict` gives; unknown keys are an error."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ValueError(f"unknown Config field(s) {unknown}; known fields: {sorted(names)}")
+        return cls(**values)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def __post_init__(self) -> None:
+        unit = ["working_memory_floor", "nucleation_threshold", "growth_threshold", "similarity_threshold", "exploration", "working_memory_decay"]
+        for name in unit:
+            _check_range(name, getattr(self, name), 0.0, 1.0)
+        _check_range("novelty_threshold", self.novelty_threshold, 0.0, 2.0)
+        for name in ["correlation_rate", "reward_rate", "value_rate"]:
+            _check_range(name, getattr(self, name), 0.0, 1.0, low_open=True)
+        _check_range("discount", self.discount, 0.0, 1.0, high_open=True)
+        _check_range("correlation_warmup", self.correlation_warmup, 0.0, 1e6)
+        _check_range("min_feature_size", self.min_feature_size, 0.0, 1e6)
+        _check_range("unknown_value", self.unknown_value, -1e6, 1e6)
+        for name in ["max_group_size", "max_groups", "max_features", "max_pairs"]:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (2 if name == "max_group_size" else 0):
+                raise ValueError(f"Config.{name} must be an integer >= {2 if name == 'max_group_size' else 0}, got {value!r}")
+        choices = {"feature_activity": ("cosine", "dot"), "learner_inputs": ("features", "observation+features"), "planner": ("pair", "value"), "working_memory_input": ("attended", "active")}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"Config.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        for name in ("idle_action", "attend_action_features"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"Config.{name} must be True or False, got {getattr(self, name)!r}")
+
+
+def _check_range(name: str, value: Any, low: float, high: float, *, low_open: bool = False, high_open: bool = False) -> None:
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if ok:
+        ok = (value > low if low_open else value >= low) and (value < high if high_open else value <= high)
+    if not ok:
+        interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+        raise ValueError(f"Config.{name} must be a number in {interval}, got {value!r}")

@@ -1,0 +1,296 @@
+"""The feature creator: Algorithm 1 of the paper.
+
+Each step it forms its input from what the agent senses and its own previous
+modified feature activity, updates an incremental estimate of the correlation
+between input elements, nucleates and grows groups of correlated inputs, adds a
+feature to a group when the group's input is unlike every feature it has, computes
+each feature's activity, and lets the most active feature of each group inhibit
+the others (winner-take-all). The modified activity is fed back as input at the
+next step, so groups can form over features and make higher-level features.
+
+Features never change once made. State grows with groups and features, within the
+caps of :class:`becca.Config`; arrays are allocated once at their caps' size.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .config import Config
+
+# The correlation estimate keeps coactivity "undecayed" and tracks the decay as one
+# scalar, so a step costs O(active inputs^2) instead of O(inputs^2). When the scalar
+# would leave float32's comfortable range the matrix is rescaled once.
+_RESCALE_BELOW = 1e-12
+
+
+class FeatureCreator:
+    """Groups correlated inputs and creates features inside each group.
+
+    Args:
+        n_sensed: length of the sensed vector given to :meth:`step` (for the agent:
+            observation plus previous action), every element in [0, 1].
+        config: thresholds, rates and caps (see :class:`becca.Config`).
+
+    The input at each step is ``sensed ++ previous modified feature activity``;
+    input index ``n_sensed + f`` is feature ``f``.
+    """
+
+    def __init__(self, n_sensed: int, config: Config | None = None) -> None:
+        self.config = config or Config()
+        self.n_sensed = int(n_sensed)
+        n_max = self.n_sensed + self.config.max_features
+        self.n_max_inputs = n_max
+        self.steps = 0
+        # Incremental correlation estimate: coactivity[i, j] * scale is the moving average of x_i x_j.
+        self.coactivity = np.zeros((n_max, n_max), dtype=np.float32)
+        self.scale = 1.0
+        self.mean = np.zeros(n_max)  # moving average of each input
+        # Groups: which group each input belongs to (-1 for none), and each group's members.
+        self.input_group = np.full(n_max, -1, dtype=np.int64)
+        self.groups: list[np.ndarray] = []
+        # Features: unit vectors over the inputs, each nonzero only on its group's members.
+        self.features = np.zeros((self.config.max_features, n_max), dtype=np.float32)
+        self.feature_group = np.zeros(self.config.max_features, dtype=np.int64)
+        # Each feature expressed over the sensed inputs alone, lower features unrolled.
+        self.footprint = np.zeros((self.config.max_features, self.n_sensed), dtype=np.float32)
+        self.n_features = 0
+        self.activity = np.zeros(0)  # feature activity at the last step
+        self.modified_activity = np.zeros(0)  # after winner-take-all; fed back as input
+        self.input = np.zeros(self.n_sensed)  # the last input vector
+
+    @property
+    def n_groups(self) -> int:
+        return len(self.groups)
+
+    @property
+    def n_inputs(self) -> int:
+        """Current input length: sensed elements plus features made so far."""
+        return self.n_sensed + self.n_features
+
+    def step(self, sensed: np.ndarray) -> np.ndarray:
+        """Take the sensed vector (n_sensed,), in [0, 1]; return the modified feature activity (n_features,)."""
+        x = self.form_input(sensed)
+        self.update_correlation(x)
+        if self._may_nucleate():
+            self.nucleate_group()
+        group_norm = self.group_input_norms(x)
+        self.create_features(x, group_norm)
+        self.activity = self.feature_activity(x, group_norm)
+        self.modified_activity = self.winner_take_all(self.activity)
+        self.steps += 1
+        return self.modified_activity
+
+    # --- Algorithm 1, step by step ----------------------------------------------------------------
+
+    def form_input(self, sensed: np.ndarray) -> np.ndarray:
+        """Step 1: the input is the sensed vector followed by the previous modified feature activity."""
+        x = np.concatenate([np.asarray(sensed, dtype=np.float64), self.modified_activity])
+        self.input = x
+        return x
+
+    def update_correlation(self, x: np.ndarray) -> None:
+        """Step 2: move the estimates of E[x_i] and E[x_i x_j] toward this step's values at ``correlation_rate``.
+
+        From them :meth:`correlation` gives Pearson's correlation of each pair. Only
+        active inputs change the undecayed coactivity matrix, so sparse inputs are cheap.
+        """
+        rate = self.config.correlation_rate
+        n = x.size
+        self.mean[:n] += rate * (x - self.mean[:n])
+        self.scale *= 1.0 - rate
+        if self.scale < _RESCALE_BELOW:
+            n = self.n_inputs
+            self.coactivity[:n, :n] *= self.scale
+            self.scale = 1.0
+        active = np.flatnonzero(x)
+        if active.size == 0:
+            return
+        weight = rate / self.scale
+        values = x[active]
+        if active.size == x.size:  # dense input: one contiguous block update
+            n = x.size
+            self.coactivity[:n, :n] += np.outer(values * weight, values).astype(np.float32)
+        else:
+            self.coactivity[np.ix_(active, active)] += np.outer(values * weight, values).astype(np.float32)
+
+    def correlation(self, inputs: np.ndarray) -> np.ndarray:
+        """Pearson correlation estimate among ``inputs`` (indices): a square array in [-1, 1], zero diagonal.
+
+        Inputs that never vary (variance below 1e-6) have zero correlation with all.
+        """
+        mean = self.mean[inputs]
+        covariance = self.coactivity[np.ix_(inputs, inputs)].astype(np.float64) * self.scale - np.outer(mean, mean)
+        deviation = np.sqrt(np.maximum(np.diag(covariance), 0.0))
+        deviation[deviation < 1e-3] = np.inf
+        corr = covariance / np.outer(deviation, deviation)
+        np.fill_diagonal(corr, 0.0)
+        return corr
+
+    def _may_nucleate(self) -> bool:
+        c = self.config
+        return (
+            self.n_groups < c.max_groups
+            and self.n_features < c.max_features
+            and (self.steps + 1) * c.correlation_rate >= c.correlation_warmup
+        )
+
+    def nucleate_group(self) -> np.ndarray | None:
+        """Steps 3-9: nucleate a group from the most correlated ungrouped pair and grow it.
+
+        A group nucleates when max(correlation) > ``nucleation_threshold``; it then
+        grows by the remaining input with the highest mean correlation with the
+        members while that mean exceeds ``growth_threshold`` (and the group is below
+        ``max_group_size``). Returns the new group's members, or None.
+        """
+        c = self.config
+        ungrouped = np.flatnonzero(self.input_group[: self.n_inputs] < 0)
+        if ungrouped.size < 2:
+            return None
+        corr = self.correlation(ungrouped)
+        best = int(np.argmax(corr))
+        i, j = divmod(best, corr.shape[0])
+        if corr[i, j] <= c.nucleation_threshold:
+            return None
+        members = [i, j]
+        total = corr[i] + corr[j]  # summed correlation of each candidate with the members
+        available = np.ones(ungrouped.size, dtype=bool)
+        available[[i, j]] = False
+        while len(members) < c.max_group_size and available.any():
+            mean = np.where(available, total / len(members), -np.inf)
+            k = int(np.argmax(mean))
+            if mean[k] <= c.growth_threshold:
+                break
+            members.append(k)
+            available[k] = False
+            total += corr[k]
+        group = np.sort(ungrouped[members])
+        self.input_group[group] = self.n_groups
+        self.groups.append(group)
+        return group
+
+    def group_input_norms(self, x: np.ndarray) -> np.ndarray:
+        """Euclidean norm of each group's part of the input, shape (n_groups,)."""
+        if not self.groups:
+            return np.zeros(0)
+        n = x.size
+        grouped = self.input_group[:n] >= 0
+        sums = np.bincount(self.input_group[:n][grouped], weights=x[grouped] ** 2, minlength=self.n_groups)
+        return np.sqrt(sums)
+
+    def create_features(self, x: np.ndarray, group_norm: np.ndarray) -> list[int]:
+        """Steps 10-12: in each group whose input is unlike all its features, add the normalized input.
+
+        "Unlike" means the minimum cosine distance to the group's features exceeds
+        ``novelty_threshold``; inputs fainter than ``min_feature_size`` make none.
+        Returns the indices of the new features.
+        """
+        if not self.groups or self.n_features >= self.config.max_features:
+            return []
+        n, nf = x.size, self.n_features
+        best = np.full(self.n_groups, -np.inf)
+        if nf:
+            projection = self.features[:nf, :n] @ x.astype(np.float32)
+            cosine = projection / np.maximum(group_norm[self.feature_group[:nf]], 1e-12)
+            np.maximum.at(best, self.feature_group[:nf], cosine)
+        novel = (group_norm >= self.config.min_feature_size) & (1.0 - best > self.config.novelty_threshold)
+        made = []
+        for g in np.flatnonzero(novel):  # new features are rare events, one per novel group
+            if self.n_features >= self.config.max_features:
+                break
+            members = self.groups[g]
+            f = self.n_features
+            self.features[f, members] = x[members] / group_norm[g]
+            self.feature_group[f] = g
+            lower = self.features[f, self.n_sensed : n]
+            self.footprint[f] = self.features[f, : self.n_sensed] + lower @ self.footprint[: n - self.n_sensed]
+            self.n_features += 1
+            made.append(f)
+        return made
+
+    def feature_activity(self, x: np.ndarray, group_norm: np.ndarray) -> np.ndarray:
+        """Steps 13-14: feature activity = feature . input (divided by the group input's norm for "cosine")."""
+        nf, n = self.n_features, x.size
+        if nf == 0:
+            return np.zeros(0)
+        activity = (self.features[:nf, :n] @ x.astype(np.float32)).astype(np.float64)
+        if self.config.feature_activity == "cosine":
+            activity /= np.maximum(group_norm[self.feature_group[:nf]], 1e-12)
+        return np.clip(activity, 0.0, None)
+
+    def winner_take_all(self, activity: np.ndarray) -> np.ndarray:
+        """Step 15: in each group only the most active feature keeps its activity (lowest index on ties)."""
+        nf = activity.size
+        if nf == 0:
+            return activity
+        groups = self.feature_group[:nf]
+        order = np.lexsort((np.arange(nf), -activity, groups))  # by group, then activity descending
+        first = np.ones(nf, dtype=bool)
+        first[1:] = groups[order[1:]] != groups[order[:-1]]
+        modified = np.zeros(nf)
+        winners = order[first]
+        modified[winners] = activity[winners]
+        return modified
+
+    # --- Introspection ----------------------------------------------------------------------------
+
+    def feature_vectors(self) -> np.ndarray:
+        """Each feature as a vector over the current inputs, shape (n_features, n_inputs)."""
+        return self.features[: self.n_features, : self.n_inputs].astype(np.float64)
+
+    def feature_footprints(self) -> np.ndarray:
+        """Each feature expressed over the sensed inputs alone (lower features unrolled through their
+        own footprints), shape (n_features, n_sensed): what a feature responds to, for drawing."""
+        return self.footprint[: self.n_features].astype(np.float64)
+
+    def feature_level(self) -> np.ndarray:
+        """Level of each feature: 1 for features over sensed inputs only, 1 + the highest level of a
+        feature among its inputs otherwise. Shape (n_features,)."""
+        levels = np.zeros(self.n_features, dtype=np.int64)
+        for f in range(self.n_features):  # features refer only to earlier features
+            inputs = np.flatnonzero(self.features[f, : self.n_inputs])
+            lower = inputs[inputs >= self.n_sensed] - self.n_sensed
+            levels[f] = 1 + (levels[lower].max() if lower.size else 0)
+        return levels
+
+    # --- Saving -----------------------------------------------------------------------------------
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        n, nf = self.n_inputs, self.n_features
+        return {
+            "steps": np.array(self.steps),
+            "coactivity": self.coactivity[:n, :n],
+            "scale": np.array(self.scale),
+            "mean": self.mean[:n],
+            "input_group": self.input_group[:n],
+            "group_sizes": np.array([g.size for g in self.groups], dtype=np.int64),
+            "features": self.features[:nf, :n],
+            "feature_group": self.feature_group[:nf],
+            "footprint": self.footprint[:nf],
+            "modified_activity": self.modified_activity,
+            "activity": self.activity,
+            "input": self.input,
+        }
+
+    def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        nf = int(arrays["features"].shape[0])
+        n = self.n_sensed + nf
+        if arrays["coactivity"].shape != (n, n) or nf > self.config.max_features:
+            raise ValueError(f"feature creator state does not fit: {nf} features, coactivity {arrays['coactivity'].shape}")
+        self.steps = int(arrays["steps"])
+        self.coactivity[:] = 0
+        self.coactivity[:n, :n] = arrays["coactivity"]
+        self.scale = float(arrays["scale"])
+        self.mean[:] = 0
+        self.mean[:n] = arrays["mean"]
+        self.input_group[:] = -1
+        self.input_group[:n] = arrays["input_group"]
+        self.groups = [np.flatnonzero(self.input_group[:n] == g) for g in range(arrays["group_sizes"].size)]
+        self.features[:] = 0
+        self.features[:nf, :n] = arrays["features"]
+        self.feature_group[:nf] = arrays["feature_group"]
+        self.footprint[:] = 0
+        self.footprint[:nf] = arrays["footprint"]
+        self.n_features = nf
+        self.modified_activity = np.array(arrays["modified_activity"], dtype=np.float64)
+        self.activity = np.array(arrays["activity"], dtype=np.float64)
+        self.input = np.array(arrays["input"], dtype=np.float64)

@@ -1,0 +1,283 @@
+"""The model-based reinforcement learner: Algorithm 2 of the paper.
+
+Each step it attends to the most active feature, decays working memory and adds
+the attended feature, updates its model of cause-effect transition pairs (cause:
+the previous action with the previous working memory; effect: the attended
+feature), predicts from the model what follows the current working memory,
+selects the action whose predicted outcome is most rewarding (or, on a fraction
+alpha of steps, a random one), and updates the reward map.
+
+Actions are discrete: index ``a`` in 0..n_actions-1 is the one-hot action vector
+``e_a``; ``IDLE`` (-1) is the all-zeros vector (no action).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .config import Config
+
+IDLE = -1
+_INITIAL_CAPACITY = 256
+
+
+class ReinforcementLearner:
+    """Learns cause-effect pairs over features and chooses actions from them.
+
+    Args:
+        n_features: the most features it will be given (the length of the largest
+            feature vector passed to :meth:`step`); vectors may grow up to it.
+        n_actions: number of discrete actions.
+        config: see :class:`becca.Config`.
+        rng: the generator for exploration and tie-breaking.
+    """
+
+    def __init__(self, n_features: int, n_actions: int, config: Config | None = None, rng: np.random.Generator | None = None) -> None:
+        self.config = config or Config()
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self.n_features = int(n_features)
+        self.n_actions = int(n_actions)
+        self.working_memory = np.zeros(self.n_features)
+        self.reward_map = np.zeros(self.n_features)
+        self.attended: int | None = None
+        # The model: one row per cause-effect pair. The cause is stored normalized, split into
+        # its action part (a weight on the one-hot action, 0 for IDLE) and its working-memory part.
+        self.n_pairs = 0
+        self._allocate(_INITIAL_CAPACITY)
+        # What the previous step left for this one.
+        self.previous_action = IDLE
+        self.previous_working_memory = np.zeros(self.n_features)
+        self.has_previous = False
+        self.last_pair: int | None = None
+        self.action_values = np.zeros(self.n_actions + 1)  # by action index + 1 (IDLE first)
+
+    def _allocate(self, capacity: int) -> None:
+        old = getattr(self, "cause_working_memory", None)
+        n = self.n_pairs
+        fields = {
+            "cause_action": (np.int64, ()),
+            "cause_action_weight": (np.float64, ()),
+            "cause_working_memory": (np.float32, (self.n_features,)),
+            "effect": (np.int64, ()),
+            "count": (np.float64, ()),
+            "value": (np.float64, ()),
+        }
+        for name, (dtype, shape) in fields.items():
+            array = np.zeros((capacity, *shape), dtype=dtype)
+            if old is not None:
+                array[:n] = getattr(self, name)[:n]
+            setattr(self, name, array)
+        self.capacity = capacity
+
+    def step(self, features: np.ndarray, reward: float, attendable: np.ndarray | None = None) -> int:
+        """Take the feature activity (length <= n_features, in [0, 1]) and reward; return an action index.
+
+        ``attendable`` (bool, same length as ``features``) excludes features from attention.
+        """
+        f = np.zeros(self.n_features)
+        f[: features.size] = features
+        salient = f
+        if attendable is not None:
+            salient = f.copy()
+            salient[: attendable.size][~attendable] = 0.0
+        self.attended = self.attend(salient)
+        self.update_working_memory(self.attended, salient)
+        self.last_pair = None
+        if self.has_previous and self.attended is not None:
+            self.last_pair = self.update_model(self.previous_action, self.previous_working_memory, self.attended)
+        if self.config.planner == "pair":
+            action = self.select_by_pair()
+        else:
+            self.action_values = self.predict_values()
+            if self.last_pair is not None:
+                self.update_value(self.last_pair, reward, self.action_values)
+            action = self.greedy(self.action_values)
+        action = self.explore(action)
+        self.update_reward_map(f, reward)
+        self.previous_action = action
+        self.previous_working_memory = self.working_memory.copy()
+        self.has_previous = True
+        return action
+
+    # --- Algorithm 2, step by step ----------------------------------------------------------------
+
+    def attend(self, f: np.ndarray) -> int | None:
+        """Step 1: the attended feature is the one with max activity; None when nothing is active.
+
+        Ties go to the highest index, which is the most recently made (highest-level)
+        feature: the paper leaves ties open.
+        """
+        k = f.size - 1 - int(np.argmax(f[::-1]))
+        return k if f[k] > 0 else None
+
+    def update_working_memory(self, attended: int | None, salient: np.ndarray) -> None:
+        """Step 2: decay working memory and add the attended feature (clipped to [0, 1]).
+
+        With ``working_memory_input="active"`` every attendable feature's activity is added.
+        """
+        w = self.working_memory
+        w *= 1.0 - self.config.working_memory_decay
+        if self.config.working_memory_input == "active":
+            w += salient
+        elif attended is not None:
+            w[attended] += 1.0
+        np.minimum(w, 1.0, out=w)
+        w[w < self.config.working_memory_floor] = 0.0
+
+    def _cause(self, action: int, working_memory: np.ndarray) -> tuple[float, np.ndarray]:
+        """Step 3.1: cause = normalize(action + working memory), as (action weight, working-memory part)."""
+        acting = 1.0 if action != IDLE else 0.0
+        norm = np.sqrt(acting + working_memory @ working_memory)
+        if norm == 0:
+            return 0.0, working_memory.copy()
+        return acting / norm, working_memory / norm
+
+    def update_model(self, action: int, working_memory: np.ndarray, effect: int) -> int:
+        """Steps 3.1-3.7: add the transition as a new pair, or increment the count of the nearest pair.
+
+        The effect is the attended feature (one-hot, so normalized). Among the pairs
+        with this effect, the one whose cause is most similar (cosine) to this cause
+        is incremented if the similarity reaches ``similarity_threshold``; otherwise
+        a new pair is added. Returns the pair's index.
+        """
+        action_weight, cause_wm = self._cause(action, working_memory)
+        n = self.n_pairs
+        matches = np.flatnonzero(self.effect[:n] == effect)
+        if matches.size:
+            active = np.flatnonzero(cause_wm)
+            similarity = self.cause_working_memory[np.ix_(matches, active)] @ cause_wm[active].astype(np.float32)
+            same_action = self.cause_action[matches] == action
+            similarity = similarity + same_action * self.cause_action_weight[matches] * action_weight
+            best = int(np.argmax(similarity))
+            if similarity[best] >= self.config.similarity_threshold:
+                pair = int(matches[best])
+                self.count[pair] += 1
+                return pair
+        return self._add_pair(action, action_weight, cause_wm, effect)
+
+    def _add_pair(self, action: int, action_weight: float, cause_wm: np.ndarray, effect: int) -> int:
+        if self.n_pairs < self.config.max_pairs:
+            if self.n_pairs == self.capacity:
+                self._allocate(min(2 * self.capacity, self.config.max_pairs))
+            pair = self.n_pairs
+            self.n_pairs += 1
+        else:  # the model is full: the least-counted pair makes room
+            pair = int(np.argmin(self.count[: self.n_pairs]))
+        self.cause_action[pair] = action
+        self.cause_action_weight[pair] = action_weight
+        self.cause_working_memory[pair] = cause_wm
+        self.effect[pair] = effect
+        self.count[pair] = 1.0
+        self.value[pair] = 0.0
+        return pair
+
+    def working_memory_similarity(self) -> np.ndarray:
+        """Cosine of each pair's working-memory part of the cause with the current working memory, (n_pairs,)."""
+        w = self.working_memory
+        active = np.flatnonzero(w)
+        if active.size == 0:
+            return np.zeros(self.n_pairs)
+        return (self.cause_working_memory[: self.n_pairs][:, active] @ w[active].astype(np.float32)).astype(np.float64)
+
+    def select_by_pair(self) -> int:
+        """Steps 4-5 as in the paper: weight each pair by log(count + 1) x similarity(cause, working
+        memory), expect from it its effect's reward-map value, and take the action of the pair
+        with the highest expected reward. With no pair that matches at all, idle."""
+        n = self.n_pairs
+        norm = np.sqrt(self.working_memory @ self.working_memory)
+        if n == 0 or norm == 0:
+            return IDLE
+        weight = np.log(self.count[:n] + 1.0) * np.maximum(self.working_memory_similarity() / norm, 0.0)
+        total = weight.sum()
+        if total <= 0:
+            return IDLE
+        expected_reward = weight / total * self.reward_map[self.effect[:n]]  # expected effect x reward map
+        expected_reward[weight <= 0] = -np.inf
+        return int(self.cause_action[int(np.argmax(expected_reward))])
+
+    def predict_values(self) -> np.ndarray:
+        """Steps 4-5.1 for the ``"value"`` planner: the value of each action in the current context.
+
+        A pair predicts for its own action when its whole cause is at least
+        ``similarity_threshold`` similar to (that action + current working memory).
+        An action's value is the count-weighted mean value of its predicting pairs,
+        or ``unknown_value`` when none predicts. Returns (n_actions + 1,) by index + 1.
+        """
+        n = self.n_pairs
+        values = np.full(self.n_actions + 1, self.config.unknown_value)
+        if n == 0:
+            return values
+        w_norm2 = self.working_memory @ self.working_memory
+        s = self.working_memory_similarity()
+        acting = self.cause_action[:n] != IDLE
+        similarity = np.where(
+            acting,
+            (self.cause_action_weight[:n] + s) / np.sqrt(1.0 + w_norm2),
+            s / np.sqrt(w_norm2) if w_norm2 > 0 else 0.0,
+        )
+        weight = self.count[:n] * (similarity >= self.config.similarity_threshold)
+        slot = self.cause_action[:n] + 1
+        total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
+        weighted = np.bincount(slot, weights=weight * self.value[:n], minlength=self.n_actions + 1)
+        known = total > 0
+        values[known] = weighted[known] / total[known]
+        return values
+
+    def update_value(self, pair: int, reward: float, action_values: np.ndarray) -> None:
+        """Temporal-difference update of the pair just observed: toward reward + discount x best value."""
+        target = reward + self.config.discount * float(action_values.max())
+        if self.count[pair] == 1.0:
+            self.value[pair] = target
+        else:
+            self.value[pair] += self.config.value_rate * (target - self.value[pair])
+
+    def greedy(self, action_values: np.ndarray) -> int:
+        """Step 5.2: the action with the highest value (ties broken at random); IDLE only if allowed."""
+        values = action_values if self.config.idle_action else action_values[1:]
+        ties = np.flatnonzero(values >= values.max() - 1e-12)
+        choice = int(ties[0] if ties.size == 1 else self.rng.choice(ties))
+        return choice - 1 if self.config.idle_action else choice
+
+    def explore(self, action: int) -> int:
+        """Step 5.3: on a fraction alpha of steps, replace the action with a random one."""
+        if self.rng.random() < self.config.exploration:
+            low = IDLE if self.config.idle_action else 0
+            return int(self.rng.integers(low, self.n_actions))
+        return action
+
+    def update_reward_map(self, f: np.ndarray, reward: float) -> None:
+        """Step 6: move each feature's entry of the reward map toward the reward, in proportion to its activity."""
+        self.reward_map += self.config.reward_rate * f * (reward - self.reward_map)
+
+    # --- Saving -----------------------------------------------------------------------------------
+
+    _PAIR_FIELDS = ("cause_action", "cause_action_weight", "cause_working_memory", "effect", "count", "value")
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        n = self.n_pairs
+        arrays = {name: getattr(self, name)[:n] for name in self._PAIR_FIELDS}
+        arrays.update(
+            working_memory=self.working_memory,
+            reward_map=self.reward_map,
+            previous_working_memory=self.previous_working_memory,
+            action_values=self.action_values,
+            scalars=np.array([self.previous_action, int(self.has_previous), -1 if self.attended is None else self.attended, -1 if self.last_pair is None else self.last_pair]),
+        )
+        return arrays
+
+    def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        n = int(arrays["count"].shape[0])
+        if n > self.config.max_pairs or arrays["working_memory"].shape != (self.n_features,):
+            raise ValueError(f"learner state does not fit: {n} pairs, working memory {arrays['working_memory'].shape}")
+        self.n_pairs = 0
+        self._allocate(max(_INITIAL_CAPACITY, n))
+        for name in self._PAIR_FIELDS:
+            getattr(self, name)[:n] = arrays[name]
+        self.n_pairs = n
+        self.working_memory = np.array(arrays["working_memory"], dtype=np.float64)
+        self.reward_map = np.array(arrays["reward_map"], dtype=np.float64)
+        self.previous_working_memory = np.array(arrays["previous_working_memory"], dtype=np.float64)
+        self.action_values = np.array(arrays["action_values"], dtype=np.float64)
+        previous_action, has_previous, attended, last_pair = (int(v) for v in arrays["scalars"])
+        self.previous_action, self.has_previous = previous_action, bool(has_previous)
+        self.attended = None if attended < 0 else attended
+        self.last_pair = None if last_pair < 0 else last_pair
