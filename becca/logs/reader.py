@@ -23,10 +23,10 @@ from typing import Any, Iterator
 import numpy as np
 from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.writer import MCAP0_MAGIC
 from mcap.stream_reader import CRCValidationError, StreamReader
-from zstandard import ZstdError
+from mcap.writer import MCAP0_MAGIC
 from mcap_protobuf.decoder import DecoderFactory
+from zstandard import ZstdError
 
 from .recorder import FORMAT, FORMAT_VERSION
 from .schemas import StateField
@@ -127,13 +127,13 @@ class Episode:
 class _Scanner:
     """One pass over a log's records: validates the start, then yields (topic, step, log_time, message)."""
 
-    def __init__(self, path: str | Path, *, images: bool = True, messages: bool = True) -> None:
+    def __init__(self, path: str | Path, *, images: bool = True, messages: bool = True, attachments: bool = False) -> None:
         self.path = Path(path)
         self.images = images
         self.end: dict[str, Any] | None = None
         self.snapshots: list[Snapshot] = []
-        self.attachments: list[Attachment] = []
-        self.keep_attachment_data = False
+        self.attachments: list[Attachment] = []  # snapshot records with their data, when ``attachments``
+        self.keep_attachment_data = attachments
         self.truncated = False
         self._file = open(self.path, "rb")
         try:
@@ -363,8 +363,7 @@ def load_snapshot(path: str | Path, index: int = -1, *, out: str | Path | None =
     temporary directory under the snapshot's own file name. Raises ``ValueError``
     when the log has no snapshots or ``index`` is out of range.
     """
-    scanner = _Scanner(path, messages=False)
-    scanner.keep_attachment_data = True
+    scanner = _Scanner(path, messages=False, attachments=True)
     for _ in scanner:
         pass
     found = scanner.attachments

@@ -98,6 +98,12 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
+def stamp(log_time: int) -> dict[str, int]:
+    """A google.protobuf.Timestamp initializer for ``log_time`` ns (a dict, so it fits every descriptor pool)."""
+    seconds, nanos = divmod(log_time, 1_000_000_000)
+    return {"seconds": seconds, "nanos": nanos}
+
+
 def image_message(image: np.ndarray, frame_id: str, log_time: int, what: str):
     """A foxglove.RawImage of a uint8 image (H, W), (H, W, 1), (H, W, 3) or (H, W, 4)."""
     image = np.asarray(image)
@@ -105,10 +111,10 @@ def image_message(image: np.ndarray, frame_id: str, log_time: int, what: str):
         raise ValueError(f"{what}: expected a uint8 image of shape (H, W), (H, W, 3) or (H, W, 4), got {image.dtype} {image.shape}")
     height, width = image.shape[:2]
     channels = 1 if image.ndim == 2 else image.shape[2]
-    message = schemas.RawImage(frame_id=frame_id, width=width, height=height, encoding=_ENCODINGS[channels], step=width * channels)
-    message.timestamp.FromNanoseconds(log_time)
-    message.data = np.ascontiguousarray(image).tobytes()
-    return message
+    return schemas.RawImage(
+        timestamp=stamp(log_time), frame_id=frame_id, width=width, height=height, encoding=_ENCODINGS[channels],
+        step=width * channels, data=np.ascontiguousarray(image).tobytes(),
+    )
 
 
 def view_image(view: Any, world_name: str) -> np.ndarray:
@@ -188,17 +194,12 @@ class Recorder(Callback):
         log_time = (index + 1) * self.step_ns
         write = self._write
 
-        message = schemas.Vector(step=index, values=step.observation.tolist())
-        message.timestamp.FromNanoseconds(log_time)
-        write("/observation", message, log_time, index)
-        message = schemas.Vector(step=index, values=step.action.tolist())
-        message.timestamp.FromNanoseconds(log_time)
-        write("/action", message, log_time, index)
-        message = schemas.Scalar(step=index, value=step.reward)
-        message.timestamp.FromNanoseconds(log_time)
-        write("/reward", message, log_time, index)
-        write("/agent", self._agent_message(agent, index, log_time), log_time, index)
-        write("/world/state", self._state_message(world, index, log_time), log_time, index)
+        time_stamp = stamp(log_time)
+        write("/observation", schemas.Vector(timestamp=time_stamp, step=index, values=step.observation.tolist()), log_time, index)
+        write("/action", schemas.Vector(timestamp=time_stamp, step=index, values=step.action.tolist()), log_time, index)
+        write("/reward", schemas.Scalar(timestamp=time_stamp, step=index, value=step.reward), log_time, index)
+        write("/agent", self._agent_message(agent, index, time_stamp), log_time, index)
+        write("/world/state", self._state_message(world, index, time_stamp), log_time, index)
         if self._camera is not None and index % self.camera_every == 0:
             frame = world.render()
             if frame is not None:
@@ -322,9 +323,10 @@ class Recorder(Callback):
     def _write(self, topic: str, message, log_time: int, index: int) -> None:
         self._writer.add_message(self._channels[topic], log_time, message.SerializeToString(), log_time, index)
 
-    def _agent_message(self, agent, index: int, log_time: int):
+    def _agent_message(self, agent, index: int, time_stamp: dict[str, int]):
         attended = getattr(agent, "attended_feature", None)
         message = schemas.AgentState(
+            timestamp=time_stamp,
             step=index,
             attended_feature=-1 if attended is None else int(attended),
             n_groups=int(getattr(agent, "n_groups", 0) or 0),
@@ -337,13 +339,11 @@ class Recorder(Callback):
             active = np.flatnonzero(activity)
             message.active_features.extend(active.tolist())
             message.activity.extend(activity[active].tolist())
-        message.timestamp.FromNanoseconds(log_time)
         return message
 
-    def _state_message(self, world, index: int, log_time: int):
+    def _state_message(self, world, index: int, time_stamp: dict[str, int]):
         state = schemas.flatten_state(world.state())
-        message = self._state_class(step=index)
-        message.timestamp.FromNanoseconds(log_time)
+        message = self._state_class(timestamp=time_stamp, step=index)
         for field in self._fields:
             if field.key not in state:
                 raise ValueError(f"world {world.name!r}: state() lacks key {field.key!r} at step {index}; state() must return the same keys every step")
