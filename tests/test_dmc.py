@@ -108,8 +108,9 @@ def test_ranges_option_replaces_the_warm_up():
 
 
 def test_unknown_suite_task_lists_the_tasks():
-    with pytest.raises(ValueError, match=r"unknown dm_control suite task 'reacher-medium'.*reacher-easy.*cartpole-balance|cartpole-balance.*reacher-easy"):
+    with pytest.raises(ValueError, match="unknown dm_control suite task 'reacher-medium'") as error:
         worlds.make("dmc:reacher-medium")
+    assert "reacher-easy" in str(error.value) and "cartpole-balance" in str(error.value)
     with pytest.raises(ValueError, match="the suite's tasks are"):
         worlds.make("dmc:reacher")
 

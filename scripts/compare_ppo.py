@@ -1,0 +1,160 @@
+"""PPO beside BECCA at the same step counts, written to docs/benchmarks.md section "ppo".
+
+Both learn online from the first step, and both are scored the way ``becca bench``
+scores a run: the mean reward per step over the second half of the run
+(``last_half_mean``), plus the mean over the whole run. BECCA (and the random agent,
+for scale) run through :func:`testbed.bench.run_cell`; PPO is stable-baselines3's
+``PPO("MlpPolicy")`` learning in the same world through the Gymnasium adapter
+(:class:`worlds.gym_adapter.BeccaEnv`: the world's observation as a float32 Box,
+``Discrete(n_actions + 1)`` actions with 0 = no action, episodes cut every 1000 steps
+as in the registered ``becca/<name>-v0`` envs; BECCA worlds never end, so the cut is
+bookkeeping only, and PPO bootstraps through it). The reward of every step PPO takes
+while learning is recorded, so the two columns measure the same thing: reward earned
+while learning. PPO uses stable-baselines3's defaults except ``n_steps`` (rollout
+length, default 1024 here so a 10,000-step run makes ten updates), on one CPU thread.
+
+Needs the optional extra ``ppo`` (stable-baselines3, which needs torch: install the
+CPU build first, ``pip install torch==2.13.0``, then ``pip install -e '.[ppo]'``).
+Not part of the test suite.
+
+    python scripts/compare_ppo.py                                # mural, reach, grid_2D; 10,000 steps; 2 seeds
+    python scripts/compare_ppo.py --worlds reach --steps 2000 --seeds 1 --no-doc
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import benchdoc  # noqa: E402
+
+WORLDS = ("mural", "reach", "grid_2D")
+
+
+def run_ppo(world: str, seed: int, steps: int, n_steps: int) -> dict:
+    """PPO learning for ``steps`` steps in ``world``; the reward of each step it took, scored like a bench cell."""
+    import gymnasium
+    import torch
+    from stable_baselines3 import PPO
+
+    from testbed.bench import split_seed
+    from worlds.gym_adapter import MAX_EPISODE_STEPS, BeccaEnv
+
+    torch.set_num_threads(1)
+    rewards: list[float] = []
+    seconds: list[float] = []
+
+    class Record(gymnasium.Wrapper):
+        """Keeps every reward and the wall-clock time of every env step."""
+
+        def step(self, action):
+            t0 = time.perf_counter()
+            out = self.env.step(action)
+            seconds.append(time.perf_counter() - t0)
+            rewards.append(float(out[1]))
+            return out
+
+    world_seed, agent_seed = split_seed(seed)
+    env = Record(gymnasium.wrappers.TimeLimit(BeccaEnv(world), MAX_EPISODE_STEPS))
+    env.reset(seed=world_seed)
+    started = time.perf_counter()
+    model = PPO("MlpPolicy", env, n_steps=n_steps, seed=agent_seed, device="cpu", verbose=0)
+    model.learn(total_timesteps=steps)
+    wall = time.perf_counter() - started
+    env.close()
+    earned = np.asarray(rewards[:steps])
+    return {
+        "world": world,
+        "agent": "ppo",
+        "seed": seed,
+        "steps": int(earned.size),
+        "last_half_mean": float(earned[earned.size // 2 :].mean()),
+        "mean": float(earned.mean()),
+        # PPO's cost per step, learning included: wall time over steps taken.
+        "ms_per_step": wall / max(1, len(rewards)) * 1e3,
+    }
+
+
+def run_all(worlds: list[str], seeds: int, steps: int, n_steps: int) -> list[dict]:
+    from testbed.bench import run_cell
+
+    cells = []
+    for world in worlds:
+        for seed in range(seeds):
+            for agent in ("random", "becca"):
+                started = time.perf_counter()
+                cell = run_cell(world, agent, seed, steps)
+                cell["ms_per_step"] = (time.perf_counter() - started) / max(1, cell["steps"]) * 1e3
+                cells.append({key: cell[key] for key in ("world", "agent", "seed", "steps", "last_half_mean", "mean", "ms_per_step")})
+                print(f"{world:10s} {agent:6s} seed {seed}: last-half {cell['last_half_mean']:+.3f}", file=sys.stderr)
+            cells.append(run_ppo(world, seed, steps, n_steps))
+            print(f"{world:10s} ppo    seed {seed}: last-half {cells[-1]['last_half_mean']:+.3f}", file=sys.stderr)
+    return cells
+
+
+def _mean_std(values: list[float]) -> str:
+    values = np.asarray(values, dtype=np.float64)
+    if values.size > 1:
+        return f"{values.mean():+.3f} ± {values.std(ddof=1):.3f}"
+    return f"{values.mean():+.3f}"
+
+
+def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
+    from testbed.bench import revision
+
+    agents = ("random", "becca", "ppo")
+    at = revision()
+    lines = [
+        f"Reward earned while learning, {steps:,} steps per run, {seeds} seed(s) per world "
+        f"(`python scripts/compare_ppo.py --steps {steps} --seeds {seeds}`). "
+        "*last-half*: mean reward per step over the second half of each run (mean ± sample std over seeds); "
+        "*whole run*: over all steps; *ms/step*: wall-clock per step, learning included. "
+        f"PPO: stable-baselines3 `PPO(\"MlpPolicy\")`, defaults except n_steps={n_steps}, one CPU thread, "
+        "through `worlds.gym_adapter.BeccaEnv` (Discrete(n_actions + 1), 0 = no action)"
+        + (f"; code at revision `{at}`." if at else "."),
+        "",
+        "| world | " + " | ".join(f"{a} last-half" for a in agents) + " | " + " | ".join(f"{a} whole run" for a in agents) + " | becca ms/step | ppo ms/step |",
+        "|---|" + "---:|" * (2 * len(agents) + 2),
+    ]
+    for world in dict.fromkeys(c["world"] for c in cells):
+        pick = lambda agent, key: [c[key] for c in cells if c["world"] == world and c["agent"] == agent]  # noqa: E731
+        row = [_mean_std(pick(a, "last_half_mean")) for a in agents] + [_mean_std(pick(a, "mean")) for a in agents]
+        row += [f"{np.median(pick('becca', 'ms_per_step')):.2f}", f"{np.median(pick('ppo', 'ms_per_step')):.2f}"]
+        lines.append(f"| {world} | " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--worlds", nargs="+", default=list(WORLDS), help=f"registered worlds (default: {' '.join(WORLDS)})")
+    parser.add_argument("--steps", type=int, default=10_000, help="steps per run (default 10000)")
+    parser.add_argument("--seeds", type=int, default=2, help="seeds per world (default 2)")
+    parser.add_argument("--n-steps", type=int, default=1024, help="PPO rollout length (default 1024)")
+    parser.add_argument("--json", type=Path, default=None, help="also write the cells to this JSON file")
+    parser.add_argument("--no-doc", action="store_true", help="print the table only; do not write docs/benchmarks.md")
+    args = parser.parse_args(argv)
+    if args.steps < 2 or args.seeds < 1 or args.n_steps < 2:
+        parser.error("--steps and --n-steps must be at least 2 and --seeds at least 1")
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        parser.error("stable-baselines3 is not installed: pip install torch==2.13.0, then pip install -e '.[ppo]'")
+    cells = run_all(args.worlds, args.seeds, args.steps, args.n_steps)
+    markdown = table(cells, args.steps, args.seeds, args.n_steps)
+    print(markdown)
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(cells, indent=1))
+    if not args.no_doc:
+        benchdoc.update_section("ppo", "## PPO beside BECCA\n\n" + markdown)
+        print(f"written to {benchdoc.DOC} (section 'ppo')", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
