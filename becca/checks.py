@@ -29,7 +29,7 @@ def check_vector(values, length: int, *, what: str, low: float = 0.0, high: floa
     out = (vector < low) | (vector > high)
     if out.any():
         i = int(np.flatnonzero(out)[0])
-        raise ValueError(f"{what}: element {i} is {vector[i]!r}, outside the expected range [{low}, {high}]")
+        raise ValueError(f"{what}: element {i} is {vector[i]}, outside the expected range [{low}, {high}]")
     return vector
 
 

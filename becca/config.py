@@ -40,16 +40,18 @@ class Config:
     """Update rate of the incremental correlation estimate, per step, in (0, 1].
     The estimate is an exponential moving average with this rate (MATLAB: 1e-3)."""
 
-    correlation_warmup: float = 1.0
+    correlation_warmup: float = 2.0
     """Groups may nucleate only after ``correlation_warmup / correlation_rate`` steps, so that
     the estimate rests on enough samples (the paper: the estimate "was incremented very
     gradually ... to avoid spurious groupings"). Not in the paper as a number; chosen."""
 
-    nucleation_threshold: float = 0.3
+    nucleation_threshold: float = 0.6
     """threshold1: a new group nucleates from the most correlated pair of ungrouped inputs
-    when their correlation exceeds this (MATLAB new-group threshold 0.3). In [0, 1]."""
+    when their (Pearson) correlation exceeds this. In [0, 1]. MATLAB's new-group threshold
+    was 0.3 with a ten times slower estimate; at the default rate the estimate of a zero
+    correlation wanders by about sqrt(rate / 2) = 0.07, so the bar is higher."""
 
-    growth_threshold: float = 0.2
+    growth_threshold: float = 0.4
     """threshold2: the group grows by the ungrouped input whose mean correlation with the
     members is highest, while that mean exceeds this. In [0, 1]. Paper leaves it open."""
 
@@ -147,6 +149,11 @@ class Config:
         """The algorithm as the paper describes it, with the MATLAB constants."""
         return cls(
             correlation_rate=1e-3,
+            correlation_warmup=1.0,
+            nucleation_threshold=0.3,
+            growth_threshold=0.2,
+            working_memory_decay=0.4,
+            exploration=0.2,
             learner_inputs="features",
             planner="pair",
             attend_action_features=True,

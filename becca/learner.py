@@ -110,18 +110,20 @@ class ReinforcementLearner:
         return k if f[k] > 0 else None
 
     def update_working_memory(self, attended: int | None, salient: np.ndarray) -> None:
-        """Step 2: decay working memory and add the attended feature (clipped to [0, 1]).
+        """Step 2: decay working memory and add the attended feature.
 
-        With ``working_memory_input="active"`` every attendable feature's activity is added.
+        "Add" takes the larger of the decayed trace and the new activity, which keeps
+        working memory in [0, 1] (for a one-hot attended feature it is the same as adding
+        and clipping at 1). With ``working_memory_input="active"`` every attendable
+        feature's activity is added, not only the attended one.
         """
         w = self.working_memory
         w *= 1.0 - self.config.working_memory_decay
-        if self.config.working_memory_input == "active":
-            w += salient
-        elif attended is not None:
-            w[attended] += 1.0
-        np.minimum(w, 1.0, out=w)
         w[w < self.config.working_memory_floor] = 0.0
+        if self.config.working_memory_input == "active":
+            np.maximum(w, salient, out=w)
+        elif attended is not None:
+            w[attended] = 1.0
 
     def _cause(self, action: int, working_memory: np.ndarray) -> tuple[float, np.ndarray]:
         """Step 3.1: cause = normalize(action + working memory), as (action weight, working-memory part)."""

@@ -1,0 +1,139 @@
+"""Benchmark the BECCA agent alone: microseconds per step and peak memory.
+
+Streams like the paper's mural task: a gaze moves over a 1D image of black bars
+on white, driven by the agent's own actions (8: four step sizes each way); the
+observation is the pixelized view and its complement. "Inputs" counts what the
+agent senses: observation plus its 8 previous-action elements (58 for the mural).
+
+    python scripts/bench_agent.py            # full run, writes docs/benchmarks.md section "agent"
+    python scripts/bench_agent.py --quick    # fewer steps, prints only
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+N_ACTIONS = 8
+STEPS = np.array([1 / 2, 1 / 4, 1 / 8, 1 / 16, -1 / 2, -1 / 4, -1 / 8, -1 / 16])
+
+
+class MuralStream:
+    """A gaze over a bar image; ``n_pixels`` pixels in view, observation = pixels ++ complements."""
+
+    def __init__(self, n_observations: int, seed: int = 0) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.n_pixels = n_observations // 2
+        width = 4 * self.n_pixels
+        image = np.ones(width)
+        for _ in range(3):
+            start = self.rng.integers(0, width - width // 10)
+            image[start : start + self.rng.integers(width // 20, width // 8)] = 0.0
+        self.image = image
+        self.half = self.n_pixels  # view is half the image wide, pixels average 2 image cells
+        self.gaze = float(width / 2)
+
+    def observe(self) -> np.ndarray:
+        start = int(np.clip(self.gaze - self.half, 0, self.image.size - 2 * self.half))
+        view = self.image[start : start + 2 * self.half].reshape(self.n_pixels, 2).mean(axis=1)
+        return np.concatenate([view, 1 - view])
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
+        self.gaze = float(np.clip(self.gaze + (action @ STEPS) * self.half, self.half, self.image.size - self.half))
+        if self.rng.random() < 0.1:
+            self.gaze = float(self.rng.uniform(self.half, self.image.size - self.half))
+        reward = 1.0 if abs(self.gaze - self.image.size / 2) < self.image.size / 16 else 0.0
+        return self.observe(), reward
+
+
+def measure(inputs: int, warmup: int, timed: int, preset: str) -> dict:
+    """Median us per step over ``timed`` steps after ``warmup`` steps, and peak RSS."""
+    import becca
+
+    config = becca.Config.paper() if preset == "paper" else becca.Config()
+    n_obs = inputs - N_ACTIONS
+    stream = MuralStream(n_obs)
+    agent = becca.Agent(n_obs, N_ACTIONS, config=config, seed=0)
+    observation, reward = stream.observe(), 0.0
+    times = np.zeros(timed)
+    for t in range(warmup + timed):
+        start = time.perf_counter()
+        action = agent.step(observation, reward)
+        if t >= warmup:
+            times[t - warmup] = time.perf_counter() - start
+        observation, reward = stream.step(action)
+    return {
+        "inputs": inputs,
+        "preset": preset,
+        "steps": warmup + timed,
+        "median_us": float(np.median(times) * 1e6),
+        "p90_us": float(np.percentile(times, 90) * 1e6),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        **agent.summary(),
+    }
+
+
+def in_subprocess(inputs: int, warmup: int, timed: int, preset: str) -> dict:
+    """Each measurement in a fresh process, so peak memory is its own."""
+    code = f"import bench_agent, json; print(json.dumps(bench_agent.measure({inputs}, {warmup}, {timed}, {preset!r})))"
+    out = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).parent, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="1,000 warm-up steps, no long-run memory test, no doc")
+    args = parser.parse_args()
+    warmup, timed = (1000, 500) if args.quick else (10_000, 2_000)
+    rows = []
+    for preset in ("default", "paper"):
+        for inputs in (58, 50, 200, 1000, 2000):
+            row = in_subprocess(inputs, warmup, timed, preset)
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    memory = None if args.quick else in_subprocess(58, 100_000, 1, "default")
+    if memory:
+        print(json.dumps(memory), flush=True)
+    if args.quick:
+        return
+    targets = {58: 300, 2000: 20_000}
+    lines = [
+        "## The agent alone (`scripts/bench_agent.py`)",
+        "",
+        "Median microseconds per `Agent.step` at steady state: timed over 2,000 steps after 10,000 warm-up",
+        "steps, on a mural-like stream (a gaze over a bar image driven by the agent's own 8 actions;",
+        "observation = pixels and complements; inputs = observation + 8 previous-action elements).",
+        "Each row runs in its own process.",
+        "",
+        "| inputs | config | median us/step | p90 us/step | groups | features | pairs | target | met |",
+        "|---:|---|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in rows:
+        target = targets.get(r["inputs"])
+        met = "" if target is None or r["preset"] != "default" else ("yes" if r["median_us"] <= target else "**no**")
+        lines.append(
+            f"| {r['inputs']} | {r['preset']} | {r['median_us']:.0f} | {r['p90_us']:.0f} | {r['groups']} | {r['features']} | {r['pairs']} | "
+            f"{'' if target is None else f'<= {target:,} us'} | {met} |"
+        )
+    lines += [
+        "",
+        f"Peak memory (resident set, whole Python process) after 100,000 steps at 58 inputs, default config: "
+        f"**{memory['peak_rss_mb']:.0f} MB** (target <= 1 GB; {memory['groups']} groups, {memory['features']} features, {memory['pairs']} pairs).",
+        "For comparison, REFERENCE.md: the last public BECCA release needs 2,600 us per step on a 9-sensor world.",
+    ]
+    import benchdoc
+
+    benchdoc.update_section("agent", "\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,189 @@
+"""The whole agent: learning, determinism, save and load, bad input."""
+import numpy as np
+import pytest
+
+import becca
+from becca import Agent, Config
+
+
+def contextual_bandit(agent, steps, seed):
+    """Three contexts; the rewarded action is the one with the context's index."""
+    rng = np.random.default_rng(seed)
+    context, reward, rewards = int(rng.integers(3)), 0.0, []
+    for _ in range(steps):
+        action = agent.step(np.eye(3)[context], reward)
+        reward = 1.0 if action.max() > 0 and int(action.argmax()) == context else 0.0
+        rewards.append(reward)
+        context = int(rng.integers(3))
+    return np.array(rewards)
+
+
+def test_agent_senses_observation_and_previous_action():
+    agent = Agent(50, 8, seed=0)
+    assert agent.feature_creator.n_sensed == 58
+    agent.step(np.full(50, 0.5), 0.0)
+    action = agent.step(np.full(50, 0.25), 0.0)
+    np.testing.assert_array_equal(agent.feature_creator.input[:58], np.concatenate([np.full(50, 0.25), agent.feature_creator.input[50:58]]))
+    assert action.shape == (8,) and ((action == 0) | (action == 1)).all() and action.sum() <= 1
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_agent_learns_a_contextual_bandit_far_better_than_chance(seed):
+    rewards = contextual_bandit(Agent(3, 3, seed=seed), 3000, seed)
+    chance = 1 / 4  # one of three actions or none, uniformly
+    assert rewards[1500:].mean() > 0.8 > 2 * chance
+
+
+def test_same_seed_same_actions_bit_for_bit():
+    rng = np.random.default_rng(3)
+    stream = rng.random((600, 6))
+    rewards = rng.uniform(-1, 1, 600)
+    runs = []
+    for seed in (5, 5, 6):
+        agent = Agent(6, 4, seed=seed)
+        runs.append(np.array([agent.step(o, r) for o, r in zip(stream, rewards)]))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], runs[2])
+
+
+def _stream(seed, steps, n=6):
+    rng = np.random.default_rng(seed)
+    shared = rng.integers(0, 2, (steps, 1))
+    return np.hstack([np.repeat(shared, 3, axis=1), rng.integers(0, 2, (steps, n - 3))]).astype(float), rng.uniform(-1, 1, steps)
+
+
+def test_save_and_load_continue_exactly(tmp_path):
+    stream, rewards = _stream(4, 1200)
+    agent = Agent(6, 4, config=Config(correlation_rate=0.02), seed=9)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    assert agent.n_groups > 0 and agent.n_features > 0 and agent.n_pairs > 0
+    agent.save(tmp_path / "agent.npz")
+    loaded = Agent.load(tmp_path / "agent.npz")
+    assert loaded.config == agent.config and loaded.summary() == agent.summary()
+    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(agent.learner.reward_map, loaded.learner.reward_map)
+    np.testing.assert_array_equal(agent.feature_creator.coactivity, loaded.feature_creator.coactivity)
+
+
+def test_a_crash_while_saving_leaves_the_previous_file_intact(tmp_path, monkeypatch):
+    path = tmp_path / "agent.npz"
+    agent = Agent(3, 2, seed=0)
+    agent.step(np.ones(3), 0.0)
+    agent.save(path)
+    before = path.read_bytes()
+
+    def crash(file, **arrays):
+        file.write(b"partial")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez_compressed", crash)
+    agent.step(np.zeros(3), 0.0)
+    with pytest.raises(OSError, match="disk full"):
+        agent.save(path)
+    assert path.read_bytes() == before
+    assert list(tmp_path.iterdir()) == [path], "the partial temporary file was removed"
+    monkeypatch.undo()
+    assert Agent.load(path).steps == 1
+
+
+def test_bad_files_give_clear_errors_naming_the_file(tmp_path):
+    good = tmp_path / "good.npz"
+    Agent(3, 2, seed=0).save(good)
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    text = tmp_path / "notes.npz"
+    text.write_text("hello")
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, weights=np.ones(3))
+    pickled = tmp_path / "pickled.npz"
+    np.savez(pickled, meta=np.array([{"format": "becca-agent"}], dtype=object))
+    for path in (truncated, text, foreign, pickled):
+        with pytest.raises(ValueError, match=path.name):
+            Agent.load(path)
+    with pytest.raises(FileNotFoundError):
+        Agent.load(tmp_path / "missing.npz")
+
+
+def _state(agent):
+    arrays = {f"fc.{k}": v.copy() for k, v in agent.feature_creator.state_arrays().items()}
+    arrays.update({f"rl.{k}": v.copy() for k, v in agent.learner.state_arrays().items()})
+    arrays["rng"] = str(agent.rng.bit_generator.state)
+    arrays["steps"] = agent.steps
+    return arrays
+
+
+@pytest.mark.parametrize(
+    "observation, reward, message",
+    [
+        (np.ones(3), 0.0, "length 4"),
+        (np.array([0.1, np.nan, 0.2, 0.3]), 0.0, "element 1 is nan"),
+        (np.array([0.1, 0.2, np.inf, 0.3]), 0.0, "element 2 is inf"),
+        (np.array([0.1, 0.2, 0.3, 1.5]), 0.0, r"element 3 is 1.5, outside the expected range \[0.0, 1.0\]"),
+        (np.array([-0.1, 0.2, 0.3, 0.4]), 0.0, "element 0"),
+        (["a", "b", "c", "d"], 0.0, "non-numeric"),
+        (np.full(4, 0.5), float("nan"), "reward: got nan"),
+        (np.full(4, 0.5), 1.5, r"reward: got 1.5, outside the expected range \[-1.0, 1.0\]"),
+        (np.full(4, 0.5), "high", "reward: expected a number"),
+        (np.full(4, 0.5), None, "reward: expected a number"),
+    ],
+)
+def test_bad_input_is_rejected_and_leaves_the_agent_untouched(observation, reward, message):
+    agent = Agent(4, 2, seed=1)
+    stream, rewards = _stream(2, 300, n=4)
+    for o, r in zip(stream, rewards):
+        agent.step(o, r)
+    before = _state(agent)
+    with pytest.raises(ValueError, match=message):
+        agent.step(observation, reward)
+    after = _state(agent)
+    assert before.keys() == after.keys()
+    for key in before:
+        np.testing.assert_array_equal(before[key], after[key], err_msg=key)
+
+
+def test_bad_construction_arguments():
+    with pytest.raises(ValueError, match="n_observations must be a positive integer"):
+        Agent(0, 2)
+    with pytest.raises(ValueError, match="config must be a becca.Config"):
+        Agent(2, 2, config={"exploration": 0.1})
+    with pytest.raises(ValueError, match=r"Config.exploration must be a number in \[0.0, 1.0\]"):
+        Config(exploration=1.5)
+    with pytest.raises(ValueError, match="Config.planner must be one of"):
+        Config(planner="magic")
+
+
+def test_state_stays_within_the_caps_in_a_long_run():
+    config = Config(max_features=20, max_groups=5, max_pairs=300, correlation_rate=0.02)
+    agent = Agent(10, 4, config=config, seed=0)
+    rng = np.random.default_rng(0)
+    for t in range(5000):  # a random position among 8 (many contexts) and a coin seen twice (a group)
+        coin = float(rng.integers(2))
+        observation = np.concatenate([np.eye(8)[rng.integers(8)], [coin, coin]])
+        agent.step(observation, float(rng.uniform(-1, 1)))
+    assert agent.n_features <= 20 and agent.n_groups <= 5 and agent.n_pairs <= 300
+    assert agent.n_pairs == 300, "the stream is rich enough to fill the model"
+
+
+def test_introspection():
+    agent = Agent(6, 4, config=Config(correlation_rate=0.02), seed=0)
+    stream, rewards = _stream(1, 800)
+    for o, r in zip(stream, rewards):
+        agent.step(o, r)
+    assert agent.n_groups == len(agent.groups) and agent.n_features == len(agent.feature_vectors())
+    assert all(v.shape == (10 + agent.n_features,) for v in agent.feature_vectors())
+    assert agent.expected_reward_per_feature().shape == (agent.n_features,)
+    pairs = agent.model_pairs()
+    assert pairs["count"].shape == (agent.n_pairs,) and (pairs["count"] >= 1).all()
+    assert agent.working_memory.shape == (6 + agent.n_features,)
+    assert agent.feature_activity.shape == (agent.n_features,)
+
+
+def test_config_round_trips_and_paper_preset_differs():
+    assert Config.from_dict(Config().to_dict()) == Config()
+    assert Config.paper().planner == "pair" and Config.paper().learner_inputs == "features"
+    with pytest.raises(ValueError, match="unknown Config field"):
+        Config.from_dict({"threshold5": 1})
+    assert becca.Config is Config

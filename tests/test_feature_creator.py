@@ -1,0 +1,136 @@
+"""Algorithm 1, step by step, on tiny hand-made input streams."""
+import numpy as np
+import pytest
+
+from becca import Config
+from becca.feature_creator import FeatureCreator
+
+FAST = Config(correlation_rate=0.02)
+
+
+def correlated_stream(rng, steps, n_independent=1):
+    """Inputs 0-2 are one coin flip copied three times; the rest are independent coin flips."""
+    shared = rng.integers(0, 2, size=(steps, 1)).astype(float)
+    independent = rng.integers(0, 2, size=(steps, n_independent)).astype(float)
+    return np.hstack([shared, shared, shared, independent])
+
+
+def test_input_is_sensed_followed_by_previous_modified_activity():
+    fc = FeatureCreator(4, FAST)
+    stream = correlated_stream(np.random.default_rng(0), 200)
+    for x in stream:
+        fc.step(x)
+    previous = fc.modified_activity.copy()
+    x = fc.form_input(stream[0])
+    np.testing.assert_array_equal(x, np.concatenate([stream[0], previous]))
+
+
+def test_correlation_estimate_is_pearson_of_the_stream():
+    rng = np.random.default_rng(1)
+    fc = FeatureCreator(3, Config(correlation_rate=0.002))
+    a = rng.integers(0, 2, 20000).astype(float)
+    b = np.where(rng.random(20000) < 0.8, a, 1 - a)  # agrees with a 80% of the time: Pearson 0.6
+    c = rng.integers(0, 2, 20000).astype(float)
+    for x in np.stack([a, b, c], axis=1):
+        fc.update_correlation(x)
+        fc.steps += 1
+    corr = fc.correlation(np.arange(3))
+    assert corr[0, 1] == pytest.approx(0.6, abs=0.1)
+    assert abs(corr[0, 2]) < 0.1 and abs(corr[1, 2]) < 0.1
+    assert corr[0, 0] == 0.0
+
+
+def test_correlated_inputs_nucleate_a_group_and_an_independent_input_never_joins():
+    fc = FeatureCreator(4, Config(correlation_rate=0.02))
+    stream = correlated_stream(np.random.default_rng(2), 3000)
+    warmup = int(2 / 0.02)
+    for t, x in enumerate(stream):
+        fc.step(x)
+        if t < warmup - 2:
+            assert fc.n_groups == 0, "no group before the correlation estimate has warmed up"
+    assert fc.n_groups >= 1
+    np.testing.assert_array_equal(fc.groups[0], [0, 1, 2])
+    assert all(3 not in g for g in fc.groups), "the independent input joined a group"
+
+
+def test_novel_pattern_makes_a_feature_and_a_repeated_one_does_not():
+    fc = FeatureCreator(4, FAST)
+    for x in correlated_stream(np.random.default_rng(3), 300):
+        fc.step(x)
+    assert fc.n_groups == 1 and fc.n_features == 1  # the only pattern so far: (1, 1, 1)
+    np.testing.assert_allclose(fc.feature_vectors()[0, :3], np.ones(3) / np.sqrt(3), rtol=1e-6)
+    fc.step(np.array([1.0, 0.0, 0.0, 0.0]))  # cosine distance 1 - 1/sqrt(3) = 0.42 > 0.3
+    assert fc.n_features == 2
+    np.testing.assert_allclose(fc.feature_vectors()[1, :3], [1.0, 0.0, 0.0])
+    fc.step(np.array([1.0, 0.0, 0.0, 1.0]))  # the same pattern inside the group
+    fc.step(np.array([0.9, 0.1, 0.0, 0.0]))  # close to it: distance 0.006
+    assert fc.n_features == 2
+    fc.step(np.array([0.0, 0.0, 0.05, 0.0]))  # novel direction but fainter than min_feature_size
+    assert fc.n_features == 2
+
+
+def test_features_never_change_once_made():
+    fc = FeatureCreator(4, FAST)
+    stream = correlated_stream(np.random.default_rng(4), 400)
+    for x in stream[:200]:
+        fc.step(x)
+    before = fc.feature_vectors().copy()
+    for x in stream[200:]:
+        fc.step(x)
+    np.testing.assert_array_equal(fc.feature_vectors()[: before.shape[0], : before.shape[1]], before)
+
+
+def test_winner_take_all_leaves_one_winner_per_group():
+    fc = FeatureCreator(4, FAST)
+    for x in correlated_stream(np.random.default_rng(5), 300):
+        fc.step(x)
+    fc.step(np.array([1.0, 0.0, 0.0, 0.0]))
+    fc.step(np.array([0.0, 1.0, 0.0, 0.0]))
+    assert fc.n_features == 3
+    modified = fc.step(np.array([1.0, 1.0, 0.9, 0.0]))
+    activity = fc.activity
+    assert (activity > 0).sum() == 3, "all three features respond to this input"
+    assert (modified > 0).sum() == 1
+    assert modified[np.argmax(activity)] == activity.max()
+
+
+def test_feature_activity_is_cosine_or_dot():
+    x = np.array([1.0, 1.0, 1.0, 0.0])
+    for kind, expected in (("cosine", 1.0), ("dot", np.sqrt(3))):
+        fc = FeatureCreator(4, FAST.replace(feature_activity=kind))
+        for s in correlated_stream(np.random.default_rng(6), 300):
+            fc.step(s)
+        fc.step(x)
+        assert fc.activity[0] == pytest.approx(expected, rel=1e-5)
+
+
+def test_higher_level_feature_forms_from_coactive_lower_features():
+    """Two groups form from two independent pairs; when the pairs start moving together,
+    their features (fed back as inputs) correlate and make a group of their own."""
+    rng = np.random.default_rng(7)
+    config = Config(correlation_rate=0.02, nucleation_threshold=0.8, growth_threshold=0.8)
+    fc = FeatureCreator(4, config)
+    for _ in range(1500):  # a and b independent
+        a, b = rng.integers(0, 2, 2)
+        fc.step(np.array([a, a, b, b], dtype=float))
+    assert [list(g) for g in fc.groups] == [[0, 1], [2, 3]] or [list(g) for g in fc.groups] == [[2, 3], [0, 1]]
+    assert fc.n_features == 2
+    for _ in range(1500):  # now a and b are one signal
+        a = rng.integers(0, 2)
+        fc.step(np.array([a, a, a, a], dtype=float))
+    assert fc.n_groups == 3
+    top = fc.groups[2]
+    assert set(top) == {4, 5}, "the third group is made of the two features"
+    assert fc.feature_level().max() == 2
+    footprint = fc.feature_footprints()[fc.feature_level() == 2][0]
+    assert (footprint > 0).all(), "the higher-level feature responds to all four sensed inputs"
+
+
+def test_caps_bound_groups_and_features():
+    config = Config(correlation_rate=0.05, max_groups=2, max_features=3, nucleation_threshold=0.1, growth_threshold=0.05)
+    fc = FeatureCreator(12, config)
+    rng = np.random.default_rng(8)
+    base = rng.random((2000, 3))
+    for x in np.repeat(base, 4, axis=1) * rng.random((2000, 12)):
+        fc.step(x)
+    assert fc.n_groups <= 2 and fc.n_features <= 3

@@ -1,0 +1,113 @@
+"""Algorithm 2, step by step, on tiny hand-made inputs."""
+import numpy as np
+import pytest
+
+from becca import Config
+from becca.learner import IDLE, ReinforcementLearner
+
+PAPER = Config.paper()
+
+
+def learner(config=PAPER, n_features=4, n_actions=3, seed=0):
+    return ReinforcementLearner(n_features, n_actions, config, np.random.default_rng(seed))
+
+
+def test_attention_picks_the_most_active_feature_or_nothing():
+    rl = learner()
+    assert rl.attend(np.array([0.1, 0.7, 0.3, 0.0])) == 1
+    assert rl.attend(np.zeros(4)) is None
+    assert rl.attend(np.array([0.5, 0.0, 0.5, 0.0])) == 2, "ties go to the higher (newer) feature"
+
+
+def test_working_memory_decays_and_adds_the_attended_feature():
+    rl = learner(PAPER.replace(working_memory_decay=0.4))
+    rl.update_working_memory(1, np.zeros(4))
+    np.testing.assert_allclose(rl.working_memory, [0, 1, 0, 0])
+    rl.update_working_memory(2, np.zeros(4))
+    np.testing.assert_allclose(rl.working_memory, [0, 0.6, 1, 0])
+    rl.update_working_memory(2, np.zeros(4))
+    np.testing.assert_allclose(rl.working_memory, [0, 0.36, 1, 0])  # clipped at 1
+
+
+def test_active_working_memory_adds_every_active_feature():
+    rl = learner(Config(working_memory_decay=0.5))
+    rl.update_working_memory(0, np.array([1.0, 0.0, 0.5, 0.0]))
+    np.testing.assert_allclose(rl.working_memory, [1, 0, 0.5, 0])
+
+
+def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added():
+    rl = learner()
+    wm = np.array([1.0, 0.0, 0.0, 0.0])
+    first = rl.update_model(0, wm, effect=2)
+    assert rl.n_pairs == 1 and rl.count[first] == 1
+    again = rl.update_model(0, wm * 0.99 + np.array([0, 0.01, 0, 0]), effect=2)  # similarity > 0.9
+    assert again == first and rl.count[first] == 2 and rl.n_pairs == 1
+    other_effect = rl.update_model(0, wm, effect=3)
+    other_action = rl.update_model(1, wm, effect=2)
+    other_cause = rl.update_model(0, np.array([0.0, 1.0, 0.0, 0.0]), effect=2)
+    assert len({first, other_effect, other_action, other_cause}) == 4 and rl.n_pairs == 4
+    np.testing.assert_array_equal(rl.count[:4], [2, 1, 1, 1])
+    # The stored cause is normalize(action + working memory).
+    assert rl.cause_action_weight[first] == pytest.approx(1 / np.sqrt(2))
+    np.testing.assert_allclose(rl.cause_working_memory[first], wm / np.sqrt(2), rtol=1e-6)
+
+
+def test_the_model_is_capped_and_replaces_its_least_counted_pair():
+    rl = learner(PAPER.replace(max_pairs=2))
+    wm = np.eye(4)
+    rl.update_model(0, wm[0], 1)
+    rl.update_model(0, wm[0], 1)
+    rl.update_model(0, wm[1], 1)
+    rl.update_model(0, wm[2], 1)  # full: replaces the pair counted once
+    assert rl.n_pairs == 2
+    np.testing.assert_array_equal(rl.count[:2], [2, 1])
+    assert rl.cause_working_memory[1, 2] > 0
+
+
+def test_paper_prediction_chooses_the_action_of_the_pair_with_highest_expected_reward():
+    rl = learner()
+    wm = np.array([1.0, 0.0, 0.0, 0.0])
+    for _ in range(5):
+        rl.update_model(0, wm, effect=1)  # action 0 in this context leads to feature 1
+    rl.update_model(2, wm, effect=3)  # action 2 leads to feature 3
+    rl.update_model(1, np.array([0.0, 0.0, 1.0, 0.0]), effect=3)  # another context
+    rl.working_memory = wm.copy()
+    rl.reward_map = np.array([0.0, -0.5, 0.0, 0.8])
+    assert rl.select_by_pair() == 2
+    rl.reward_map = np.array([0.0, 0.9, 0.0, 0.8])
+    assert rl.select_by_pair() == 0
+
+
+def test_value_planner_learns_the_value_of_each_action_in_context():
+    rl = learner(Config(), n_features=2, n_actions=2)
+    rl.working_memory = np.array([1.0, 0.0])
+    assert (rl.predict_values() == Config().unknown_value).all()
+    context = np.array([1.0, 0.0])
+    for _ in range(20):
+        good = rl.update_model(0, context, effect=0)
+        rl.update_value(good, 1.0, np.zeros(3))
+        bad = rl.update_model(1, context, effect=0)
+        rl.update_value(bad, -1.0, np.zeros(3))
+    values = rl.predict_values()  # by action index + 1: [idle, action 0, action 1]
+    assert values[1] == pytest.approx(1.0) and values[2] == pytest.approx(-1.0)
+    assert rl.greedy(values) == 0
+
+
+def test_exploration_replaces_a_fraction_alpha_of_actions():
+    rl = learner(PAPER.replace(exploration=0.3), n_actions=5)
+    changed = sum(rl.explore(4) != 4 for _ in range(20000))
+    # A random choice among idle and 5 actions keeps action 4 one time in six.
+    assert changed / 20000 == pytest.approx(0.3 * 5 / 6, abs=0.015)
+
+
+def test_reward_map_moves_toward_reward_in_proportion_to_activity():
+    rl = learner(PAPER.replace(reward_rate=0.1))
+    rl.update_reward_map(np.array([1.0, 0.5, 0.0, 0.0]), 1.0)
+    np.testing.assert_allclose(rl.reward_map, [0.1, 0.05, 0.0, 0.0])
+
+
+def test_step_runs_the_whole_algorithm():
+    rl = learner()
+    actions = [rl.step(np.eye(4)[t % 4], 0.0) for t in range(50)]
+    assert all(IDLE <= a < 3 for a in actions)
+    assert rl.n_pairs > 0 and rl.attended == 49 % 4
