@@ -95,9 +95,11 @@ class Mural(World):
     Defaults are the paper's task: ±10% step noise as in the original, no random
     jumps and no step cost (the jumps and the 0.1 step cost came with later BECCA
     versions; pass ``jump_fraction=0.1, step_cost=0.1`` for them). The camera
-    renders 64x64 pixels (at least 40x40 so that each of the 5x5 superpixels
-    averages a real patch of pixels; the paper used 200x200, which costs about four
-    times as much to render and gives the same 5x5 view to within a few 1/255).
+    renders 64x64 pixels: at least 40x40 so that each of the 5x5 superpixels
+    averages a real patch of pixels (about 13x13 here), and well inside the 1 ms
+    step budget. The paper used 200x200, which costs about 2.5 times as much per
+    step (over the budget; see docs/benchmarks.md) and gives the same 5x5 view to
+    within 6/255 (mean 1/255).
 
     Args:
         axes: 1 (pan) or 2 (pan and tilt).
