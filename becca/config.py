@@ -45,6 +45,10 @@ class Config:
     the estimate rests on enough samples (the paper: the estimate "was incremented very
     gradually ... to avoid spurious groupings"). Not in the paper as a number; chosen."""
 
+    nucleation_interval: int = 10
+    """Groups are sought every this many steps (the paper: every step). Seeking one costs
+    O(ungrouped inputs^2); the estimate moves little in a few steps, so nothing is lost."""
+
     nucleation_threshold: float = 0.6
     """threshold1: a new group nucleates from the most correlated pair of ungrouped inputs
     when their (Pearson) correlation exceeds this. In [0, 1]. MATLAB's new-group threshold
@@ -152,6 +156,7 @@ class Config:
             correlation_warmup=1.0,
             nucleation_threshold=0.3,
             growth_threshold=0.2,
+            nucleation_interval=1,
             working_memory_decay=0.4,
             exploration=0.2,
             learner_inputs="features",
@@ -183,10 +188,10 @@ class Config:
         _check_range("correlation_warmup", self.correlation_warmup, 0.0, 1e6)
         _check_range("min_feature_size", self.min_feature_size, 0.0, 1e6)
         _check_range("unknown_value", self.unknown_value, -1e6, 1e6)
-        for name in ["max_group_size", "max_groups", "max_features", "max_pairs"]:
+        for name, least in (("max_group_size", 2), ("max_groups", 0), ("max_features", 0), ("max_pairs", 1), ("nucleation_interval", 1)):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < (2 if name == "max_group_size" else 0):
-                raise ValueError(f"Config.{name} must be an integer >= {2 if name == 'max_group_size' else 0}, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"Config.{name} must be an integer >= {least}, got {value!r}")
         choices = {"feature_activity": ("cosine", "dot"), "learner_inputs": ("features", "observation+features"), "planner": ("pair", "value"), "working_memory_input": ("attended", "active")}
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:

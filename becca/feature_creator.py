@@ -45,6 +45,7 @@ class FeatureCreator:
         self.coactivity = np.zeros((n_max, n_max), dtype=np.float32)
         self.scale = 1.0
         self.mean = np.zeros(n_max)  # moving average of each input
+        self.birth = np.zeros(n_max, dtype=np.int64)  # step at which each input first existed
         # Groups: which group each input belongs to (-1 for none), and each group's members.
         self.input_group = np.full(n_max, -1, dtype=np.int64)
         self.groups: list[np.ndarray] = []
@@ -107,9 +108,9 @@ class FeatureCreator:
             return
         weight = rate / self.scale
         values = x[active]
-        if active.size == x.size:  # dense input: one contiguous block update
+        if 2 * active.size > x.size:  # dense input: one contiguous block update is cheaper
             n = x.size
-            self.coactivity[:n, :n] += np.outer(values * weight, values).astype(np.float32)
+            self.coactivity[:n, :n] += np.outer(x * weight, x).astype(np.float32)
         else:
             self.coactivity[np.ix_(active, active)] += np.outer(values * weight, values).astype(np.float32)
 
@@ -129,13 +130,22 @@ class FeatureCreator:
     def _may_nucleate(self) -> bool:
         c = self.config
         return (
-            self.n_groups < c.max_groups
+            self.steps % c.nucleation_interval == 0
+            and self.n_groups < c.max_groups
             and self.n_features < c.max_features
-            and (self.steps + 1) * c.correlation_rate >= c.correlation_warmup
+            and self._warm(self.birth[:1]).any()
         )
+
+    def _warm(self, birth: np.ndarray) -> np.ndarray:
+        """Whether inputs born at ``birth`` have been estimated long enough to be grouped."""
+        return (self.steps + 1 - birth) * self.config.correlation_rate >= self.config.correlation_warmup
 
     def nucleate_group(self) -> np.ndarray | None:
         """Steps 3-9: nucleate a group from the most correlated ungrouped pair and grow it.
+
+        Only inputs whose correlations have been estimated for ``correlation_warmup /
+        correlation_rate`` steps take part: a feature made recently must wait, like the
+        sensed inputs at the start, so that noise in a young estimate makes no group.
 
         A group nucleates when max(correlation) > ``nucleation_threshold``; it then
         grows by the remaining input with the highest mean correlation with the
@@ -143,7 +153,8 @@ class FeatureCreator:
         ``max_group_size``). Returns the new group's members, or None.
         """
         c = self.config
-        ungrouped = np.flatnonzero(self.input_group[: self.n_inputs] < 0)
+        n = self.n_inputs
+        ungrouped = np.flatnonzero((self.input_group[:n] < 0) & self._warm(self.birth[:n]))
         if ungrouped.size < 2:
             return None
         corr = self.correlation(ungrouped)
@@ -201,6 +212,7 @@ class FeatureCreator:
             f = self.n_features
             self.features[f, members] = x[members] / group_norm[g]
             self.feature_group[f] = g
+            self.birth[self.n_sensed + f] = self.steps + 1  # as an input, it first appears next step
             lower = self.features[f, self.n_sensed : n]
             self.footprint[f] = self.features[f, : self.n_sensed] + lower @ self.footprint[: n - self.n_sensed]
             self.n_features += 1
@@ -261,6 +273,7 @@ class FeatureCreator:
             "coactivity": self.coactivity[:n, :n],
             "scale": np.array(self.scale),
             "mean": self.mean[:n],
+            "birth": self.birth[:n],
             "input_group": self.input_group[:n],
             "group_sizes": np.array([g.size for g in self.groups], dtype=np.int64),
             "features": self.features[:nf, :n],
@@ -282,6 +295,8 @@ class FeatureCreator:
         self.scale = float(arrays["scale"])
         self.mean[:] = 0
         self.mean[:n] = arrays["mean"]
+        self.birth[:] = 0
+        self.birth[:n] = arrays["birth"]
         self.input_group[:] = -1
         self.input_group[:n] = arrays["input_group"]
         self.groups = [np.flatnonzero(self.input_group[:n] == g) for g in range(arrays["group_sizes"].size)]

@@ -39,6 +39,7 @@ class ReinforcementLearner:
         self.working_memory = np.zeros(self.n_features)
         self.reward_map = np.zeros(self.n_features)
         self.attended: int | None = None
+        self.width = 0  # length of the feature vectors seen so far; arrays beyond it stay zero
         # The model: one row per cause-effect pair. The cause is stored normalized, split into
         # its action part (a weight on the one-hot action, 0 for IDLE) and its working-memory part.
         self.n_pairs = 0
@@ -72,8 +73,10 @@ class ReinforcementLearner:
         """Take the feature activity (length <= n_features, in [0, 1]) and reward; return an action index.
 
         ``attendable`` (bool, same length as ``features``) excludes features from attention.
+        Features beyond the length given have no activity; the length may grow between steps.
         """
-        f = np.zeros(self.n_features)
+        self.width = max(self.width, features.size)
+        f = np.zeros(self.width)
         f[: features.size] = features
         salient = f
         if attendable is not None:
@@ -94,7 +97,7 @@ class ReinforcementLearner:
         action = self.explore(action)
         self.update_reward_map(f, reward)
         self.previous_action = action
-        self.previous_working_memory = self.working_memory.copy()
+        self.previous_working_memory[: self.width] = self.working_memory[: self.width]
         self.has_previous = True
         return action
 
@@ -106,6 +109,8 @@ class ReinforcementLearner:
         Ties go to the highest index, which is the most recently made (highest-level)
         feature: the paper leaves ties open.
         """
+        if f.size == 0:
+            return None
         k = f.size - 1 - int(np.argmax(f[::-1]))
         return k if f[k] > 0 else None
 
@@ -117,7 +122,8 @@ class ReinforcementLearner:
         and clipping at 1). With ``working_memory_input="active"`` every attendable
         feature's activity is added, not only the attended one.
         """
-        w = self.working_memory
+        self.width = max(self.width, salient.size)
+        w = self.working_memory[: self.width]
         w *= 1.0 - self.config.working_memory_decay
         w[w < self.config.working_memory_floor] = 0.0
         if self.config.working_memory_input == "active":
@@ -141,7 +147,7 @@ class ReinforcementLearner:
         is incremented if the similarity reaches ``similarity_threshold``; otherwise
         a new pair is added. Returns the pair's index.
         """
-        action_weight, cause_wm = self._cause(action, working_memory)
+        action_weight, cause_wm = self._cause(action, working_memory[: self.width])
         n = self.n_pairs
         matches = np.flatnonzero(self.effect[:n] == effect)
         if matches.size:
@@ -166,7 +172,8 @@ class ReinforcementLearner:
             pair = int(np.argmin(self.count[: self.n_pairs]))
         self.cause_action[pair] = action
         self.cause_action_weight[pair] = action_weight
-        self.cause_working_memory[pair] = cause_wm
+        self.cause_working_memory[pair] = 0.0
+        self.cause_working_memory[pair, : cause_wm.size] = cause_wm
         self.effect[pair] = effect
         self.count[pair] = 1.0
         self.value[pair] = 0.0
@@ -174,18 +181,23 @@ class ReinforcementLearner:
 
     def working_memory_similarity(self) -> np.ndarray:
         """Cosine of each pair's working-memory part of the cause with the current working memory, (n_pairs,)."""
-        w = self.working_memory
+        w = self.working_memory[: self.width]
         active = np.flatnonzero(w)
         if active.size == 0:
             return np.zeros(self.n_pairs)
-        return (self.cause_working_memory[: self.n_pairs][:, active] @ w[active].astype(np.float32)).astype(np.float64)
+        causes = self.cause_working_memory[: self.n_pairs]
+        if active.size * 4 < active[-1]:  # sparse: gather the few active columns
+            return (causes[:, active] @ w[active].astype(np.float32)).astype(np.float64)
+        width = active[-1] + 1
+        return (causes[:, :width] @ w[:width].astype(np.float32)).astype(np.float64)
 
     def select_by_pair(self) -> int:
         """Steps 4-5 as in the paper: weight each pair by log(count + 1) x similarity(cause, working
         memory), expect from it its effect's reward-map value, and take the action of the pair
         with the highest expected reward. With no pair that matches at all, idle."""
         n = self.n_pairs
-        norm = np.sqrt(self.working_memory @ self.working_memory)
+        w = self.working_memory[: self.width]
+        norm = np.sqrt(w @ w)
         if n == 0 or norm == 0:
             return IDLE
         weight = np.log(self.count[:n] + 1.0) * np.maximum(self.working_memory_similarity() / norm, 0.0)
@@ -208,7 +220,8 @@ class ReinforcementLearner:
         values = np.full(self.n_actions + 1, self.config.unknown_value)
         if n == 0:
             return values
-        w_norm2 = self.working_memory @ self.working_memory
+        w = self.working_memory[: self.width]
+        w_norm2 = w @ w
         s = self.working_memory_similarity()
         acting = self.cause_action[:n] != IDLE
         similarity = np.where(
@@ -248,7 +261,8 @@ class ReinforcementLearner:
 
     def update_reward_map(self, f: np.ndarray, reward: float) -> None:
         """Step 6: move each feature's entry of the reward map toward the reward, in proportion to its activity."""
-        self.reward_map += self.config.reward_rate * f * (reward - self.reward_map)
+        r = self.reward_map[: f.size]
+        r += self.config.reward_rate * f * (reward - r)
 
     # --- Saving -----------------------------------------------------------------------------------
 
@@ -262,7 +276,7 @@ class ReinforcementLearner:
             reward_map=self.reward_map,
             previous_working_memory=self.previous_working_memory,
             action_values=self.action_values,
-            scalars=np.array([self.previous_action, int(self.has_previous), -1 if self.attended is None else self.attended, -1 if self.last_pair is None else self.last_pair]),
+            scalars=np.array([self.previous_action, int(self.has_previous), -1 if self.attended is None else self.attended, -1 if self.last_pair is None else self.last_pair, self.width]),
         )
         return arrays
 
@@ -279,7 +293,7 @@ class ReinforcementLearner:
         self.reward_map = np.array(arrays["reward_map"], dtype=np.float64)
         self.previous_working_memory = np.array(arrays["previous_working_memory"], dtype=np.float64)
         self.action_values = np.array(arrays["action_values"], dtype=np.float64)
-        previous_action, has_previous, attended, last_pair = (int(v) for v in arrays["scalars"])
+        previous_action, has_previous, attended, last_pair, self.width = (int(v) for v in arrays["scalars"])
         self.previous_action, self.has_previous = previous_action, bool(has_previous)
         self.attended = None if attended < 0 else attended
         self.last_pair = None if last_pair < 0 else last_pair

@@ -9,7 +9,9 @@ PAPER = Config.paper()
 
 
 def learner(config=PAPER, n_features=4, n_actions=3, seed=0):
-    return ReinforcementLearner(n_features, n_actions, config, np.random.default_rng(seed))
+    rl = ReinforcementLearner(n_features, n_actions, config, np.random.default_rng(seed))
+    rl.width = n_features  # as if feature vectors of full length had been seen
+    return rl
 
 
 def test_attention_picks_the_most_active_feature_or_nothing():
