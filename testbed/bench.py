@@ -28,7 +28,7 @@ import time
 from collections import defaultdict
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -134,11 +134,14 @@ def run_cell(
     config: dict[str, Any] | None = None,
     curve_points: int = CURVE_POINTS,
     callbacks: Sequence[Any] = (),
+    record: str | None = None,
+    record_options: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run one agent kind in one world from one seed for ``steps`` steps.
 
     Builds the world by name in the calling process (so it works in a fresh worker),
-    runs it with ``callbacks`` (:class:`becca.Callback`) and returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
+    runs it with ``callbacks`` (:class:`becca.Callback`), recording it to the MCAP file
+    ``record`` (with ``record_options``, see :func:`becca.run`) when given, and returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
     options, last_half_mean, mean, ms_per_step (median wall-clock, agent + world),
     agent_ms_per_step and world_ms_per_step (medians), wall_seconds, interrupted,
     curve and curve_steps (see :func:`learning_curve`), stats (:func:`agent_stats`) and
@@ -149,7 +152,7 @@ def run_cell(
     started = time.perf_counter()
     world_obj, agent_obj, world_seed = make_pair(world, agent, seed, options=options, config=config)
     try:
-        result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks)
+        result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks, record=record, record_options=record_options)
     finally:
         world_obj.close()
     ends, means = learning_curve(result.rewards, curve_points)
@@ -196,13 +199,16 @@ def _start_method() -> str:
 _SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def run_cells(specs: Iterable[dict[str, Any]], *, jobs: int | None = None, progress: bool = False) -> tuple[list[dict[str, Any]], bool]:
+def run_cells(
+    specs: Iterable[dict[str, Any]], *, jobs: int | None = None, progress: bool = False, on_result: Callable[[int, dict[str, Any]], None] | None = None
+) -> tuple[list[dict[str, Any]], bool]:
     """Run cells described by ``specs`` (keyword arguments of :func:`run_cell`) on ``jobs`` processes.
 
     ``jobs`` defaults to the number of cores; ``jobs=1`` runs in this process. Worker
     processes start with forkserver (or spawn) so MuJoCo works in them, and use
     single-threaded BLAS since the pool already fills every core. A cell that raises
     becomes a cell with an ``error`` message (and a warning on stderr); the others go on.
+    ``on_result(index, cell)`` is called in this process as each cell ends (index into ``specs``).
     Returns (cells in the order of ``specs``, interrupted): on Ctrl-C the running cells
     stop within a few steps and are kept with the steps they completed (marked
     ``interrupted``), the finished ones are kept, and those not started are dropped.
@@ -221,6 +227,8 @@ def run_cells(specs: Iterable[dict[str, Any]], *, jobs: int | None = None, progr
 
     def finish(i: int, cell: dict[str, Any]) -> None:
         results[i] = cell
+        if on_result is not None:
+            on_result(i, cell)
         if cell.get("error"):
             print(f"bench: {cell['world']}/{cell['agent']} seed {cell['seed']} failed: {cell['error']}", file=sys.stderr)
         if bar is not None:
@@ -376,6 +384,9 @@ def run_bench(
         "interrupted": interrupted,
         "command": " ".join(["becca", *sys.argv[1:]]) if Path(sys.argv[0]).name == "becca" else None,
         "revision": revision(),
+        # wall-clock ms/step on a shared machine includes waiting for a core when the load exceeds the cores
+        "load_average": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
+        "cores": os.cpu_count(),
     }
     return {"meta": meta, "cells": cells}
 
@@ -605,6 +616,11 @@ def write_doc(bench: dict[str, Any], *, section: str = "classic", doc: str | os.
         f"Made with `{command}` (testbed/bench.py)"
         + (f" at revision `{meta['revision']}`." if meta.get("revision") else "."),
     ]
+    if meta.get("load_average") is not None:
+        parts[-1] += (
+            f" The 1-minute load average was {meta['load_average']:.1f} on {meta['cores']} cores when the run ended;"
+            " above the number of cores the wall-clock ms/step include time spent waiting for a core."
+        )
     if meta.get("interrupted"):
         parts += ["", "**The run was interrupted: the table holds only the runs that finished.**"]
     parts += ["", table_markdown(bench["cells"]), "", f"![learning curves]({figure_ref})"]

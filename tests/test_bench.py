@@ -133,7 +133,7 @@ def test_write_doc_section_and_figure(tmp_path):
     doc, figure = tmp_path / "benchmarks.md", tmp_path / "figures" / "bench_classic.png"
     doc.write_text("# Benchmarks\n\n<!-- BEGIN other -->\nkeep this\n<!-- END other -->\n")
     cells = [cell("grid_1D", "becca", 0, 0.3), cell("grid_1D", "random", 0, 0.0), cell("grid_1D", "expert", 0, 0.6)]
-    meta = {"worlds": ["grid_1D"], "agents": ["becca", "random", "expert"], "seeds": [0], "steps": 10, "jobs": 2, "wall_seconds": 90.0, "interrupted": False, "command": None}
+    meta = {"worlds": ["grid_1D"], "agents": ["becca", "random", "expert"], "seeds": [0], "steps": 10, "jobs": 2, "wall_seconds": 90.0, "interrupted": False, "command": None, "load_average": 3.25, "cores": 2}
     bench.write_doc({"meta": meta, "cells": cells}, doc=doc, figure=figure)
     text = doc.read_text()
     assert "keep this" in text
@@ -141,6 +141,7 @@ def test_write_doc_section_and_figure(tmp_path):
     assert "| grid_1D | becca | 1 | +0.300 | 0.50 | 1.000 | 0.890 |" in section
     assert "becca bench --worlds grid_1D --agents becca random expert --seeds 1 --steps 10 --doc" in section
     assert "![learning curves](figures/bench_classic.png)" in section
+    assert "load average was 3.2 on 2 cores" in section
     assert "_Measured " in section
     assert matplotlib.image.imread(figure).shape[0] > 100
 
