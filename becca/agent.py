@@ -77,11 +77,27 @@ class Agent:
         return self.action.copy()
 
     def _attendable(self) -> np.ndarray | None:
+        """Which of the learner's features attention may pick (None: all of them).
+
+        Unless ``attend_action_features``, a created feature is left out when its group
+        takes in the agent's previous action, directly or through a lower feature: within
+        such a group winner-take-all makes every feature's activity depend on that action.
+        """
         if self.config.attend_action_features:
             return None
         fc = self.feature_creator
-        involves_action = fc.footprint[: fc.n_features, self.n_observations :].any(axis=1)
-        return np.concatenate([np.ones(self._primitive, dtype=bool), ~involves_action])
+        key = (fc.n_groups, fc.n_features)
+        if getattr(self, "_attendable_key", None) != key:
+            action_inputs = np.zeros(fc.n_inputs, dtype=bool)
+            action_inputs[self.n_observations : fc.n_sensed] = True
+            involves = np.zeros(fc.n_groups, dtype=bool)
+            for g, members in enumerate(fc.groups):  # a group's member features belong to earlier groups
+                involves[g] = action_inputs[members].any()
+                own = np.flatnonzero(fc.feature_group[: fc.n_features] == g)
+                action_inputs[fc.n_sensed + own] = involves[g]
+            self._attendable_mask = np.concatenate([np.ones(self._primitive, dtype=bool), ~action_inputs[fc.n_sensed :]])
+            self._attendable_key = key
+        return self._attendable_mask
 
     # --- Introspection ----------------------------------------------------------------------------
 
