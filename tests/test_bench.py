@@ -173,3 +173,20 @@ def test_a_rendering_mujoco_world_runs_in_worker_processes():
     assert cells[1]["last_half_mean"] > cells[0]["last_half_mean"]
     here = bench.run_cell("arm_camera", "random", 0, 60)
     assert here["curve"] == pytest.approx(cells[0]["curve"])
+
+
+def test_cells_report_as_they_end_and_can_be_recorded(tmp_path):
+    from becca.logs import read
+
+    log = tmp_path / "cell.mcap"
+    specs = [
+        {"world": "fruit", "agent": "expert", "seed": 1, "steps": 50, "record": log, "record_options": {"metadata": {"sweep": "test"}}},
+        {"world": "fruit", "agent": "random", "seed": 1, "steps": 50},
+    ]
+    seen = []
+    cells, _ = bench.run_cells(specs, jobs=2, on_result=lambda i, c: seen.append((i, c["agent"])))
+    assert sorted(seen) == [(0, "expert"), (1, "random")]
+    episode = read(log)
+    assert episode.metadata["sweep"] == "test" and episode.rewards.shape == (50,)
+    # with 50 steps and 100 curve points the curve is the reward of every step
+    np.testing.assert_allclose(episode.rewards, cells[0]["curve"])
