@@ -1,8 +1,9 @@
 """arm_camera: the reach arm carries a camera at its fingertip and must centre a patch in view.
 
-The arm of :mod:`worlds.reach` (``assets/arm_camera.xml``), its base raised to 0.5 m,
-with both joints limited to [-60, 60] degrees, carries a camera (``eye``, vertical
-field of view 60 degrees) at its fingertip looking along the forearm. In front of it
+The arm of :mod:`worlds.reach` (:func:`worlds.parts.planar_arm`, in the scene of
+:func:`scene`), its base raised to 0.5 m, with both joints limited to [-60, 60]
+degrees, carries a camera (``eye``, vertical field of view 60 degrees) at its
+fingertip looking along the forearm. In front of it
 is a light checkered wall (its face the plane x = 0.6 m) with a black square patch of
 side ``patch_size`` at the camera's height; every ``target_period`` steps the patch
 jumps to a new random place on the wall, y in [-0.4, 0.4] m. Grey walls and floor fill
@@ -35,7 +36,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from worlds import register
+from worlds import parts, register
 from worlds.classic.options import check_option
 from worlds.encoders import pixelize, with_complements
 from worlds.reach import ArmWorld
@@ -43,6 +44,32 @@ from worlds.reach import ArmWorld
 # Where the patch can be: its centre slides along the wall's face in y, metres.
 PATCH_Y = (-0.4, 0.4)
 WALL_X = 0.6
+# Both joints turn through [-60, 60] degrees.
+JOINT_LIMIT = math.radians(60)
+
+
+def scene():
+    """The arm_camera scene (:mod:`worlds.parts`): the raised arm with its eye, in a grey room with one checkered wall.
+
+    The checkered wall's face is the plane x = 0.6 m (1.6 m wide, 1 m high); grey side
+    walls, back wall and floor fill every other direction the camera can turn to; the
+    camera ``overview`` looks over the arm from behind. The patch is a mocap body
+    ``target`` with a black box geom ``patch`` (0.2 m square, which :class:`ArmCamera`
+    sets to its ``patch_size``) the world slides along the wall at the camera's height.
+    """
+    root = parts.scene("arm_camera", timestep=0.01, gravity=False, contact=False, headlight=(0.5, 0.4))
+    parts.light(root, "top", pos=(0, 0, 2), direction=(0, 0, -1), diffuse=0.4)
+    root.worldbody.add("camera", name="overview", pos=(-0.55, 0, 1.15), xyaxes=(0, -1, 0, 0.7, 0, 0.95), fovy=60)
+    grey = parts.material(root, "grey", rgba=(0.45, 0.45, 0.45, 1), matte=True)
+    parts.floor(root, half_size=1, grid=0.25, material=grey)
+    checker = parts.material(root, "wall", checker=((0.95, 0.95, 0.92), (0.8, 0.82, 0.85)), texrepeat=(12, 10), matte=True)
+    parts.textured_wall(root, distance=WALL_X, width=1.6, height=1.0, z=0.5, thickness=0.04, material=checker)
+    for name, pos, size in (("wall_left", (0, 0.82, 0.5), (0.6, 0.02, 0.5)), ("wall_right", (0, -0.82, 0.5), (0.6, 0.02, 0.5)), ("wall_back", (-0.62, 0, 0.5), (0.02, 0.8, 0.5))):
+        root.worldbody.add("geom", name=name, type="box", pos=pos, size=size, material=grey, **parts.VISUAL_ONLY)
+    limits = (-JOINT_LIMIT, JOINT_LIMIT)
+    parts.planar_arm(root, height=0.5, base_top=0.49, shoulder_range=limits, elbow_range=limits, tip_rgba=(0.1, 0.1, 0.3, 1), eye_fovy=60)
+    parts.target_marker(root, pos=(WALL_X - 0.005, 0, 0.5), type="box", size=(0.005, 0.1, 0.1), rgba=(0.02, 0.02, 0.02, 1), geom="patch", matte=True)
+    return root
 
 
 @register("arm_camera", "arm with a fingertip camera centres a marked patch of a textured wall in its 5x5 view")
@@ -59,7 +86,6 @@ class ArmCamera(ArmWorld):
     """
 
     name = "arm_camera"
-    xml = "arm_camera.xml"
     render_camera = "overview"
 
     def __init__(
@@ -100,6 +126,9 @@ class ArmCamera(ArmWorld):
         self._eye = OffscreenCamera(model, self.physics.data, "eye", view_size, view_size)
         self._view = np.zeros((pixels, pixels))
         self.n_observations = 2 * pixels * pixels + 2 * self.bins
+
+    def build_scene(self):
+        return scene()
 
     def _new_target(self) -> None:
         self.physics.set_target(np.array([WALL_X - 0.005, self.rng.uniform(*PATCH_Y)]))

@@ -6,9 +6,11 @@ frame is averaged down to 5x5 superpixels, and the agent is rewarded while its g
 is on the central eighth of the wall. ``worlds.make("mural_2d")`` pans and tilts
 over a square wall and rewards centring in both axes.
 
-The scene is ``assets/mural.xml``: the head is a MuJoCo body on hinge joints driven
-by position servos, so each action is a physical movement (the servo targets move
-and the physics runs until the head has settled); the camera is rendered offscreen
+The scene (:func:`scene`) is made of :mod:`worlds.parts`: a pan-tilt head
+(:func:`~worlds.parts.pan_tilt_head`) facing a textured wall 10 m away, lit by one
+shadowless light. The head is a MuJoCo body on hinge joints driven by position
+servos, so each action is a physical movement (the servo targets move and the physics
+runs until the head has settled); the camera is rendered offscreen
 (:mod:`worlds.render`) and pixelized with :func:`worlds.encoders.pixelize`.
 
 Units: the *gaze* is where the camera's optical axis meets the wall, in wall units:
@@ -18,6 +20,7 @@ fractions of the view's half-width (the paper's "half field of view").
 """
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
 from typing import Any
 
@@ -25,20 +28,38 @@ import numpy as np
 
 from becca.checks import check_vector
 from becca.world import World
-from worlds import register
+from worlds import parts, register
 from worlds.classic.options import check_option
 from worlds.encoders import StepActions, pixelize, with_complements
 from worlds.render import OffscreenCamera, ensure_backend
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
-MODEL = ASSETS / "mural.xml"
-TEXTURE_DIR = ASSETS / "textures"
+TEXTURE_DIR = Path(__file__).resolve().parents[1] / "assets" / "textures"
 # Step sizes as fractions of the view's half-width, largest first (the original's four steps).
 STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
 # Side of the (square) view on the wall at zero pan and tilt, metres; the wall is sized around it.
 VIEW_SIDE = 1.0
 # What the world needs to find in an MJCF scene.
 REQUIRED = {"texture": ["mural"], "geom": ["wall"], "camera": ["eye"], "joint": ["pan", "tilt"], "actuator": ["pan", "tilt"]}
+
+
+def scene():
+    """The mural scene, a ``dm_control.mjcf.RootElement`` made of :mod:`worlds.parts`.
+
+    The head sits at the origin looking along +x; the wall (geom ``wall``, texture and
+    material ``mural``, 2 m x 1 m, textured with ``bar``) is a plane 10 m away facing
+    it, so the camera's narrow field of view (about 5.7 degrees for a 1 m view) sees
+    the wall almost orthographically. :class:`Mural` sets the texture file, the wall
+    size, the camera's field of view and the offscreen size from its options, and the
+    one-axis world deletes the tilt joint and its servo. Lighting: one directional
+    light, no headlight, matte wall, so a white texel renders as 255 and a black one
+    as 0. The clipping planes (0.1 m to 30 m) follow from the extent of 10 m.
+    """
+    root = parts.scene("mural", timestep=0.002, headlight=None, znear=0.01, zfar=3, extent=10, center=(5, 0, 0), offscreen=200)
+    parts.light(root, "sun", pos=(0, 0, 5), direction=(1, 0, 0), ambient=0.2, diffuse=0.8, specular=0)
+    wall = parts.material(root, "mural", file=TEXTURE_DIR / "bar.png", texrepeat=(1, 1), matte=True)
+    parts.textured_wall(root, distance=10, width=2, height=1, material=wall)
+    parts.pan_tilt_head(root, fovy=5.72)
+    return root
 
 
 def textures() -> dict[str, Path]:
@@ -114,7 +135,9 @@ class Mural(World):
         jump_fraction: fraction of steps that jump to a random gaze, in [0, 1].
         step_cost: reward charged for the largest single step, in [0, 1].
         substeps: physics steps (2 ms each in the default scene) per world step, in [1, 1000].
-        model: path of the MJCF scene (default ``assets/mural.xml``).
+        model: path of an MJCF scene with the names of :data:`REQUIRED` (default: :func:`scene`).
+        name: the world's name in messages and logs (default ``mural`` or ``mural_2d``);
+            for worlds built on this one.
     """
 
     def __init__(
@@ -131,8 +154,9 @@ class Mural(World):
         step_cost: float = 0.0,
         substeps: int = 50,
         model: str | Path | None = None,
+        name: str | None = None,
     ) -> None:
-        name = "mural" if axes == 1 else "mural_2d"
+        name = name or ("mural" if axes == 1 else "mural_2d")
         if axes not in (1, 2):
             raise ValueError(f"mural option 'axes': got {axes!r}, expected 1 (pan) or 2 (pan and tilt)")
         texture = "bar" if texture is None and axes == 1 else "cross" if texture is None else texture
@@ -146,7 +170,7 @@ class Mural(World):
             jump_fraction=check_option(name, "jump_fraction", jump_fraction, 0.0, 1.0),
             step_cost=check_option(name, "step_cost", step_cost, 0.0, 1.0),
             substeps=check_option(name, "substeps", substeps, 1, 1000, integer=True),
-            model=str(model or MODEL),
+            model=None if model is None else str(model),
         )
         super().__init__(**options)
         ensure_backend()  # before anything binds PyOpenGL to a platform
@@ -167,7 +191,7 @@ class Mural(World):
         # wide (and, for 2 axes, as high).
         view = options["view"]
         self.wall_size = np.array([VIEW_SIDE / view, VIEW_SIDE if axes == 1 else VIEW_SIDE / view])
-        self.model, self.distance = self._build(Path(options["model"]))
+        self.model, self.distance = self._build(options["model"])
         # Nominal view as a fraction of the wall in each axis, before fitting.
         nominal = np.array([view, 1.0 if axes == 1 else view])
         self.tan_half_fov, self.gaze_low, self.gaze_high = self._fit_view(nominal)
@@ -192,19 +216,23 @@ class Mural(World):
 
     # Building ------------------------------------------------------------------------------------
 
-    def _build(self, path: Path):
-        """Compile the MJCF scene with this world's texture and wall size; errors name the file."""
+    def _build(self, path: str | None):
+        """Compile the scene (:func:`scene`, or the MJCF file ``path``) with this world's texture and wall size; errors name the file."""
         import mujoco
 
-        if not path.is_file():
-            raise ValueError(f"MJCF file {str(path)!r}: no such file")
-        try:
-            spec = mujoco.MjSpec.from_file(str(path))
-        except ValueError as error:
-            raise ValueError(f"MJCF file {str(path)!r} is malformed: {str(error).strip()}") from None
+        if path is None:
+            spec, what = parts.to_spec(scene()), "the scene of worlds.mural.scene()"
+        else:
+            what = f"MJCF file {path!r}"
+            if not Path(path).is_file():
+                raise ValueError(f"{what}: no such file")
+            try:
+                spec = mujoco.MjSpec.from_file(path)
+            except ValueError as error:
+                raise ValueError(f"{what} is malformed: {str(error).strip()}") from None
         missing = [f"{kind} {name!r}" for kind, names in REQUIRED.items() for name in names if getattr(spec, kind)(name) is None]
         if missing:
-            raise ValueError(f"MJCF file {str(path)!r} lacks what the mural world needs: {', '.join(missing)}")
+            raise ValueError(f"{what} lacks what the mural world needs: {', '.join(missing)}")
         spec.texture("mural").file = str(self.texture)
         wall = spec.geom("wall")
         wall.size = [self.wall_size[0] / 2, self.wall_size[1] / 2, wall.size[2]]
@@ -216,7 +244,7 @@ class Mural(World):
         try:
             model = spec.compile()
         except ValueError as error:
-            raise ValueError(f"MJCF file {str(path)!r} does not compile: {str(error).strip()}") from None
+            raise ValueError(f"{what} does not compile: {str(error).strip()}") from None
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
         joints = ["pan"] if self.axes == 1 else ["pan", "tilt"]
         self._qpos = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints])
@@ -224,7 +252,7 @@ class Mural(World):
         self._ctrl = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in joints])
         distance = float(model.geom_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall")][0])
         if distance <= 0:
-            raise ValueError(f"MJCF file {str(path)!r}: the wall must be in front of the head (x > 0), got x = {distance}")
+            raise ValueError(f"{what}: the wall must be in front of the head (x > 0), got x = {distance}")
         return model, distance
 
     def _corners(self, pan: float, tilt: float, tan_half_fov: float) -> np.ndarray:
@@ -391,43 +419,22 @@ class Mural(World):
             camera.close()
 
 
-@register("mural", "the paper's mural task in MuJoCo: pan a camera head to centre a black bar (50 sensors, 8 actions)")
-def mural(
-    *,
-    texture: str = "bar",
-    resolution: int = 64,
-    n_pixels: int = 5,
-    view: float = 0.5,
-    reward_width: float = 0.125,
-    step_noise: float = 0.1,
-    jump_fraction: float = 0.0,
-    step_cost: float = 0.0,
-    substeps: int = 50,
-    model: str | None = None,
-) -> Mural:
-    """The paper's visual-tracking task (Fig. 4): see :class:`Mural` with ``axes=1``."""
-    return Mural(
-        axes=1, texture=texture, resolution=resolution, n_pixels=n_pixels, view=view, reward_width=reward_width,
-        step_noise=step_noise, jump_fraction=jump_fraction, step_cost=step_cost, substeps=substeps, model=model,
-    )
+def _factory(name: str, axes: int, texture: str, summary: str):
+    """The registered factory of ``name``: :class:`Mural` with ``axes`` and its options (all but ``axes`` and ``name``)."""
+
+    def factory(**options: Any) -> Mural:
+        return Mural(axes=axes, **{"texture": texture, **options}, name=name)
+
+    keep = [p for p in inspect.signature(Mural).parameters.values() if p.name not in ("axes", "name")]
+    factory.__signature__ = inspect.Signature([p.replace(default=texture) if p.name == "texture" else p for p in keep], return_annotation=Mural)
+    factory.__name__ = factory.__qualname__ = name
+    factory.__doc__ = f"{summary}: see :class:`Mural` with ``axes={axes}``."
+    return factory
 
 
-@register("mural_2d", "the mural task with pan and tilt: centre a black cross in both axes (50 sensors, 16 actions)")
-def mural_2d(
-    *,
-    texture: str = "cross",
-    resolution: int = 64,
-    n_pixels: int = 5,
-    view: float = 0.5,
-    reward_width: float = 0.125,
-    step_noise: float = 0.1,
-    jump_fraction: float = 0.0,
-    step_cost: float = 0.0,
-    substeps: int = 50,
-    model: str | None = None,
-) -> Mural:
-    """Pan and tilt over a square wall: see :class:`Mural` with ``axes=2``."""
-    return Mural(
-        axes=2, texture=texture, resolution=resolution, n_pixels=n_pixels, view=view, reward_width=reward_width,
-        step_noise=step_noise, jump_fraction=jump_fraction, step_cost=step_cost, substeps=substeps, model=model,
-    )
+mural = register("mural", "the paper's mural task in MuJoCo: pan a camera head to centre a black bar (50 sensors, 8 actions)")(
+    _factory("mural", 1, "bar", "The paper's visual-tracking task (Fig. 4)")
+)
+mural_2d = register("mural_2d", "the mural task with pan and tilt: centre a black cross in both axes (50 sensors, 16 actions)")(
+    _factory("mural_2d", 2, "cross", "Pan and tilt over a square wall")
+)

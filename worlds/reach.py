@@ -1,8 +1,8 @@
 """reach: a two-link planar arm that must bring its fingertip to a target.
 
-The arm (``assets/reach.xml``) turns in the horizontal plane about two hinges, the
-shoulder (range [-180, 180] degrees) and the elbow ([-160, 160] degrees), each held
-by a position actuator. Links are 0.12 m long, so the fingertip reaches 0.24 m from
+The arm (:func:`worlds.parts.planar_arm`, in the scene of :func:`scene`) turns in the
+horizontal plane about two hinges, the shoulder (range [-180, 180] degrees) and the
+elbow ([-160, 160] degrees), each held by a position actuator. Links are 0.12 m long, so the fingertip reaches 0.24 m from
 the shoulder. The target is a disc of radius ``target_size`` that appears at a random
 place 0.05 to 0.22 m from the shoulder and jumps to a new one every
 ``target_period`` steps.
@@ -38,22 +38,37 @@ closest to that solution.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any, Sequence
 
 import mujoco
 import numpy as np
 
 from becca.world import World
-from worlds import register
+from worlds import parts, register
 from worlds.classic.options import check_option
 from worlds.continuous import check_magnitudes
 from worlds.encoders import PopulationCode, StepActions
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
-
 # Distance from the shoulder at which targets appear, metres.
 TARGET_RADII = (0.05, 0.22)
+
+
+def scene():
+    """The reach scene (:mod:`worlds.parts`): the arm on a checkered floor seen from above, and a green target disc.
+
+    The shoulder is 1 cm above the floor at the origin; the camera ``top`` looks down
+    from 0.75 m; the target is a mocap body ``target`` with a disc geom ``target``
+    (radius 0.04 m, which :class:`Reach` sets to its ``target_size``). No gravity and no
+    contacts: the arm only turns.
+    """
+    root = parts.scene("reach", timestep=0.01, gravity=False, contact=False, headlight=(0.4, 0.6))
+    parts.light(root, "top", pos=(0, 0, 1), direction=(0, 0, -1))
+    root.worldbody.add("camera", name="top", pos=(0, 0, 0.75), quat=(1, 0, 0, 0), fovy=45)
+    checker = parts.material(root, "floor", checker=((0.15, 0.2, 0.25), (0.2, 0.25, 0.3)), texrepeat=(6, 6))
+    parts.floor(root, half_size=0.3, grid=0.1, material=checker)
+    parts.planar_arm(root, height=0.01, base_top=0.02)
+    parts.target_marker(root, pos=(0.15, 0, 0.01), type="cylinder", size=(0.04, 0.002), rgba=(0.2, 0.8, 0.3, 0.8))
+    return root
 
 
 class ArmPhysics:
@@ -66,8 +81,8 @@ class ArmPhysics:
     microseconds of physics, and named indexing would cost more than the physics.
     """
 
-    def __init__(self, xml_path: Path, substeps: int) -> None:
-        self.model = mujoco.MjModel.from_xml_path(str(xml_path))
+    def __init__(self, model: mujoco.MjModel, substeps: int) -> None:
+        self.model = model
         self.data = mujoco.MjData(self.model)
         self.substeps = int(substeps)
         name2id = lambda kind, name: mujoco.mj_name2id(self.model, kind, name)  # noqa: E731
@@ -150,11 +165,11 @@ class ArmPhysics:
 class ArmWorld(World):
     """What the arm worlds share: the arm, its step actions, effort, the target schedule, rendering.
 
-    Subclasses set :attr:`name` and :attr:`xml`, and implement :meth:`_new_target`,
-    :meth:`_observe`, :meth:`_reward` and :meth:`_render_camera`.
+    Subclasses set :attr:`name` and :attr:`render_camera` (the camera :meth:`render`
+    shows), and implement :meth:`build_scene`, :meth:`_new_target`, :meth:`_observe` and
+    :meth:`_reward`.
     """
 
-    xml: str = ""
     render_camera: str = ""
 
     def __init__(self, *, target_period: int, shaping: float, effort: float, magnitudes: Sequence[float], bins: int, substeps: int, render_size: int, **options: Any) -> None:
@@ -175,7 +190,7 @@ class ArmWorld(World):
         self.effort = options["effort"]
         self.bins = options["bins"]
         self.render_size = options["render_size"]
-        self.physics = ArmPhysics(ASSETS / self.xml, options["substeps"])
+        self.physics = ArmPhysics(parts.compile_model(self.build_scene()), options["substeps"])
         self.timestep = self.physics.timestep
         self.actions = StepActions(options["magnitudes"], n_axes=2)
         self.n_actions = self.actions.n_actions
@@ -232,6 +247,10 @@ class ArmWorld(World):
         low, high = self.physics.ranges.T
         return (self.physics.joint_angles() - low) / (high - low)
 
+    def build_scene(self):
+        """The scene: a PyMJCF root of :mod:`worlds.parts`, or the path of an MJCF file, with the names :class:`ArmPhysics` needs."""
+        raise NotImplementedError
+
     def _new_target(self) -> None:
         raise NotImplementedError
 
@@ -258,7 +277,6 @@ class Reach(ArmWorld):
     """
 
     name = "reach"
-    xml = "reach.xml"
     render_camera = "top"
 
     def __init__(
@@ -284,6 +302,9 @@ class Reach(ArmWorld):
         self.reach = sum(self.physics.lengths)
         self.max_distance = self.reach + TARGET_RADII[1]
         self.n_observations = 5 * self.bins
+
+    def build_scene(self):
+        return scene()
 
     def _new_target(self) -> None:
         radius = self.rng.uniform(*TARGET_RADII)
