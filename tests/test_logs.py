@@ -432,3 +432,27 @@ def test_import_becca_does_not_import_mcap():
     code = "import sys, becca; bad = [m for m in ('mcap', 'mcap_protobuf', 'google.protobuf', 'becca.logs') if m in sys.modules]; print(bad)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=dict(os.environ))
     assert out.stdout.strip() == "[]"
+
+
+def test_baselines_record_without_introspection_or_snapshots(tmp_path):
+    from becca.baselines import make_agent
+
+    world = Walk()
+    agent = make_agent("qlearning", world, seed=0)
+    result = becca.run(agent, world, 50, seed=0, record=str(tmp_path / "q.mcap"), record_options={"snapshot_every": 10})
+    episode = logs.read(tmp_path / "q.mcap")
+    assert np.array_equal(episode.actions, result.actions) and episode.snapshots == []
+    assert episode.metadata["agent_class"] == "becca.baselines.QLearningAgent"
+    assert set(episode.agent["attended_feature"]) == {-1} and not episode.agent["n_features"].any()
+
+
+class FailingSave(becca.Agent):
+    def save(self, path):
+        raise OSError("disk full")
+
+
+def test_a_failed_final_snapshot_still_finishes_the_log(tmp_path):
+    with pytest.warns(RuntimeWarning, match="no final agent snapshot, agent.save failed.*disk full"):
+        becca.run(FailingSave(10, 2, seed=0), Walk(), 30, seed=0, record=str(tmp_path / "f.mcap"))
+    episode = logs.read(tmp_path / "f.mcap")
+    assert episode.complete and len(episode) == 30 and episode.snapshots == []

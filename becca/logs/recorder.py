@@ -19,9 +19,11 @@ Every message of step ``i`` (0-based) has MCAP sequence number ``i`` and log tim
 ``(i + 1) * step_ns``: the simulated time after the step when the world has a clock
 (``step_ns`` = ``world.timestep`` in ns), else the step count at
 :data:`STEP_RATE_HZ`. A metadata record ``becca`` written before the first message
-holds the world, its options, the seed, the agent's config, package versions and
-the command line; a record ``becca.end`` written at the end holds how the run
-ended. Agent snapshots (``agent.save``) are attachments named
+holds the world, its options, the seed, the agent's config, package versions,
+the command line and the observation ``world.reset`` returned; a record
+``becca.end`` written at the end holds how the run ended. In Foxglove, plot e.g.
+``/reward.value``, ``/world/state.gaze_x`` or ``/observation.values[3]``, and show
+``/camera`` and ``/view`` in Image panels. Agent snapshots (``agent.save``) are attachments named
 ``snapshot/<steps done>/<file name>``.
 
 Crash safety: the writer closes a chunk every :data:`STEPS_PER_CHUNK` steps (or at
@@ -113,7 +115,7 @@ def image_message(image: np.ndarray, frame_id: str, log_time: int, what: str):
     channels = 1 if image.ndim == 2 else image.shape[2]
     return schemas.RawImage(
         timestamp=stamp(log_time), frame_id=frame_id, width=width, height=height, encoding=_ENCODINGS[channels],
-        step=width * channels, data=np.ascontiguousarray(image).tobytes(),
+        step=width * channels, data=image.tobytes(),
     )
 
 
@@ -122,7 +124,7 @@ def view_image(view: Any, world_name: str) -> np.ndarray:
     view = np.asarray(view, dtype=np.float64)
     if view.ndim != 2:
         raise ValueError(f"pixel_view() of world {world_name!r}: expected a 2-D array in [0, 1], got shape {view.shape}")
-    return np.rint(np.clip(view, 0.0, 1.0) * 255.0).astype(np.uint8)
+    return (np.clip(view, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
 class Recorder(Callback):
@@ -220,7 +222,10 @@ class Recorder(Callback):
         try:
             done = result.steps
             if self.snapshot_every != 0 and done != self._last_snapshot:
-                self._snapshot(agent, done, done * self.step_ns)
+                try:
+                    self._snapshot(agent, done, done * self.step_ns)
+                except Exception as error:  # the log itself must still be finished
+                    warnings.warn(f"{self.path}: no final agent snapshot, agent.save failed ({type(error).__name__}: {error})", RuntimeWarning, stacklevel=2)
             end = {
                 "steps": done,
                 "interrupted": result.interrupted,
@@ -259,7 +264,10 @@ class Recorder(Callback):
             view = view_image(self._view(), world.name)
             view_info = {"height": view.shape[0], "width": view.shape[1]}
 
-        self._fields = schemas.state_fields(world.state())
+        first_state = world.state()
+        self._nested = any(isinstance(v, dict) for v in first_state.values())
+        self._fields = schemas.state_fields(first_state)
+        self._plan = [(f.key, f.field, f.kind) for f in self._fields]
         self._state_class = schemas.state_message_class(self._fields)
         self._last_snapshot = -1
         self._snapshot_ok = callable(getattr(agent, "save", None))
@@ -342,31 +350,34 @@ class Recorder(Callback):
         return message
 
     def _state_message(self, world, index: int, time_stamp: dict[str, int]):
-        state = schemas.flatten_state(world.state())
-        message = self._state_class(timestamp=time_stamp, step=index)
-        for field in self._fields:
-            if field.key not in state:
-                raise ValueError(f"world {world.name!r}: state() lacks key {field.key!r} at step {index}; state() must return the same keys every step")
-            value = state[field.key]
-            kind = field.kind
-            if kind == "doubles":
-                getattr(message, field.field).extend(np.asarray(value, dtype=np.float64).ravel().tolist())
-            elif kind == "strings":
-                getattr(message, field.field).extend(str(v) for v in value)
-            elif kind == "double":
-                setattr(message, field.field, np.nan if value is None else float(value))
-            elif kind == "int":
-                if value != int(value):
-                    raise ValueError(f"world {world.name!r}: state {field.key!r} was an integer in the first state but is {value!r} at step {index}")
-                setattr(message, field.field, int(value))
-            elif kind == "bool":
-                setattr(message, field.field, bool(value))
-            else:
-                setattr(message, field.field, str(value))
+        state = world.state()
+        if self._nested:
+            state = schemas.flatten_state(state)
         if len(state) != len(self._fields):
             extra = sorted(set(state) - {f.key for f in self._fields})
-            raise ValueError(f"world {world.name!r}: state() has key {extra[0]!r} at step {index} that was not in the first state; state() must return the same keys every step")
-        return message
+            if extra:
+                raise ValueError(f"world {world.name!r}: state() has key {extra[0]!r} at step {index} that was not in the first state; state() must return the same keys every step")
+        values = {}
+        for key, field, kind in self._plan:
+            try:
+                value = state[key]
+            except KeyError:
+                raise ValueError(f"world {world.name!r}: state() lacks key {key!r} at step {index}; state() must return the same keys every step") from None
+            if kind == "double":
+                values[field] = np.nan if value is None else float(value)
+            elif kind == "doubles":
+                values[field] = np.asarray(value, dtype=np.float64).ravel().tolist()
+            elif kind == "int":
+                if value != int(value):
+                    raise ValueError(f"world {world.name!r}: state {key!r} was an integer in the first state but is {value!r} at step {index}")
+                values[field] = int(value)
+            elif kind == "bool":
+                values[field] = bool(value)
+            elif kind == "strings":
+                values[field] = [str(v) for v in value]
+            else:
+                values[field] = str(value)
+        return self._state_class(timestamp=time_stamp, step=index, **values)
 
     def _snapshot(self, agent, done: int, log_time: int) -> None:
         if not self._snapshot_ok:
