@@ -86,8 +86,8 @@ def feature_images(episode: Episode, log_path: str | Path) -> tuple[list[tuple[i
         return [], "the observation is not pixels"
     if not episode.snapshots:
         return [], "the log holds no agent snapshot"
-    if not str(meta.get("agent_class", "")).startswith("becca."):
-        return [], f"agent {meta.get('agent_class')} has no features"
+    if not str(meta.get("agent_class", "")).startswith("becca.agent."):
+        return [], f"agent {meta.get('agent_class')} is not BECCA and has no features"
     import becca
 
     with tempfile.TemporaryDirectory(prefix="becca-report-") as tmp:
