@@ -45,6 +45,10 @@ class FeatureCreator:
         self.coactivity = np.zeros((n_max, n_max), dtype=np.float32)
         self.scale = 1.0
         self.mean = np.zeros(n_max)  # moving average of each input
+        # Inputs of the last steps whose outer products are not yet in the coactivity estimate.
+        self.pending = np.zeros((self.config.nucleation_interval, n_max), dtype=np.float32)
+        self.pending_weight = np.zeros(self.config.nucleation_interval)
+        self.n_pending = 0
         self.birth = np.zeros(n_max, dtype=np.int64)  # step at which each input first existed
         # Groups: which group each input belongs to (-1 for none), and each group's members.
         self.input_group = np.full(n_max, -1, dtype=np.int64)
@@ -92,40 +96,53 @@ class FeatureCreator:
     def update_correlation(self, x: np.ndarray) -> None:
         """Step 2: move the estimates of E[x_i] and E[x_i x_j] toward this step's values at ``correlation_rate``.
 
-        From them :meth:`correlation` gives Pearson's correlation of each pair. Only
-        active inputs change the undecayed coactivity matrix, so sparse inputs are cheap.
+        From them :meth:`correlation` gives Pearson's correlation of each pair. The
+        outer products x x^T wait in a buffer of ``nucleation_interval`` rows and are
+        added in one matrix product when groups are next sought: the same sums, a
+        fraction of the cost.
         """
         rate = self.config.correlation_rate
         n = x.size
         self.mean[:n] += rate * (x - self.mean[:n])
         self.scale *= 1.0 - rate
         if self.scale < _RESCALE_BELOW:
-            n = self.n_inputs
-            self.coactivity[:n, :n] *= self.scale
+            self.flush_correlation()
+            m = self.n_inputs
+            self.coactivity[:m, :m] *= self.scale
             self.scale = 1.0
-        active = np.flatnonzero(x)
-        if active.size == 0:
+        k = self.n_pending
+        self.pending[k, :n] = x
+        self.pending_weight[k] = rate / self.scale
+        self.n_pending = k + 1
+        if self.n_pending == self.pending.shape[0]:
+            self.flush_correlation()
+
+    def flush_correlation(self) -> None:
+        """Add the buffered outer products to the coactivity estimate."""
+        k, n = self.n_pending, self.n_inputs
+        if k == 0:
             return
-        weight = rate / self.scale
-        values = x[active]
-        if 2 * active.size > x.size:  # dense input: one contiguous block update is cheaper
-            n = x.size
-            self.coactivity[:n, :n] += np.outer(x * weight, x).astype(np.float32)
-        else:
-            self.coactivity[np.ix_(active, active)] += np.outer(values * weight, values).astype(np.float32)
+        rows = self.pending[:k, :n]
+        self.coactivity[:n, :n] += (rows * self.pending_weight[:k, None].astype(np.float32)).T @ rows
+        rows[:] = 0.0
+        self.n_pending = 0
 
     def correlation(self, inputs: np.ndarray) -> np.ndarray:
         """Pearson correlation estimate among ``inputs`` (indices): a square array in [-1, 1], zero diagonal.
 
-        Inputs that never vary (variance below 1e-6) have zero correlation with all.
+        Inputs that hardly vary (standard deviation below 1e-3) have zero correlation with all.
         """
-        mean = self.mean[inputs]
-        covariance = self.coactivity[np.ix_(inputs, inputs)].astype(np.float64) * self.scale - np.outer(mean, mean)
+        self.flush_correlation()
+        mean = self.mean[inputs].astype(np.float32)
+        covariance = self.coactivity[np.ix_(inputs, inputs)]
+        covariance *= np.float32(self.scale)
+        covariance -= np.outer(mean, mean)
         deviation = np.sqrt(np.maximum(np.diag(covariance), 0.0))
         deviation[deviation < 1e-3] = np.inf
-        corr = covariance / np.outer(deviation, deviation)
-        np.fill_diagonal(corr, 0.0)
-        return corr
+        covariance /= deviation[:, None]
+        covariance /= deviation[None, :]
+        np.fill_diagonal(covariance, 0.0)
+        return covariance
 
     def _may_nucleate(self) -> bool:
         c = self.config
@@ -274,6 +291,8 @@ class FeatureCreator:
             "scale": np.array(self.scale),
             "mean": self.mean[:n],
             "birth": self.birth[:n],
+            "pending": self.pending[: self.n_pending, :n],
+            "pending_weight": self.pending_weight[: self.n_pending],
             "input_group": self.input_group[:n],
             "group_sizes": np.array([g.size for g in self.groups], dtype=np.int64),
             "features": self.features[:nf, :n],
@@ -297,6 +316,10 @@ class FeatureCreator:
         self.mean[:n] = arrays["mean"]
         self.birth[:] = 0
         self.birth[:n] = arrays["birth"]
+        self.n_pending = int(arrays["pending"].shape[0])
+        self.pending[:] = 0
+        self.pending[: self.n_pending, :n] = arrays["pending"]
+        self.pending_weight[: self.n_pending] = arrays["pending_weight"]
         self.input_group[:] = -1
         self.input_group[:n] = arrays["input_group"]
         self.groups = [np.flatnonzero(self.input_group[:n] == g) for g in range(arrays["group_sizes"].size)]

@@ -6,6 +6,7 @@ recording, plotting and checkpointing hook in without touching the loop.
 """
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Protocol
@@ -135,31 +136,32 @@ def run(
     reward = 0.0
     for callback in callbacks:
         callback.on_start(agent, world, observation, steps, seed)
-    try:
-        for index in range(steps):
-            t0 = time.perf_counter()
-            action = check_vector(agent.step(observation, reward), world.n_actions, what=f"action from {type(agent).__name__}")
-            t1 = time.perf_counter()
-            observation, reward = world.step(action)
-            t2 = time.perf_counter()
-            observation = check_observation(world, observation)
-            reward = check_scalar(reward, what=f"reward from world {world.name!r}")
-            rewards[index] = reward
-            actions[index] = action
-            agent_seconds[index] = t1 - t0
-            world_seconds[index] = t2 - t1
-            done = index + 1
-            record_step = Step(index, observation, action, reward, t1 - t0, t2 - t1)
+    with single_threaded_blas():
+        try:
+            for index in range(steps):
+                t0 = time.perf_counter()
+                action = check_vector(agent.step(observation, reward), world.n_actions, what=f"action from {type(agent).__name__}")
+                t1 = time.perf_counter()
+                observation, reward = world.step(action)
+                t2 = time.perf_counter()
+                observation = check_observation(world, observation)
+                reward = check_scalar(reward, what=f"reward from world {world.name!r}")
+                rewards[index] = reward
+                actions[index] = action
+                agent_seconds[index] = t1 - t0
+                world_seconds[index] = t2 - t1
+                done = index + 1
+                record_step = Step(index, observation, action, reward, t1 - t0, t2 - t1)
+                for callback in callbacks:
+                    callback.on_step(record_step, agent, world)
+        except KeyboardInterrupt:
+            interrupted = True
+        except BaseException as exc:
+            error = f"{type(exc).__name__}: {exc}"
+            result = _result(world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error)
             for callback in callbacks:
-                callback.on_step(record_step, agent, world)
-    except KeyboardInterrupt:
-        interrupted = True
-    except BaseException as exc:
-        error = f"{type(exc).__name__}: {exc}"
-        result = _result(world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error)
-        for callback in callbacks:
-            callback.on_end(result, agent, world)
-        raise
+                callback.on_end(result, agent, world)
+            raise
     result = _result(world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error)
     episodes = getattr(world, "episodes", None)
     if episodes is not None:
@@ -167,6 +169,21 @@ def run(
     for callback in callbacks:
         callback.on_end(result, agent, world)
     return result
+
+
+def single_threaded_blas():
+    """Limit BLAS to one thread for the run, where threadpoolctl is installed.
+
+    The agent's matrices are small: on a 2-core machine with other work (or a pool
+    of runs, one per core) a threaded BLAS spends far more time synchronizing than
+    computing (measured here: a 468x2468 float32 matrix-vector product took 0.3 ms on
+    one thread and 16 ms on two while other processes were running).
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _result(world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error) -> RunResult:

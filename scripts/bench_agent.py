@@ -57,7 +57,9 @@ class MuralStream:
 def measure(inputs: int, warmup: int, timed: int, preset: str) -> dict:
     """Median us per step over ``timed`` steps after ``warmup`` steps, and peak RSS."""
     import becca
+    from becca.runner import single_threaded_blas
 
+    single_threaded_blas().__enter__()  # for the whole measuring process, as becca.run does
     config = becca.Config.paper() if preset == "paper" else becca.Config()
     n_obs = inputs - N_ACTIONS
     stream = MuralStream(n_obs)
