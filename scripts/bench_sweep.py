@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
-import resource
 import shutil
 import sys
 import tempfile
@@ -32,12 +31,6 @@ from testbed import sweep  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 SWEEP_FILE = REPO / "examples" / "sweeps" / "exploration.toml"
 FIGURE = REPO / "docs" / "figures" / "sweep_exploration.png"
-
-
-def _cpu_seconds() -> float:
-    """CPU time of this process and of its finished children (the pool's workers, once shut down)."""
-    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _load() -> float:
@@ -55,19 +48,18 @@ def time_sweep(spec: sweep.Sweep, backend: str, jobs: int) -> dict:
             t0 = time.perf_counter()
             ray.init(num_cpus=jobs, include_dashboard=False, runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}})
             startup = time.perf_counter() - t0
-        load_before, cpu_before = _load(), _cpu_seconds()
+        load_before = _load()
         t0 = time.perf_counter()
         result = sweep.run(spec, out, backend=backend, jobs=jobs)
         wall = time.perf_counter() - t0
-        cpu = _cpu_seconds() - cpu_before
         if backend == "ray":
             ray.shutdown()
         if result.failed or result.interrupted or result.ran != len(spec):
             raise RuntimeError(f"{backend} with {jobs} workers: {result.ran} of {len(spec)} cells ran, {result.failed} failed")
         return {
             "backend": backend, "jobs": jobs, "wall": wall, "startup": startup, "rows": result.rows,
-            "cpu": None if backend == "ray" else cpu,  # Ray's workers are not this process's children
-            "cell_seconds": sum(r["wall_seconds"] for r in result.rows), "load": (load_before, _load()),
+            "cell_wall": sum(r["wall_seconds"] for r in result.rows), "cell_cpu": sum(r["cpu_seconds"] for r in result.rows),
+            "load": (load_before, _load()),
         }  # fmt: skip
     finally:
         shutil.rmtree(out, ignore_errors=True)
@@ -148,23 +140,23 @@ def main(argv: list[str] | None = None) -> int:
         f"run from scratch with each backend. Every backend gave the same table (all columns but timings). "
         f"Produced by `scripts/bench_sweep.py`.",
         "",
-        "| backend | workers | wall-clock s | cells per minute | speedup vs 1 local worker | CPU s (all processes) | sum of cell wall-clock s | 1-min load before → after |",
-        "|---|---:|---:|---:|---:|---:|---:|---|",
+        "| backend | workers | wall-clock s | cells per minute | speedup vs 1 local worker | cells' CPU s | cells' wall-clock s | cores used | 1-min load before → after |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for run in runs:
-        cpu = "—" if run["cpu"] is None else f"{run['cpu']:.1f}"
         wall = f"{run['wall']:.1f}" + (f" (+{run['startup']:.1f} to start Ray)" if run["backend"] == "ray" else "")
         lines.append(
-            f"| {run['backend']} | {run['jobs']} | {wall} | {60 * len(spec) / run['wall']:.0f} | {base['wall'] / run['wall']:.2f} | {cpu} | "
-            f"{run['cell_seconds']:.1f} | {run['load'][0]:.1f} → {run['load'][1]:.1f} |"
+            f"| {run['backend']} | {run['jobs']} | {wall} | {60 * len(spec) / run['wall']:.0f} | {base['wall'] / run['wall']:.2f} | "
+            f"{run['cell_cpu']:.1f} | {run['cell_wall']:.1f} | {run['cell_cpu'] / run['wall']:.2f} | {run['load'][0]:.1f} → {run['load'][1]:.1f} |"
         )
     lines += [
         "",
         f"- The machine has {os.cpu_count()} cores, shared with other work: a 1-minute load average above the cores means "
         "workers waited for a core, and the wall-clock times (and the speedup) are then worse than on a quiet machine.",
         "- *wall-clock s*: the whole `sweep.run`, pool or Ray tasks included; for Ray, starting a local Ray (`ray.init`) is "
-        "timed apart. *CPU s*: this process and its worker processes (not measurable for Ray's workers). "
-        "*Sum of cell wall-clock s*: the cells' own run times (world and agent built and run), added up.",
+        "timed apart. *Cells' CPU s* and *cells' wall-clock s*: the CPU and wall-clock time of each cell (world and agent "
+        "built and run, in its worker), added up over the cells; *cores used*: cells' CPU s / wall-clock s, the cores the "
+        "sweep actually got. Cells' wall-clock above their CPU means the workers waited for a core.",
         "- Each worker process starts by importing numpy, MuJoCo and the worlds (about a second), so for cells this short "
         "the pool's start-up is part of the cost; the speedup approaches the number of workers as cells get longer.",
         "",

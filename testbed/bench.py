@@ -143,13 +143,13 @@ def run_cell(
     runs it with ``callbacks`` (:class:`becca.Callback`), recording it to the MCAP file
     ``record`` (with ``record_options``, see :func:`becca.run`) when given, and returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
     options, last_half_mean, mean, ms_per_step (median wall-clock, agent + world),
-    agent_ms_per_step and world_ms_per_step (medians), wall_seconds, interrupted,
+    agent_ms_per_step and world_ms_per_step (medians), wall_seconds, cpu_seconds (this process's CPU time), interrupted,
     curve and curve_steps (see :func:`learning_curve`), stats (:func:`agent_stats`) and
     error (None).
     """
     import becca
 
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     world_obj, agent_obj, world_seed = make_pair(world, agent, seed, options=options, config=config)
     try:
         result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks, record=record, record_options=record_options)
@@ -171,6 +171,7 @@ def run_cell(
         "agent_ms_per_step": float(np.median(result.agent_seconds) * 1e3) if steps_done else math.nan,
         "world_ms_per_step": float(np.median(result.world_seconds) * 1e3) if steps_done else math.nan,
         "wall_seconds": time.perf_counter() - started,
+        "cpu_seconds": time.process_time() - cpu_started,
         "interrupted": result.interrupted,
         "curve": means.tolist(),
         "curve_steps": ends.tolist(),

@@ -53,7 +53,9 @@ for those agents itself; a cell's normalized score is
 The scores of a row: ``last_half_mean`` (mean reward per step over the second half of
 the run), ``mean`` (over the whole run), ``final`` (over its last tenth) and
 ``normalized``; ``ms_per_step`` is the median wall-clock time of a step, agent and world
-(:func:`testbed.bench.run_cell`); ``stats`` the agent's counts (groups, features, pairs).
+(:func:`testbed.bench.run_cell`), ``wall_seconds`` and ``cpu_seconds`` what the whole cell
+took (building the world and agent included); ``stats`` the agent's counts (groups,
+features, pairs).
 """
 from __future__ import annotations
 
@@ -88,10 +90,10 @@ FINAL_FRACTION = 0.1
 HEAD_COLUMNS = ("key", "world", "agent", "seed", "steps", "reference")
 TAIL_COLUMNS = (
     "last_half_mean", "mean", "final", "normalized", "ms_per_step", "agent_ms_per_step", "world_ms_per_step",
-    "wall_seconds", "stats", "options", "config", "log", "error", "finished", "revision",
+    "wall_seconds", "cpu_seconds", "stats", "options", "config", "log", "error", "finished", "revision",
 )  # fmt: skip
-FLOAT_COLUMNS = ("last_half_mean", "mean", "final", "normalized", "ms_per_step", "agent_ms_per_step", "world_ms_per_step", "wall_seconds")
-TIMING_COLUMNS = ("ms_per_step", "agent_ms_per_step", "world_ms_per_step", "wall_seconds", "finished")
+FLOAT_COLUMNS = ("last_half_mean", "mean", "final", "normalized", "ms_per_step", "agent_ms_per_step", "world_ms_per_step", "wall_seconds", "cpu_seconds")
+TIMING_COLUMNS = ("ms_per_step", "agent_ms_per_step", "world_ms_per_step", "wall_seconds", "cpu_seconds", "finished")
 """Columns that differ between two runs of the same cell (the rest are reproducible)."""
 
 TABLE, PLOT, META, LOGS = "results.csv", "summary.png", "sweep.json", "logs"
@@ -511,7 +513,7 @@ def read_table(path: str | os.PathLike) -> list[dict[str, Any]]:
         print(f"sweep: {path}: dropping the last line, cut off mid-write", file=sys.stderr)
         text = text[: text.rfind("\n") + 1]
     reader = csv.DictReader(io.StringIO(text, newline=""))
-    missing = [c for c in (*HEAD_COLUMNS, *TAIL_COLUMNS) if c not in (reader.fieldnames or [])]
+    missing = [c for c in (*HEAD_COLUMNS, "options", "config", "error") if c not in (reader.fieldnames or [])]
     if text and missing:
         raise ValueError(f"{path}: not a sweep table, it has no column {missing[0]!r}")
     rows: dict[str, dict[str, Any]] = {}
