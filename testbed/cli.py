@@ -4,6 +4,8 @@
     becca run WORLD --steps N ...      run one agent in one world, with a progress bar and a summary
     becca bench [--worlds ...] ...     run worlds x agents x seeds in parallel; table, JSON and plot
     becca sweep FILE [--backend ray]   run a sweep file (worlds, agents, seeds, settings); resumable
+    becca new-world NAME [--from T]    write a new world (module, MJCF scene, test) that runs out of the box
+    becca check-world WORLD            check a world's shapes, ranges, determinism, expert and step cost
     becca replay LOG --video OUT.mp4   render a recorded run (MCAP) to a video
     becca report LOG [--out PNG]       plot a recorded run (MCAP)
 
@@ -99,6 +101,8 @@ def cmd_worlds(args: argparse.Namespace) -> int:
     source_width = max(len(source) for _, source, _ in shown)
     for name, source, description in shown:
         print(f"{name:<{width}}  {source:<{source_width}}  {description}")
+    for problem in worlds.load_problems():
+        print(f"({problem})")
     return 0
 
 
@@ -265,6 +269,28 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 1 if result.failed else 0
 
 
+# becca new-world / check-world ---------------------------------------------------------------
+
+
+def cmd_new_world(args: argparse.Namespace) -> int:
+    from .scaffold import new_world
+
+    written = new_world(args.name, template=args.template, directory=args.dir, force=args.force)
+    print("\n".join(f"wrote {path}" for path in written))
+    found = "" if Path(args.dir).resolve() == Path("becca_worlds").resolve() else f"BECCA_WORLDS_DIR={args.dir} "
+    print(f"next: {found}becca check-world {args.name}; pytest {written[-1]}; {found}becca run {args.name}")
+    return 0
+
+
+def cmd_check_world(args: argparse.Namespace) -> int:
+    import worlds
+
+    bar = {} if args.bar is None else {"bar_ms": args.bar}
+    report = worlds.check(args.world, options=parse_options(args.option), steps=args.steps, seed=args.seed, **bar)
+    print(report.format())
+    return 0 if report.ok else 1
+
+
 # becca replay / report -----------------------------------------------------------------------
 
 
@@ -341,6 +367,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="where results.csv, summary.png and logs/ go (default: the file's 'out', else out/sweeps/NAME)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
+
+    from .scaffold import TEMPLATES
+
+    p = commands.add_parser("new-world", help="write a new world (module, MJCF scene, test) that runs out of the box")
+    p.add_argument("name", help="the world's name: lower-case letters, digits and _")
+    p.add_argument("--from", dest="template", choices=TEMPLATES, default="blank", help="what to start from (default blank: a slider on a rail)")
+    p.add_argument("--dir", default="becca_worlds", metavar="DIR", help="where to write it (default ./becca_worlds, where the registry looks)")
+    p.add_argument("--force", action="store_true", help="overwrite the world's files if they exist")
+    p.set_defaults(func=cmd_new_world)
+
+    p = commands.add_parser("check-world", help="check a world's shapes, ranges, determinism, reset, state, rendering, expert and step cost")
+    p.add_argument("world", help="world name (see 'becca worlds')")
+    p.add_argument("--steps", type=int, default=300, help="random steps per run, at least 20 (default 300)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the resets and random actions (default 0)")
+    p.add_argument("--bar", type=float, default=None, metavar="MS", help="step-cost bar, ms median wall-clock (default 1, worlds.check.SPEED_BAR_MS)")
+    p.add_argument("--option", action="append", default=[], metavar="NAME=VALUE", help="world option; repeatable")
+    p.set_defaults(func=cmd_check_world)
 
     p = commands.add_parser("replay", help="render a recorded run to a video")
     p.add_argument("log", help="MCAP file written by 'becca run --record'")

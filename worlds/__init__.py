@@ -4,18 +4,55 @@
 names with a short description. A world module registers its factories with
 :func:`register`; names with a prefix and a colon (``dmc:reacher-easy``,
 ``gym:CartPole-v1``) are handled by prefix factories registered with
-:func:`register_prefix`.
+:func:`register_prefix`. ``worlds.check(world)`` (:mod:`worlds.check`) reports what
+a world does wrong.
+
+Worlds from outside this package are found, on first use of the registry, in:
+
+- installed distributions' entry points in the group ``becca.worlds``
+  (:data:`ENTRY_POINT_GROUP`): each names a module, imported, whose :func:`register`
+  decorators run, or a function, called with no arguments;
+- the modules named in the environment variable ``BECCA_WORLD_MODULES``
+  (comma-separated, importable from ``sys.path``);
+- the files ``*.py`` in the directories of ``BECCA_WORLDS_DIR`` (separated by
+  ``os.pathsep``; default ``./becca_worlds`` when it exists), except those starting
+  with ``_`` or ``test_``; each is imported as ``becca_worlds.<file stem>``
+  (:func:`load_file`). ``becca new-world`` writes there.
+
+A source that fails to load (an import error, a name already taken) is skipped:
+the failure is logged as a warning, listed by :func:`load_problems` and by
+``becca worlds``, and named when :func:`make` cannot find a world.
 """
 from __future__ import annotations
 
+import contextlib
 import importlib
+import importlib.util
 import inspect
+import logging
+import os
+import sys
 from dataclasses import dataclass
-from typing import Any, Callable
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Callable, Iterator
 
 from becca.world import World
 
-__all__ = ["World", "make", "available", "register", "register_prefix"]
+__all__ = [
+    "World", "make", "available", "register", "register_prefix", "entries", "load_file", "load_problems", "refresh", "check",
+    "ENTRY_POINT_GROUP", "WORLDS_DIR_VARIABLE", "WORLD_MODULES_VARIABLE", "DEFAULT_WORLDS_DIR",
+]
+
+ENTRY_POINT_GROUP = "becca.worlds"
+WORLDS_DIR_VARIABLE = "BECCA_WORLDS_DIR"
+WORLD_MODULES_VARIABLE = "BECCA_WORLD_MODULES"
+# Searched (relative to the current directory) when BECCA_WORLDS_DIR is unset.
+DEFAULT_WORLDS_DIR = "becca_worlds"
+# Package name under which world files are imported.
+FILE_PACKAGE = "becca_worlds"
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -26,21 +63,48 @@ class Entry:
     source: str = "worlds"
 
 
+@dataclass(frozen=True)
+class LoadProblem:
+    """A source of worlds that was skipped: where it is and what went wrong."""
+
+    source: str
+    error: str
+
+    def __str__(self) -> str:
+        return f"skipped {self.source}: {self.error}"
+
+
 _REGISTRY: dict[str, Entry] = {}
 _PREFIXES: dict[str, Entry] = {}
+_PROBLEMS: list[LoadProblem] = []
 # Modules that register worlds when imported; loaded on first use of the registry.
-_MODULES = ["worlds.classic", "worlds.reach", "worlds.arm_camera", "worlds.mural", "worlds.dmc", "worlds.gym_adapter"]
+_MODULES = ["worlds.classic", "worlds.reach", "worlds.arm_camera", "worlds.mural", "worlds.tracking", "worlds.dmc", "worlds.gym_adapter"]
 _loaded = False
+# Where the worlds being registered now come from, while a plugin or file loads.
+_loading: str | None = None
 
 
-def register(name: str, description: str, *, source: str = "worlds") -> Callable:
-    """Decorator: register ``factory(**options) -> World`` under ``name``."""
+def register(name: str, description: str, *, source: str | None = None) -> Callable:
+    """Decorator: register ``factory(**options) -> World`` under ``name``.
+
+    ``source`` says where the world comes from (default: the plugin or file being
+    loaded, else ``"worlds"``, shown as the factory's module). Raises ``ValueError``
+    when another module already registered ``name``.
+    """
+    source = source or _loading or "worlds"
 
     def decorate(factory: Callable[..., World]) -> Callable[..., World]:
+        taken = _REGISTRY.get(name)
+        if taken is not None and _origin(taken.factory) != _origin(factory):
+            raise ValueError(f"world {name!r} is already registered by {_origin(taken.factory)}; register this one under another name")
         _REGISTRY[name] = Entry(name, factory, description, source)
         return factory
 
     return decorate
+
+
+def _origin(factory: Callable) -> str:
+    return f"{getattr(factory, '__module__', '?')}.{getattr(factory, '__qualname__', '?')}"
 
 
 def register_prefix(prefix: str, description: str) -> Callable:
@@ -60,6 +124,125 @@ def _load() -> None:
     _loaded = True
     for module in _MODULES:
         importlib.import_module(module)
+    _load_external()
+
+
+def refresh() -> list[LoadProblem]:
+    """Look again for plugins, world modules and world files (e.g. after installing a plugin in a running session).
+
+    Sources already imported stay as they are; the problems are those of this search. Returns :func:`load_problems`.
+    """
+    _load()
+    _PROBLEMS.clear()
+    importlib.invalidate_caches()
+    _load_external()
+    return list(_PROBLEMS)
+
+
+def _load_external() -> None:
+    """Import the worlds of plugins (entry points), of BECCA_WORLD_MODULES and of the world directories, skipping failures."""
+    for entry_point in metadata.entry_points(group=ENTRY_POINT_GROUP):
+        dist = getattr(entry_point, "dist", None)
+        where = f"plugin {entry_point.name!r} ({entry_point.value}" + (f", from {dist.name} {dist.version})" if dist else ")")
+        with _skipping(where):
+            loaded = entry_point.load()
+            if callable(loaded) and not inspect.isclass(loaded):
+                loaded()
+    for module in filter(None, (m.strip() for m in os.environ.get(WORLD_MODULES_VARIABLE, "").split(","))):
+        with _skipping(f"module {module!r} (from {WORLD_MODULES_VARIABLE})"):
+            importlib.import_module(module)
+    for directory in _world_dirs():
+        for path in sorted(directory.glob("*.py")):
+            if not path.name.startswith(("_", "test_")):
+                with _skipping(_file_source(path)):
+                    load_file(path)
+
+
+def _world_dirs() -> list[Path]:
+    """The directories of BECCA_WORLDS_DIR, or ./becca_worlds when that is unset and exists; a named directory that is missing is a problem."""
+    value = os.environ.get(WORLDS_DIR_VARIABLE)
+    if value is None:
+        default = Path(DEFAULT_WORLDS_DIR)
+        return [default] if default.is_dir() else []
+    dirs = []
+    for part in filter(None, value.split(os.pathsep)):
+        path = Path(part).expanduser()
+        if path.is_dir():
+            dirs.append(path)
+        else:
+            _problem(f"directory {part!r} (from {WORLDS_DIR_VARIABLE})", "no such directory")
+    return dirs
+
+
+def _problem(source: str, error: str) -> None:
+    problem = LoadProblem(source, error)
+    if problem not in _PROBLEMS:
+        _PROBLEMS.append(problem)
+        _log.warning("becca worlds: %s", problem)
+
+
+@contextlib.contextmanager
+def _attributed(source: str) -> Iterator[None]:
+    """Worlds registered inside come from ``source``; when it fails, they are unregistered again."""
+    global _loading
+    outer, _loading = _loading, source
+    try:
+        yield
+    except BaseException:
+        for name in [name for name, entry in _REGISTRY.items() if entry.source == source]:
+            del _REGISTRY[name]
+        raise
+    finally:
+        _loading = outer
+
+
+@contextlib.contextmanager
+def _skipping(source: str) -> Iterator[None]:
+    """Load worlds from ``source``; a failure is recorded as a problem, not raised."""
+    try:
+        with _attributed(source):
+            yield
+    except Exception as error:  # a broken plugin must not take the registry down
+        _problem(source, f"{type(error).__name__}: {error}")
+
+
+def _file_source(path: Path) -> str:
+    return f"file {str(path.resolve())!r}"
+
+
+def load_file(path: str | os.PathLike):
+    """Import the world module at ``path`` (a ``.py`` file) as ``becca_worlds.<stem>`` and return it.
+
+    Its :func:`register` calls record the file as the worlds' source. Loading the same
+    file again returns the module already loaded. Raises ``ValueError`` when the file
+    does not exist or another file of the same stem was loaded, and whatever the
+    module raises when it fails to import (then nothing it registered stays).
+    """
+    path = Path(path).resolve()
+    name = f"{FILE_PACKAGE}.{path.stem}"
+    loaded = sys.modules.get(name)
+    if loaded is not None:
+        if Path(getattr(loaded, "__file__", "")).resolve() == path:
+            return loaded
+        raise ValueError(f"world file {str(path)!r}: a world module named {path.stem!r} was already loaded from {loaded.__file__!r}; rename one of them")
+    if not (path.is_file() and path.suffix == ".py"):
+        raise ValueError(f"world file {str(path)!r}: no such Python file")
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        with _attributed(_file_source(path)):
+            spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+    return module
+
+
+def load_problems() -> list[LoadProblem]:
+    """The world sources skipped so far (plugins, modules, files that failed to load), in the order met."""
+    _load()
+    return list(_PROBLEMS)
 
 
 def available() -> dict[str, str]:
@@ -89,7 +272,8 @@ def make(name: str, **options: Any) -> World:
             raise ValueError(f"unknown world prefix {prefix + ':'!r}; known prefixes: {', '.join(p + ':' for p in sorted(_PREFIXES))}")
         return _call(_PREFIXES[prefix].factory, name, options, rest)
     if name not in _REGISTRY:
-        raise ValueError(f"unknown world {name!r}; available worlds: {', '.join(available())}")
+        skipped = "".join(f"; {problem}" for problem in _PROBLEMS)
+        raise ValueError(f"unknown world {name!r}; available worlds: {', '.join(available())}{skipped}")
     return _call(_REGISTRY[name].factory, name, options)
 
 
@@ -101,3 +285,6 @@ def _call(factory: Callable[..., World], name: str, options: dict[str, Any], *ar
     if unknown and not takes_any:
         raise ValueError(f"world {name!r} has no option {unknown[0]!r}; its options are: {', '.join(accepted) or '(none)'}")
     return factory(*args, **options)
+
+
+from worlds.check import check  # noqa: E402  (after the registry: the checker uses it; rebinds worlds.check to the function)
