@@ -25,6 +25,16 @@ FORMAT = "becca-agent"
 FORMAT_VERSION = 1
 
 
+def agent_generator(seed: int | None) -> np.random.Generator:
+    """The random generator of an agent (BECCA or a baseline) seeded with ``seed``.
+
+    Derived through a spawn key so that an agent and a world given the same seed
+    draw unrelated streams: ``default_rng(s)`` on both sides would correlate the
+    agent's choices with the world's draws.
+    """
+    return np.random.default_rng(None if seed is None else np.random.SeedSequence(seed, spawn_key=(1,)))
+
+
 class Agent:
     """A BECCA agent for a world with ``n_observations`` inputs and ``n_actions`` actions.
 
@@ -47,9 +57,7 @@ class Agent:
         self.n_actions = int(n_actions)
         self.config = config or Config()
         self.seed = seed
-        # Seeded apart from the worlds' generators, so that an agent and a world given the same
-        # seed do not draw the same numbers.
-        self.rng = np.random.default_rng(None if seed is None else [seed, 0xBECCA])
+        self.rng = agent_generator(seed)
         self.feature_creator = FeatureCreator(self.n_observations + self.n_actions, self.config)
         primitive = self.n_observations if self.config.learner_inputs == "observation+features" else 0
         self._primitive = primitive

@@ -10,11 +10,12 @@ from typing import Any
 
 import numpy as np
 
-from .agent import Agent
+from .agent import Agent, agent_generator
+from .config import Config
 from .checks import check_scalar, check_vector
 from .world import World
 
-KINDS = ("becca", "random", "qlearning", "expert")
+KINDS = ("becca", "becca-paper", "random", "qlearning", "expert")
 
 
 def _check_count(owner: str, option: str, value, low: int, high: int | None = None) -> int:
@@ -25,16 +26,6 @@ def _check_count(owner: str, option: str, value, low: int, high: int | None = No
     if value < low or (high is not None and value > high):
         raise ValueError(f"{owner} option {option!r}: got {value!r}, outside the allowed range {allowed}")
     return int(value)
-
-
-def _generator(seed: int | None) -> np.random.Generator:
-    """The agent's random generator for ``seed``.
-
-    Derived through a spawn key so that an agent and a world given the same seed
-    (``make_agent(..., seed=s)`` and ``run(..., seed=s)``) draw unrelated streams;
-    ``default_rng(s)`` on both sides would correlate the agent's choices with the world's draws.
-    """
-    return np.random.default_rng(None if seed is None else np.random.SeedSequence(seed, spawn_key=(1,)))
 
 
 def _one_hot(choice: int, n_actions: int) -> np.ndarray:
@@ -55,7 +46,7 @@ class RandomAgent:
 
     def __init__(self, n_actions: int, seed: int | None = None) -> None:
         self.n_actions = _check_count("RandomAgent", "n_actions", n_actions, 1)
-        self.rng = _generator(seed)
+        self.rng = agent_generator(seed)
 
     def step(self, observation: np.ndarray, reward: float) -> np.ndarray:
         return _one_hot(int(self.rng.integers(self.n_actions + 1)), self.n_actions)
@@ -104,7 +95,7 @@ class QLearningAgent:
         if self.discount == 1.0:
             raise ValueError("QLearningAgent option 'discount': got 1.0, expected a number in [0, 1)")
         self.epsilon = check_scalar(epsilon, what="QLearningAgent option 'epsilon'", low=0.0, high=1.0)
-        self.rng = _generator(seed)
+        self.rng = agent_generator(seed)
         self.q: dict[tuple[int, ...], np.ndarray] = {}
         self._previous: tuple[tuple[int, ...], int] | None = None
 
@@ -151,6 +142,7 @@ def make_agent(kind: str, world: World, *, seed: int | None = None, config: Any 
     """Build an agent of ``kind`` sized for ``world``.
 
     ``kind`` is one of ``"becca"`` (:class:`becca.Agent` with ``config`` and ``seed``),
+    ``"becca-paper"`` (:class:`becca.Agent` with ``Config.paper()``, the paper's version),
     ``"random"`` (:class:`RandomAgent`), ``"qlearning"`` (:class:`QLearningAgent` with
     its defaults) or ``"expert"`` (:class:`ExpertAgent`). ``config`` is used by
     ``"becca"`` only. Raises ``ValueError`` listing the kinds that exist for an
@@ -160,6 +152,8 @@ def make_agent(kind: str, world: World, *, seed: int | None = None, config: Any 
         raise ValueError(f"unknown agent kind {kind!r}; known kinds: {', '.join(KINDS)}")
     if kind == "becca":
         return Agent(world.n_observations, world.n_actions, config=config, seed=seed)
+    if kind == "becca-paper":
+        return Agent(world.n_observations, world.n_actions, config=Config.paper(), seed=seed)
     if kind == "random":
         return RandomAgent(world.n_actions, seed=seed)
     if kind == "qlearning":

@@ -151,9 +151,9 @@ def test_make_agent_builds_each_kind_for_the_world():
 
 def test_make_agent_errors_list_what_exists():
     world = worlds.make("grid_1D")
-    with pytest.raises(ValueError, match="unknown agent kind 'ppo'; known kinds: becca, random, qlearning, expert"):
+    with pytest.raises(ValueError, match="unknown agent kind 'ppo'; known kinds: becca, becca-paper, random, qlearning, expert"):
         make_agent("ppo", world)
-    with pytest.raises(ValueError, match="world 'bandit' has no expert; agent kinds available for it: becca, random, qlearning"):
+    with pytest.raises(ValueError, match="world 'bandit' has no expert; agent kinds available for it: becca, becca-paper, random, qlearning"):
         make_agent("expert", ContextualBandit())
     with pytest.raises(ValueError, match="has no expert"):
         ExpertAgent(ContextualBandit())
