@@ -34,6 +34,9 @@ import numpy as np
 
 from becca.baselines import KINDS as AGENTS
 
+# The agents a benchmark runs unless told otherwise (AGENTS lists every kind there is).
+DEFAULT_AGENTS = ("becca", "random", "qlearning", "expert")
+
 CLASSIC_WORLDS = ("grid_1D", "grid_1D_ms", "grid_1D_noise", "grid_1D_delay", "grid_2D", "grid_2D_dc", "fruit", "image_1D")
 CURVE_POINTS = 100
 
@@ -346,7 +349,7 @@ def revision() -> str | None:
 
 def run_bench(
     worlds: Sequence[str] = CLASSIC_WORLDS,
-    agents: Sequence[str] = AGENTS,
+    agents: Sequence[str] = DEFAULT_AGENTS,
     seeds: Sequence[int] = range(5),
     steps: int = 20_000,
     *,

@@ -157,12 +157,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     import becca
     import worlds
 
-    from .bench import agent_stats, make_pair, split_seed
+    from .bench import AGENTS, agent_stats, make_pair, split_seed
+
+    BECCA_KINDS = [kind for kind in AGENTS if kind.startswith("becca")]  # the kinds that are a becca.Agent
 
     if args.steps < 1:
         raise UsageError(f"--steps must be a positive integer, got {args.steps}")
-    if (args.save or args.resume) and args.agent != "becca":
-        raise UsageError(f"--save and --resume work with --agent becca only, not with --agent {args.agent}")
+    if (args.save or args.resume) and args.agent not in BECCA_KINDS:
+        raise UsageError(f"--save and --resume work with BECCA agents only (--agent {' or '.join(BECCA_KINDS)}), not with --agent {args.agent}")
     options = parse_options(args.option)
     same_file = args.save is not None and args.resume is not None and Path(args.save).resolve() == Path(args.resume).resolve()
     save = _writable(args.save, "--save", force=args.force or same_file)
@@ -325,7 +327,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .bench import AGENTS, CLASSIC_WORLDS
+    from .bench import AGENTS, CLASSIC_WORLDS, DEFAULT_AGENTS
 
     parser = _Parser(prog="becca", description="BECCA and its testbed: run agents in worlds, benchmark, replay and report.")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -340,8 +342,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="seed of the world and the agent (default: fresh randomness)")
     p.add_argument("--agent", choices=AGENTS, default="becca", help="agent kind (default becca)")
     p.add_argument("--plot", metavar="PNG", help="write the reward's moving average to this PNG")
-    p.add_argument("--save", metavar="NPZ", help="save the agent here at the end (becca agent only)")
-    p.add_argument("--resume", metavar="NPZ", help="start from an agent saved with --save (becca agent only)")
+    p.add_argument("--save", metavar="NPZ", help="save the agent here at the end (BECCA agents only)")
+    p.add_argument("--resume", metavar="NPZ", help="start from an agent saved with --save (BECCA agents only)")
     p.add_argument("--record", metavar="MCAP", help="record the run to this MCAP file")
     p.add_argument("--force", action="store_true", help="overwrite existing --record and --save files")
     p.add_argument("--option", action="append", default=[], metavar="NAME=VALUE", help="world option; repeatable; values are int, float, true/false, JSON or text")
@@ -350,7 +352,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("bench", help="run worlds x agents x seeds in parallel and tabulate the scores")
     p.add_argument("--worlds", nargs="+", default=list(CLASSIC_WORLDS), metavar="WORLD", help="default: the classic worlds")
-    p.add_argument("--agents", nargs="+", default=list(AGENTS), choices=AGENTS, metavar="AGENT", help=f"default: {' '.join(AGENTS)}")
+    p.add_argument("--agents", nargs="+", default=list(DEFAULT_AGENTS), choices=AGENTS, metavar="AGENT", help=f"any of {' '.join(AGENTS)}; default: {' '.join(DEFAULT_AGENTS)}")
     p.add_argument("--seeds", type=int, default=5, help="number of seeds, 0..N-1 (default 5)")
     p.add_argument("--steps", type=int, default=20_000, help="steps per run (default 20000)")
     p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: one per core)")

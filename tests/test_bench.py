@@ -114,7 +114,7 @@ def test_split_seed_gives_distinct_reproducible_seeds():
 def test_run_bench_rejects_bad_names_before_running():
     with pytest.raises(ValueError, match="unknown world 'nowhere'"):
         bench.run_bench(["nowhere"], ["random"], [0], 10)
-    with pytest.raises(ValueError, match="unknown agent 'genius'; expected one of becca, becca-paper, random, qlearning, expert"):
+    with pytest.raises(ValueError, match=f"unknown agent 'genius'; expected one of {', '.join(bench.AGENTS)}"):
         bench.run_bench(["grid_1D"], ["genius"], [0], 10)
 
 

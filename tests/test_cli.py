@@ -114,7 +114,7 @@ def test_run_passes_world_options(capsys):
         (["run", "grid_1D", "--steps", "0"], ["--steps must be a positive integer"]),
         (["run", "grid_1D", "--steps", "many"], ["--steps", "invalid int value"]),
         (["run", "grid_1D", "--agent", "genius"], ["--agent", "invalid choice"]),
-        (["run", "grid_1D", "--agent", "random", "--save", "a.npz"], ["--agent becca only"]),
+        (["run", "grid_1D", "--agent", "random", "--save", "a.npz"], ["BECCA agents only", "--agent becca or becca-paper"]),
         (["run", "grid_1D", "--resume", "/nonexistent/agent.npz"], ["--resume", "no such file"]),
         (["run", "grid_1D", "--plot", "/nonexistent/dir/reward.png"], ["--plot", "does not exist"]),
         (["frobnicate"], ["invalid choice", "frobnicate"]),
