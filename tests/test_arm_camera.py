@@ -85,7 +85,7 @@ def test_view_follows_the_patch(arm):
 
 def test_pixel_view_is_the_eye_frame_pixelized(arm):
     arm.reset(seed=2)
-    np.testing.assert_array_equal(arm.pixel_view(), pixelize(arm._eye.frame(), 5))
+    np.testing.assert_array_equal(arm.pixel_view(), pixelize(arm._eye.camera.frame(), 5))
 
 
 def test_render_and_state(arm):

@@ -160,3 +160,25 @@ def test_compile_errors_name_the_scene_or_file(tmp_path):
     root.worldbody.add("body", name="massless").add("joint", type="free")
     with pytest.raises(ValueError, match=r"scene 'bad' does not compile: .*mass"):
         parts.compile_model(root)
+
+
+def test_eye_turns_a_camera_into_a_pixel_observation():
+    from worlds.encoders import pixelize
+
+    root = wall_scene()
+    checker = parts.material(root, "wall", checker=((1, 1, 1), (0, 0, 0)), texrepeat=(2, 2), matte=True)
+    parts.textured_wall(root, distance=2.0, width=4.0, height=3.0, material=checker)
+    model = parts.compile_model(root)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    eye = parts.Eye(model, data, "eye", 40, 4)
+    try:
+        observation = eye.look()
+        assert observation.shape == (32,) and eye.frame.shape == (40, 40, 3)
+        np.testing.assert_array_equal(eye.pixels, pixelize(eye.frame, 4))
+        np.testing.assert_allclose(observation, np.concatenate([eye.pixels.ravel(), 1 - eye.pixels.ravel()]))
+        assert eye.pixels.std() > 0.1, "the checker shows in the view"
+    finally:
+        eye.close()
+    eye.close()
+    assert eye.closed

@@ -38,7 +38,6 @@ import numpy as np
 
 from worlds import parts, register
 from worlds.classic.options import check_option
-from worlds.encoders import pixelize, with_complements
 from worlds.reach import ArmWorld
 
 # Where the patch can be: its centre slides along the wall's face in y, metres.
@@ -115,16 +114,13 @@ class ArmCamera(ArmWorld):
         )
         import mujoco
 
-        from worlds.render import OffscreenCamera
-
         model = self.physics.model
         model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "patch"), 1:] = patch_size / 2
         self.tolerance = math.radians(tolerance)
         self.pixels = pixels
         self.half_fov = math.radians(float(model.cam_fovy[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")])) / 2
         self._eye_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
-        self._eye = OffscreenCamera(model, self.physics.data, "eye", view_size, view_size)
-        self._view = np.zeros((pixels, pixels))
+        self._eye = parts.Eye(model, self.physics.data, self._eye_id, view_size, pixels)
         self.n_observations = 2 * pixels * pixels + 2 * self.bins
 
     def build_scene(self):
@@ -134,12 +130,11 @@ class ArmCamera(ArmWorld):
         self.physics.set_target(np.array([WALL_X - 0.005, self.rng.uniform(*PATCH_Y)]))
 
     def _observe(self) -> np.ndarray:
-        self._view = pixelize(self._eye.frame(), self.pixels)
-        return np.concatenate([with_complements(self._view), self.code.encode(self._joint_fractions()).ravel()])
+        return np.concatenate([self._eye.look(), self.code.encode(self._joint_fractions()).ravel()])
 
     def pixel_view(self) -> np.ndarray:
         """The last observed view, (pixels, pixels) floats in [0, 1], row 0 at the top."""
-        return self._view.copy()
+        return self._eye.pixels.copy()
 
     def patch_angle(self) -> float:
         """Horizontal angle from the eye's optical axis to the patch centre, radians (positive: to the left)."""

@@ -30,8 +30,8 @@ from becca.checks import check_vector
 from becca.world import World
 from worlds import parts, register
 from worlds.classic.options import check_option
-from worlds.encoders import StepActions, pixelize, with_complements
-from worlds.render import OffscreenCamera, ensure_backend
+from worlds.encoders import StepActions
+from worlds.render import ensure_backend
 
 TEXTURE_DIR = Path(__file__).resolve().parents[1] / "assets" / "textures"
 # Step sizes as fractions of the view's half-width, largest first (the original's four steps).
@@ -209,10 +209,8 @@ class Mural(World):
         self._mujoco = mujoco
         self.data = mujoco.MjData(self.model)
         self.timestep = self.substeps * float(self.model.opt.timestep)
-        self._camera = OffscreenCamera(self.model, self.data, self._camera_id, self.resolution, self.resolution)
+        self._camera = parts.Eye(self.model, self.data, self._camera_id, self.resolution, self.n_pixels)
         self._target = np.full(axes, 0.5)
-        self._frame = np.zeros((self.resolution, self.resolution, 3), np.uint8)
-        self._pixels = np.zeros((self.n_pixels, self.n_pixels))
 
     # Building ------------------------------------------------------------------------------------
 
@@ -380,9 +378,7 @@ class Mural(World):
         return observation, float(np.clip(reward, -1.0, 1.0))
 
     def _observe(self) -> np.ndarray:
-        self._frame = self._camera.frame()
-        self._pixels = pixelize(self._frame, self.n_pixels)
-        return with_complements(self._pixels)
+        return self._camera.look()
 
     def expert_action(self) -> np.ndarray:
         """Servo to the centre of the rewarded region from the joint angles.
@@ -399,11 +395,11 @@ class Mural(World):
 
     def pixel_view(self) -> np.ndarray:
         """The last pixelized view, (n_pixels, n_pixels) floats in [0, 1], row 0 at the top, 1 = white."""
-        return self._pixels.copy()
+        return self._camera.pixels.copy()
 
     def render(self) -> np.ndarray:
         """The last camera frame before pixelization: uint8 RGB, (resolution, resolution, 3)."""
-        return self._frame.copy()
+        return self._camera.frame.copy()
 
     def state(self) -> dict[str, Any]:
         """Joint angles (radians) and gaze (wall units) of the head now."""

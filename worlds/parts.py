@@ -23,6 +23,8 @@ The parts:
 - :func:`pan_tilt_head`: a camera head on pan and tilt hinges with critically damped servos.
 - :func:`planar_arm`: a two-link arm in the horizontal plane with position servos,
   a fingertip site and optionally a camera looking along the forearm.
+- :class:`Eye`: at run time, a camera of the compiled scene as an observation
+  (rendered, pixelized, with complements).
 
 Conventions: lengths in metres, angles in radians (MuJoCo's ``fovy`` stays in
 degrees), every geom visual only (``contype = conaffinity = 0``). Names are flat,
@@ -42,7 +44,7 @@ import numpy as np
 
 __all__ = [
     "scene", "light", "floor", "material", "textured_wall", "target_marker", "pan_tilt_head", "planar_arm",
-    "Head", "Arm", "to_xml", "compile_model", "to_spec", "export",
+    "Head", "Arm", "Eye", "to_xml", "compile_model", "to_spec", "export",
 ]
 
 # Digits of the floats in an exported MJCF file: short enough that computed values such
@@ -330,6 +332,44 @@ def planar_arm(
     for joint, limits in ((shoulder, shoulder_range), (elbow, elbow_range)):
         root.actuator.add("position", name=joint.name, joint=joint, kp=kp, dampratio=1, ctrllimited=True, ctrlrange=limits)
     return Arm(shoulder=shoulder, elbow=elbow, fingertip=fingertip, eye=eye)
+
+
+# A camera part at run time --------------------------------------------------------------------------
+
+
+class Eye:
+    """A scene's camera as an observation: the runtime half of a camera part (a head's or an arm's ``eye``).
+
+    Each :meth:`look` renders the camera (:class:`worlds.render.OffscreenCamera`, a
+    ``resolution``-pixel square), pixelizes the frame to ``n_pixels`` x ``n_pixels``
+    superpixels (:func:`worlds.encoders.pixelize`) and returns them followed by their
+    complements (:func:`worlds.encoders.with_complements`): ``2 * n_pixels**2`` values
+    in [0, 1]. :attr:`frame` (uint8 RGB) and :attr:`pixels` keep the last look, for a
+    world's ``render()`` and ``pixel_view()``. Close it with the world.
+    """
+
+    def __init__(self, model, data, camera: str | int, resolution: int, n_pixels: int) -> None:
+        from worlds.render import OffscreenCamera
+
+        self.camera = OffscreenCamera(model, data, camera, resolution, resolution)
+        self.n_pixels = int(n_pixels)
+        self.frame = np.zeros((resolution, resolution, 3), np.uint8)
+        self.pixels = np.zeros((self.n_pixels, self.n_pixels))
+
+    def look(self) -> np.ndarray:
+        """Render, pixelize and return the view with its complements, shape (2 * n_pixels**2,)."""
+        from worlds.encoders import pixelize, with_complements
+
+        self.frame = self.camera.frame()
+        self.pixels = pixelize(self.frame, self.n_pixels)
+        return with_complements(self.pixels)
+
+    @property
+    def closed(self) -> bool:
+        return self.camera.closed
+
+    def close(self) -> None:
+        self.camera.close()
 
 
 # From a scene to MuJoCo ----------------------------------------------------------------------------

@@ -40,8 +40,8 @@ from becca.world import World
 from worlds import parts, register
 from worlds.classic.options import check_option
 from worlds.continuous import check_magnitudes
-from worlds.encoders import StepActions, pixelize, with_complements
-from worlds.render import OffscreenCamera, ensure_backend
+from worlds.encoders import StepActions
+from worlds.render import ensure_backend
 
 # The wall's face is at x = WALL_DISTANCE, metres; the disc stays in |y| <= AREA[0], |z| <= AREA[1].
 WALL_DISTANCE = 2.0
@@ -130,13 +130,11 @@ class Tracking(World):
         self.data = mujoco.MjData(self.model)
         self.timestep = self.substeps * float(self.model.opt.timestep)
         self._mocap = self.model.body_mocapid[ids("mjOBJ_BODY", "target")]
-        self._eye = ids("mjOBJ_CAMERA", "eye")
+        self._eye_id = ids("mjOBJ_CAMERA", "eye")
         self.ranges = self.model.jnt_range.copy()  # rows pan, tilt; radians
-        self._camera = OffscreenCamera(self.model, self.data, self._eye, options["resolution"], options["resolution"])
+        self._eye = parts.Eye(self.model, self.data, self._eye_id, options["resolution"], n_pixels)
         self._target = np.zeros(2)  # (y, z) on the wall, metres
         self._heading = 0.0
-        self._frame = np.zeros((options["resolution"],) * 2 + (3,), np.uint8)
-        self._pixels = np.zeros((n_pixels, n_pixels))
 
     # The disc ------------------------------------------------------------------------------------
 
@@ -162,8 +160,8 @@ class Tracking(World):
 
     def target_angle(self) -> float:
         """Angle between the optical axis and the direction to the disc's centre, radians."""
-        offset = self.data.mocap_pos[self._mocap] - self.data.cam_xpos[self._eye]
-        axis = -self.data.cam_xmat[self._eye].reshape(3, 3)[:, 2]
+        offset = self.data.mocap_pos[self._mocap] - self.data.cam_xpos[self._eye_id]
+        axis = -self.data.cam_xmat[self._eye_id].reshape(3, 3)[:, 2]
         return math.acos(float(np.clip(offset @ axis / np.linalg.norm(offset), -1.0, 1.0)))
 
     # World interface ------------------------------------------------------------------------------
@@ -192,9 +190,7 @@ class Tracking(World):
         return observation, float(np.clip(reward, -1.0, 1.0))
 
     def _observe(self) -> np.ndarray:
-        self._frame = self._camera.frame()
-        self._pixels = pixelize(self._frame, self.n_pixels)
-        return with_complements(self._pixels)
+        return self._eye.look()
 
     def expert_action(self) -> np.ndarray:
         """The one command that best closes the gap from the servo commands to :meth:`aim`; none when the disc is well inside the tolerance."""
@@ -204,11 +200,11 @@ class Tracking(World):
 
     def pixel_view(self) -> np.ndarray:
         """The last pixelized view, (n_pixels, n_pixels) in [0, 1], row 0 at the top, 1 = white."""
-        return self._pixels.copy()
+        return self._eye.pixels.copy()
 
     def render(self) -> np.ndarray:
         """The last camera frame before pixelization, uint8 RGB."""
-        return self._frame.copy()
+        return self._eye.frame.copy()
 
     def state(self) -> dict[str, Any]:
         """Head angles (radians), the disc's place on the wall (metres) and its angle from the optical axis (degrees)."""
@@ -220,6 +216,6 @@ class Tracking(World):
         }
 
     def close(self) -> None:
-        camera = getattr(self, "_camera", None)
-        if camera is not None:
-            camera.close()
+        eye = getattr(self, "_eye", None)
+        if eye is not None:
+            eye.close()
