@@ -142,7 +142,8 @@ class Config:
 
     idle_action: bool = True
     """Whether "no action" (all zeros) is one of the agent's choices, beside the one-hot
-    actions. The paper's actions are one-hot; chosen: allow idling, as the worlds do."""
+    actions. The paper's actions are one-hot (False); the default allows idling, which the
+    worlds accept and which costs nothing where moving costs energy."""
 
     def replace(self, **changes: Any) -> "Config":
         """A copy with ``changes`` applied (validated)."""
@@ -163,6 +164,7 @@ class Config:
             planner="pair",
             attend_action_features=True,
             working_memory_input="attended",
+            idle_action=False,
         )
 
     @classmethod

@@ -194,16 +194,17 @@ class ReinforcementLearner:
     def select_by_pair(self) -> int:
         """Steps 4-5 as in the paper: weight each pair by log(count + 1) x similarity(cause, working
         memory), expect from it its effect's reward-map value, and take the action of the pair
-        with the highest expected reward. With no pair that matches at all, idle."""
+        with the highest expected reward. With no pair that matches at all (the paper is
+        silent), a random action."""
         n = self.n_pairs
         w = self.working_memory[: self.width]
         norm = np.sqrt(w @ w)
         if n == 0 or norm == 0:
-            return IDLE
+            return self.random_action()
         weight = np.log(self.count[:n] + 1.0) * np.maximum(self.working_memory_similarity() / norm, 0.0)
         total = weight.sum()
         if total <= 0:
-            return IDLE
+            return self.random_action()
         expected_reward = weight / total * self.reward_map[self.effect[:n]]  # expected effect x reward map
         expected_reward[weight <= 0] = -np.inf
         return int(self.cause_action[int(np.argmax(expected_reward))])
@@ -255,9 +256,13 @@ class ReinforcementLearner:
     def explore(self, action: int) -> int:
         """Step 5.3: on a fraction alpha of steps, replace the action with a random one."""
         if self.rng.random() < self.config.exploration:
-            low = IDLE if self.config.idle_action else 0
-            return int(self.rng.integers(low, self.n_actions))
+            return self.random_action()
         return action
+
+    def random_action(self) -> int:
+        """A uniformly random choice among the actions (and IDLE when ``idle_action``)."""
+        low = IDLE if self.config.idle_action else 0
+        return int(self.rng.integers(low, self.n_actions))
 
     def update_reward_map(self, f: np.ndarray, reward: float) -> None:
         """Step 6: move each feature's entry of the reward map toward the reward, in proportion to its activity."""
