@@ -96,10 +96,11 @@ def test_value_planner_learns_the_value_of_each_action_in_context():
 
 
 def test_exploration_replaces_a_fraction_alpha_of_actions():
-    rl = learner(PAPER.replace(exploration=0.3), n_actions=5)
-    changed = sum(rl.explore(4) != 4 for _ in range(20000))
-    # A random choice among idle and 5 actions keeps action 4 one time in six.
-    assert changed / 20000 == pytest.approx(0.3 * 5 / 6, abs=0.015)
+    for idle, kept in ((True, 1 / 6), (False, 1 / 5)):
+        rl = learner(PAPER.replace(exploration=0.3, idle_action=idle), n_actions=5)
+        changed = sum(rl.explore(4) != 4 for _ in range(20000))
+        # A random choice among 5 actions (and idle) keeps action 4 one time in 5 (6).
+        assert changed / 20000 == pytest.approx(0.3 * (1 - kept), abs=0.015)
 
 
 def test_reward_map_moves_toward_reward_in_proportion_to_activity():
