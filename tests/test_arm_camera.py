@@ -10,20 +10,7 @@ import worlds
 from worlds.arm_camera import ArmCamera
 from worlds.encoders import pixelize
 
-
-def random_actions(n_actions: int, steps: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    return np.eye(n_actions)[rng.integers(n_actions, size=steps)]
-
-
-def rollout(world, actions, seed):
-    observations = [world.reset(seed=seed)]
-    rewards = []
-    for action in actions:
-        observation, reward = world.step(action)
-        observations.append(observation)
-        rewards.append(reward)
-    return np.array(observations), np.array(rewards)
+from helpers import random_one_hot_actions, rollout
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +23,7 @@ def arm():
 def test_shapes_and_ranges(arm):
     assert isinstance(arm, ArmCamera)
     assert arm.n_observations == 2 * 25 + 2 * 7 and arm.n_actions == 8
-    observations, rewards = rollout(arm, random_actions(arm.n_actions, 100, 0), seed=1)
+    observations, rewards = rollout(arm, random_one_hot_actions(arm.n_actions, 100, 0), seed=1)
     assert observations.shape == (101, arm.n_observations)
     assert observations.min() >= 0.0 and observations.max() <= 1.0
     assert rewards.min() >= -1.0 and rewards.max() <= 1.0
@@ -51,7 +38,7 @@ def test_shapes_and_ranges(arm):
 
 
 def test_same_seed_same_run(arm):
-    actions = random_actions(arm.n_actions, 60, 3)
+    actions = random_one_hot_actions(arm.n_actions, 60, 3)
     first, second = rollout(arm, actions, seed=4), rollout(arm, actions, seed=4)
     np.testing.assert_array_equal(first[0], second[0])
     np.testing.assert_array_equal(first[1], second[1])
@@ -66,7 +53,7 @@ def test_expert_centres_the_patch_and_beats_random(arm):
     assert abs(arm.patch_angle()) < math.radians(3)
     assert view[2, 2] < 0.15 and view[2, 0] > 0.5 and view[2, 4] > 0.5
     assert expert[-1] == pytest.approx(1.0)
-    _, random = rollout(arm, random_actions(arm.n_actions, 60, 1), seed=0)
+    _, random = rollout(arm, random_one_hot_actions(arm.n_actions, 60, 1), seed=0)
     assert np.mean(expert) > np.mean(random) + 0.3
 
 

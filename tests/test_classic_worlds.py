@@ -8,6 +8,8 @@ import becca
 import worlds
 from becca.baselines import ExpertAgent, RandomAgent
 
+from helpers import rollout
+
 # name -> (n_observations, n_actions, approximate best mean reward with the default options)
 CLASSIC = {
     "grid_1D": (9, 8, 0.898),
@@ -59,14 +61,7 @@ def test_same_seed_same_actions_give_the_same_run(name):
     actions = np.random.default_rng(5).random((200, CLASSIC[name][1]))
 
     def trajectory(seed):
-        world = worlds.make(name)
-        observations = [world.reset(seed=seed)]
-        rewards = []
-        for action in actions:
-            observation, reward = world.step(action)
-            observations.append(observation)
-            rewards.append(reward)
-        return np.array(observations), np.array(rewards)
+        return rollout(worlds.make(name), actions, seed)
 
     first, second, other = trajectory(11), trajectory(11), trajectory(12)
     np.testing.assert_array_equal(first[0], second[0])

@@ -8,6 +8,8 @@ import becca
 import worlds
 from worlds.dmc import DmcWorld
 
+from helpers import rollout
+
 
 def one_hot_actions(n_actions: int, steps: int, seed: int) -> np.ndarray:
     return np.eye(n_actions + 1, n_actions)[np.random.default_rng(seed).integers(n_actions + 1, size=steps)]
@@ -45,19 +47,10 @@ def test_reacher_short_run_counts_episodes(reacher):
 def test_reacher_same_seed_same_run(reacher):
     actions = one_hot_actions(reacher.n_actions, 80, 0)
 
-    def rollout(seed):
-        observations = [reacher.reset(seed=seed)]
-        rewards = []
-        for action in actions:
-            observation, reward = reacher.step(action)
-            observations.append(observation)
-            rewards.append(reward)
-        return np.array(observations), np.array(rewards)
-
-    first, second = rollout(3), rollout(3)
+    first, second = rollout(reacher, actions, 3), rollout(reacher, actions, 3)
     np.testing.assert_array_equal(first[0], second[0])
     np.testing.assert_array_equal(first[1], second[1])
-    assert not np.array_equal(first[0], rollout(4)[0])
+    assert not np.array_equal(first[0], rollout(reacher, actions, 4)[0])
 
 
 def test_levels_and_increment_commands(reacher):

@@ -13,6 +13,8 @@ import worlds
 from worlds import gym_adapter
 from worlds.gym_adapter import BeccaEnv, GymWorld
 
+from helpers import random_one_hot_actions, rollout
+
 BECCA_IDS = gym_adapter.register_envs()
 
 
@@ -103,21 +105,12 @@ def test_cartpole_driven_by_becca():
 
 
 def test_gym_world_is_deterministic_and_maps_rewards():
-    actions = np.eye(2)[np.random.default_rng(0).integers(2, size=100)]
-
-    def rollout(world, seed):
-        observations = [world.reset(seed=seed)]
-        rewards = []
-        for action in actions:
-            observation, reward = world.step(action)
-            observations.append(observation)
-            rewards.append(reward)
-        return np.array(observations), np.array(rewards)
+    actions = random_one_hot_actions(2, 100, 0)
 
     with worlds.make("gym:CartPole-v1", reward_scale=0.5) as world:
-        first, second = rollout(world, 5), rollout(world, 5)
+        first, second = rollout(world, actions, 5), rollout(world, actions, 5)
         np.testing.assert_array_equal(first[0], second[0])
-        assert not np.array_equal(first[0], rollout(world, 6)[0])
+        assert not np.array_equal(first[0], rollout(world, actions, 6)[0])
         np.testing.assert_array_equal(first[1], 0.5)
         assert world.episodes > 0
 

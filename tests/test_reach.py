@@ -10,22 +10,7 @@ import pytest
 import worlds
 from worlds.reach import Reach
 
-
-def random_actions(n_actions: int, steps: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    actions = np.zeros((steps, n_actions))
-    actions[np.arange(steps), rng.integers(n_actions, size=steps)] = 1.0
-    return actions
-
-
-def rollout(world, actions, seed):
-    observations = [world.reset(seed=seed)]
-    rewards = []
-    for action in actions:
-        observation, reward = world.step(action)
-        observations.append(observation)
-        rewards.append(reward)
-    return np.array(observations), np.array(rewards)
+from helpers import random_one_hot_actions, rollout
 
 
 @pytest.fixture
@@ -39,7 +24,7 @@ def test_shapes_and_ranges(reach):
     assert isinstance(reach, Reach)
     assert reach.n_observations == 5 * 7 and reach.n_actions == 8
     assert reach.timestep == pytest.approx(0.05)
-    observations, rewards = rollout(reach, random_actions(reach.n_actions, 200, 0), seed=3)
+    observations, rewards = rollout(reach, random_one_hot_actions(reach.n_actions, 200, 0), seed=3)
     assert observations.shape == (201, reach.n_observations)
     assert observations.min() >= 0.0 and observations.max() <= 1.0
     assert rewards.min() >= -1.0 and rewards.max() <= 1.0
@@ -49,7 +34,7 @@ def test_shapes_and_ranges(reach):
 
 
 def test_same_seed_same_run_and_different_seed_different_run(reach):
-    actions = random_actions(reach.n_actions, 150, 1)
+    actions = random_one_hot_actions(reach.n_actions, 150, 1)
     first = rollout(reach, actions, seed=7)
     second = rollout(reach, actions, seed=7)
     np.testing.assert_array_equal(first[0], second[0])
@@ -61,7 +46,7 @@ def test_same_seed_same_run_and_different_seed_different_run(reach):
 def test_expert_beats_random(reach):
     reach.reset(seed=0)
     expert = [reach.step(reach.expert_action())[1] for _ in range(400)]
-    _, random = rollout(reach, random_actions(reach.n_actions, 400, 2), seed=0)
+    _, random = rollout(reach, random_one_hot_actions(reach.n_actions, 400, 2), seed=0)
     assert np.mean(expert) > 0.6
     assert np.mean(expert) > np.mean(random) + 0.4
 

@@ -4,6 +4,7 @@ No MuJoCo and no image files: the mural is drawn with numpy, so the task runs an
 """
 from __future__ import annotations
 
+import inspect
 import itertools
 from typing import Any
 
@@ -179,22 +180,15 @@ class Image1DWorld(World):
 
 
 @register("image_1D", "the paper's mural task: centre a black bar in a 5x5-pixel view (50 sensors, 8 actions)")
-def image_1d(
-    *,
-    height: int = 100,
-    bar_width: float = 0.2,
-    n_pixels: int = 5,
-    jump_fraction: float = 0.1,
-    step_cost: float = 0.1,
-    step_noise: float = 0.1,
-    reward_width: float = 0.125,
-) -> Image1DWorld:
+def image_1d(**options: Any) -> Image1DWorld:
     """Building many pixel sensors into a few features: the reward depends on where the bar sits in the view.
 
     Defaults follow the later BECCA version (10% jumps, step cost 0.1); set
     ``jump_fraction=0`` and ``step_cost=0`` for the paper's original task.
+    The options are :class:`Image1DWorld`'s.
     """
-    return Image1DWorld(
-        height=height, bar_width=bar_width, n_pixels=n_pixels, jump_fraction=jump_fraction,
-        step_cost=step_cost, step_noise=step_noise, reward_width=reward_width,
-    )
+    return Image1DWorld(**options)
+
+
+# The registry reads a factory's signature to check and list its options: give it the class's.
+image_1d.__signature__ = inspect.signature(Image1DWorld).replace(return_annotation=Image1DWorld)
