@@ -9,7 +9,8 @@ matte wall 2 m away (:func:`~worlds.parts.textured_wall`); on the wall a black d
 (:func:`~worlds.parts.target_marker`) of radius ``target_size`` wanders: each step it
 moves ``speed`` metres along a heading that turns by a normal random angle of
 standard deviation ``turn`` radians, and bounces off the edges of its area (1.6 m x
-1.0 m around the wall's centre, which the head can follow everywhere).
+1.0 m around the wall's centre, which the head can follow everywhere). Each run
+starts with the disc in view, at most 0.15 rad off the optical axis in each axis.
 
 Actions (``4 * len(magnitudes)``, :class:`~worlds.encoders.StepActions` order, pan
 first): move the servo command of pan (positive turns the view right), then of
@@ -49,6 +50,8 @@ AREA = (0.8, 0.5)
 FOVY = 40.0
 # Joint ranges: enough to point at every corner of the area (atan(0.8 / 2) = 0.38 rad).
 PAN_RANGE, TILT_RANGE = 0.45, 0.3
+# At reset the head points this far (radians, at most, per axis) from the disc: it starts in view.
+START_ERROR = 0.15
 
 
 def scene(resolution: int = 48):
@@ -167,13 +170,13 @@ class Tracking(World):
     # World interface ------------------------------------------------------------------------------
 
     def reset(self, seed: int | None = None) -> np.ndarray:
-        """The disc at a random place and heading, the head still at random angles."""
+        """The disc at a random place and heading; the head still, pointed within START_ERROR radians of it in each axis."""
         self.rng = np.random.default_rng(seed)
         self._mujoco.mj_resetData(self.model, self.data)
         self._target = self.rng.uniform(-1, 1, 2) * np.array(AREA)
         self._heading = float(self.rng.uniform(-math.pi, math.pi))
         self.data.mocap_pos[self._mocap, 1:] = self._target
-        angles = self.rng.uniform(self.ranges[:, 0], self.ranges[:, 1])
+        angles = np.clip(self.aim() + self.rng.uniform(-START_ERROR, START_ERROR, 2), self.ranges[:, 0], self.ranges[:, 1])
         self.data.qpos[:2] = angles
         self.data.ctrl[:2] = angles
         self._mujoco.mj_forward(self.model, self.data)
