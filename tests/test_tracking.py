@@ -45,6 +45,19 @@ def test_the_disc_is_seen_in_the_middle_when_the_head_points_at_it(tracking):
     assert tracking.step(np.zeros(8))[1] == 1.0  # the disc moved 1 cm, well inside the 4 degrees
 
 
+def test_the_wall_fills_the_view_at_every_reachable_angle(tracking):
+    import mujoco
+
+    tracking.reset(seed=0)
+    tracking.data.mocap_pos[tracking._mocap] = (10.0, 0.0, 0.0)  # the disc hidden behind the wall
+    for pan in tracking.ranges[0]:
+        for tilt in tracking.ranges[1]:
+            tracking.data.qpos[:2] = (pan, tilt)
+            mujoco.mj_forward(tracking.model, tracking.data)
+            tracking._observe()
+            assert tracking.render().min() == 255, f"background in view at pan {pan}, tilt {tilt}"
+
+
 def test_the_disc_wanders_at_its_speed_inside_its_area():
     with worlds.make("tracking", speed=0.05, turn=0.5, effort=0.0) as world:
         world.reset(seed=0)

@@ -58,12 +58,12 @@ def scene(resolution: int = 48):
     """The tracking scene (:mod:`worlds.parts`): head, white wall 2 m away, black target disc, one light.
 
     Names: the head's (``pan``, ``tilt``, camera ``eye``), geom ``wall``, mocap body and
-    disc geom ``target``. The wall (4 m x 3 m) fills the view at every reachable angle.
+    disc geom ``target``. The wall (6 m x 5 m) fills the view at every reachable angle.
     """
     root = parts.scene("tracking", timestep=0.002, headlight=None, offscreen=resolution)
     parts.light(root, "sun", pos=(0, 0, 3), direction=(1, 0, 0), ambient=0.2, diffuse=0.8, specular=0)
     white = parts.material(root, "wall", rgba=(1, 1, 1, 1), matte=True)
-    parts.textured_wall(root, distance=WALL_DISTANCE, width=4.0, height=3.0, material=white)
+    parts.textured_wall(root, distance=WALL_DISTANCE, width=6.0, height=5.0, material=white)
     # A cylinder's axis is its z: turned onto x, the disc lies flat on the wall, just in front of it.
     parts.target_marker(root, pos=(WALL_DISTANCE - 0.002, 0, 0), type="cylinder", size=(0.1, 0.001), rgba=(0, 0, 0, 1), matte=True, euler=(0, math.pi / 2, 0))
     parts.pan_tilt_head(root, fovy=FOVY, pan_range=PAN_RANGE, tilt_range=TILT_RANGE)
