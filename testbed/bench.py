@@ -355,9 +355,12 @@ def run_bench(
     *,
     jobs: int | None = None,
     progress: bool = False,
+    options: dict[str, dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """Run every world x agent x seed for ``steps`` steps; return ``{"meta": ..., "cells": [...]}``.
 
+    ``options`` maps a world name to the options it is made with. The adapter worlds
+    (``dmc:*``, ``gym:*``) have no expert, so the expert is not run on them.
     Unknown world names or agent kinds raise ``ValueError`` before anything runs.
     """
     import worlds as registry
@@ -374,12 +377,20 @@ def run_bench(
         raise ValueError(f"steps must be an integer >= 2, got {steps!r}")
     if not worlds or not agents or not seeds:
         raise ValueError("need at least one world, one agent and one seed")
-    specs = [{"world": w, "agent": a, "seed": s, "steps": int(steps)} for w in worlds for a in agents for s in seeds]
+    options = options or {}
+    specs = [
+        {"world": w, "agent": a, "seed": s, "steps": int(steps), "options": options.get(w, {})}
+        for w in worlds
+        for a in agents
+        if not (a == "expert" and ":" in w)
+        for s in seeds
+    ]
     started = time.perf_counter()
     cells, interrupted = run_cells(specs, jobs=jobs, progress=progress)
     meta = {
         "date": datetime.datetime.now().isoformat(timespec="seconds"),
         "worlds": worlds,
+        "options": {w: options[w] for w in worlds if w in options},
         "agents": agents,
         "seeds": seeds,
         "steps": int(steps),
@@ -613,7 +624,7 @@ def write_doc(bench: dict[str, Any], *, section: str = "classic", doc: str | os.
     except ValueError:
         figure_ref = str(figure)
     parts = [
-        "## Classic worlds" if section == "classic" else f"## {section}",
+        "## " + {"classic": "Classic worlds", "embodied": "Embodied and adapter worlds"}.get(section, section),
         "",
         f"{len(meta['worlds'])} worlds x {len(meta['agents'])} agents x {len(meta['seeds'])} seeds, "
         f"{meta['steps']} steps per run, {meta['jobs']} parallel jobs, {meta['wall_seconds'] / 60:.1f} min wall-clock. "
