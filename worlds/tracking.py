@@ -54,8 +54,8 @@ PAN_RANGE, TILT_RANGE = 0.45, 0.3
 START_ERROR = 0.15
 
 
-def scene(resolution: int = 48):
-    """The tracking scene (:mod:`worlds.parts`): head, white wall 2 m away, black target disc, one light.
+def scene(resolution: int = 48, target_size: float = 0.1):
+    """The tracking scene (:mod:`worlds.parts`): head, white wall 2 m away, black target disc of radius ``target_size`` m, one light.
 
     Names: the head's (``pan``, ``tilt``, camera ``eye``), geom ``wall``, mocap body and
     disc geom ``target``. The wall (6 m x 5 m) fills the view at every reachable angle.
@@ -65,7 +65,7 @@ def scene(resolution: int = 48):
     white = parts.material(root, "wall", rgba=(1, 1, 1, 1), matte=True)
     parts.textured_wall(root, distance=WALL_DISTANCE, width=6.0, height=5.0, material=white)
     # A cylinder's axis is its z: turned onto x, the disc lies flat on the wall, just in front of it.
-    parts.target_marker(root, pos=(WALL_DISTANCE - 0.002, 0, 0), type="cylinder", size=(0.1, 0.001), rgba=(0, 0, 0, 1), matte=True, euler=(0, math.pi / 2, 0))
+    parts.target_marker(root, pos=(WALL_DISTANCE - 0.002, 0, 0), type="cylinder", size=(target_size, 0.001), rgba=(0, 0, 0, 1), matte=True, euler=(0, math.pi / 2, 0))
     parts.pan_tilt_head(root, fovy=FOVY, pan_range=PAN_RANGE, tilt_range=TILT_RANGE)
     return root
 
@@ -127,9 +127,8 @@ class Tracking(World):
         self.n_observations = 2 * n_pixels**2
         self._max_step = max(options["magnitudes"])
 
-        self.model = parts.compile_model(scene(options["resolution"]))
+        self.model = parts.compile_model(scene(options["resolution"], options["target_size"]))
         ids = lambda kind, label: mujoco.mj_name2id(self.model, getattr(mujoco.mjtObj, kind), label)  # noqa: E731
-        self.model.geom_size[ids("mjOBJ_GEOM", "target"), 0] = options["target_size"]
         self.data = mujoco.MjData(self.model)
         self.timestep = self.substeps * float(self.model.opt.timestep)
         self._mocap = self.model.body_mocapid[ids("mjOBJ_BODY", "target")]
