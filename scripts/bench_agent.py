@@ -22,8 +22,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from worlds.encoders import StepActions, with_complements  # noqa: E402
+
 N_ACTIONS = 8
-STEPS = np.array([1 / 2, 1 / 4, 1 / 8, 1 / 16, -1 / 2, -1 / 4, -1 / 8, -1 / 16])
+STEPS = StepActions((1 / 2, 1 / 4, 1 / 8, 1 / 16)).table[:, 0]
 
 
 class MuralStream:
@@ -44,7 +46,7 @@ class MuralStream:
     def observe(self) -> np.ndarray:
         start = int(np.clip(self.gaze - self.half, 0, self.image.size - 2 * self.half))
         view = self.image[start : start + 2 * self.half].reshape(self.n_pixels, 2).mean(axis=1)
-        return np.concatenate([view, 1 - view])
+        return with_complements(view)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         self.gaze = float(np.clip(self.gaze + (action @ STEPS) * self.half, self.half, self.image.size - self.half))
