@@ -94,6 +94,11 @@ HOW_TO = """### Running a sweep on a Ray cluster
 
    Without `--address`, `RAY_ADDRESS` is used when set, else a Ray is started on this
    machine with `--jobs` CPUs. Each cell is one Ray task of one CPU.
+   Recent Ray versions require token authentication (Ray 2.59 for local clusters, 2.61
+   for all): every node and the driver need the same token, e.g. generated once with
+   `ray get-auth-token --generate` and given to each as `RAY_AUTH_TOKEN` with
+   `RAY_AUTH_MODE=token` (see Ray's "token authentication" guide). Without it, joining
+   fails with `InvalidAuthToken` and `becca sweep` exits with "Failed to connect to Ray cluster".
 4. The driver (the `becca sweep` process) alone writes `results.csv`, `summary.png` and
    `sweep.json`. With `record = true` each task writes its MCAP log on the node it runs
    on, at `OUT/logs/...`: give `--out` a directory on storage shared by every node
@@ -127,8 +132,12 @@ def main(argv: list[str] | None = None) -> int:
         runs.append(run)
         print(f"{backend:5s} {jobs} workers: {run['wall']:7.1f} s wall (+{run['startup']:.1f} s startup), load {run['load'][0]:.1f} -> {run['load'][1]:.1f}", flush=True)
     for run in runs[1:]:
-        if reproducible(run["rows"]) != reproducible(runs[0]["rows"]):
-            raise SystemExit(f"bench_sweep: {run['backend']} with {run['jobs']} workers gave a different table")
+        differ = [a["key"] for a, b in zip(reproducible(run["rows"]), reproducible(runs[0]["rows"])) if a != b]
+        if differ or len(run["rows"]) != len(runs[0]["rows"]):
+            raise SystemExit(
+                f"bench_sweep: {run['backend']} with {run['jobs']} workers gave a different table ({len(differ)} rows differ, e.g. cell {differ[:1]}) "
+                f"from local with {runs[0]['jobs']}: did the code change while the benchmark ran?"
+            )
 
     base = next((r for r in runs if r["backend"] == "local" and r["jobs"] == 1), runs[0])
     steps = sorted({r["steps"] for r in base["rows"]})

@@ -886,16 +886,19 @@ def plot_summary(rows: Sequence[dict[str, Any]], path: str | os.PathLike, *, tit
             if not points:
                 continue
             color = f"C{n % 10}"
-            px = np.array([p for p, _ in points], dtype=float)
+            # categories: no line between them, and lines side by side so their bars do not overlap
+            shift = 0.0 if numeric else 0.1 * (n - (len(lines) - 1) / 2)
+            px = np.array([p for p, _ in points], dtype=float) + shift
             mean = np.array([np.mean(s) for _, s in points])
             std = np.array([np.std(s, ddof=1) if len(s) > 1 else 0.0 for _, s in points])
-            ax.errorbar(px, mean, yerr=std, color=color, marker="o", ms=4, capsize=3, lw=1.5, label=label)
+            ax.errorbar(px, mean, yerr=std, color=color, marker="o", ms=4, capsize=3, lw=1.5, ls="-" if numeric else "none", label=label)
             for p, s in points:
-                ax.scatter(np.full(len(s), p), s, color=color, s=14, alpha=0.4, lw=0)
+                ax.scatter(np.full(len(s), p + shift), s, color=color, s=14, alpha=0.4, lw=0)
         if numeric and len(xs) > 2 and min(positions.values()) > 0 and max(positions.values()) / min(positions.values()) >= 100:
             ax.set_xscale("log")
         if not numeric:
             ax.set_xticks(range(len(xs)), [_text(json.loads(x)) for x in xs], rotation=30 if len(xs) > 4 else 0)
+            ax.set_xlim(-0.5, len(xs) - 0.5)
         if metric == "normalized":
             for level in (0.0, 1.0):
                 ax.axhline(level, color="0.6", lw=0.8, ls="--")
