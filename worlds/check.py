@@ -27,6 +27,9 @@ Random actions are those of :class:`becca.baselines.RandomAgent` (one command or
 none) on four steps in five and a vector of uniform values in [0, 1] on the fifth,
 so that worlds meet both one-hot and graded actions. ``becca check-world NAME``
 prints the report and exits non-zero when there is a problem.
+
+The package binds ``worlds.check`` to the function :func:`check`; take the other
+names from the module: ``from worlds.check import CheckReport, Problem``.
 """
 from __future__ import annotations
 
@@ -101,9 +104,11 @@ class CheckReport:
 
 def random_actions(n_actions: int, steps: int, seed: int) -> np.ndarray:
     """(steps, n_actions) random actions: RandomAgent's (one command or none) on 4 steps in 5, uniform [0, 1] values on the 5th."""
-    rng = np.random.default_rng(seed)
-    choice = rng.integers(n_actions + 1, size=steps)
-    actions = np.eye(n_actions + 1)[choice, :n_actions]
+    from becca.baselines import RandomAgent
+
+    agent = RandomAgent(n_actions, seed=seed)
+    actions = np.array([agent.step(None, 0.0) for _ in range(steps)])
+    rng = np.random.default_rng([seed, 1])
     graded = rng.random(steps) < 0.2
     actions[graded] = rng.random((int(graded.sum()), n_actions))
     return actions
@@ -134,10 +139,10 @@ class _Rules:
                 self.report.problems[index] = Problem(problem.check, f"{problem.message} (and {self._count[key] - 1} more like it)")
 
 
-def _vector(rules: _Rules, check: str, values, length: int, what: str, low: float = 0.0, high: float = 1.0) -> np.ndarray | None:
-    """``values`` checked by :func:`becca.checks.check_vector`; None (and a problem) when it fails."""
+def _vector(rules: _Rules, check: str, values, length: int, what: str) -> np.ndarray | None:
+    """``values`` checked by :func:`becca.checks.check_vector` (``length`` numbers in [0, 1]); None (and a problem) when it fails."""
     try:
-        return check_vector(values, length, what=what, low=low, high=high)
+        return check_vector(values, length, what=what)
     except ValueError as error:
         rules.add(check, str(error), group=True)
         return None
@@ -391,7 +396,7 @@ def _run_checks(rules: _Rules, report: CheckReport, world: World, steps: int, se
     if rewards.size:
         measured.update(reward_min=float(rewards.min()), reward_max=float(rewards.max()), random_mean=float(rewards.mean()))
         if rewards.min() == rewards.max():
-            report.notes.append(f"the reward was {rewards[0]:g} on every random step: nothing to learn from without an expert's luck")
+            report.notes.append(f"the reward was {rewards[0]:g} on every random step: random actions never change it")
     valid = [o for o in first["observations"] if o is not None]
     if len(valid) > 1 and all(np.shape(o) == np.shape(valid[0]) and np.array_equal(valid[0], o) for o in valid[1:]):
         report.notes.append("the observation never changed over the random steps")
@@ -407,7 +412,7 @@ def _run_checks(rules: _Rules, report: CheckReport, world: World, steps: int, se
                     report.notes.append(f"reset(seed={seed + 1}) gave the same first observation as seed {seed}: does the seed reach the start state?")
             except Exception:
                 pass  # reported by the rollouts already if reset is broken
-    if world.has_expert:
+    if getattr(world, "has_expert", callable(getattr(world, "expert_action", None))):
         _expert(rules, report, world, steps, seed)
     else:
         report.notes.append("no expert_action(): the benchmark has no expert row for this world")
