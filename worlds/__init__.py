@@ -132,10 +132,12 @@ def refresh() -> list[LoadProblem]:
 
     Sources already imported stay as they are; the problems are those of this search. Returns :func:`load_problems`.
     """
-    _load()
-    _PROBLEMS.clear()
-    importlib.invalidate_caches()
-    _load_external()
+    if not _loaded:
+        _load()
+    else:
+        _PROBLEMS.clear()
+        importlib.invalidate_caches()
+        _load_external()
     return list(_PROBLEMS)
 
 
