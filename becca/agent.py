@@ -87,9 +87,11 @@ class Agent:
     def _attendable(self) -> np.ndarray | None:
         """Which of the learner's features attention may pick (None: all of them).
 
-        Unless ``attend_action_features``, a created feature is left out when its group
-        takes in the agent's previous action, directly or through a lower feature: within
-        such a group winner-take-all makes every feature's activity depend on that action.
+        Unless ``attend_action_features``: a created feature is left out when its group
+        takes in the agent's previous action, directly or through a lower feature (within
+        such a group winner-take-all makes every feature's activity depend on that
+        action); and an input that belongs to a group that is kept is left out too,
+        since that group's features stand for it.
         """
         if self.config.attend_action_features:
             return None
@@ -98,12 +100,16 @@ class Agent:
         if getattr(self, "_attendable_key", None) != key:
             action_inputs = np.zeros(fc.n_inputs, dtype=bool)
             action_inputs[self.n_observations : fc.n_sensed] = True
-            involves = np.zeros(fc.n_groups, dtype=bool)
+            represented = np.zeros(fc.n_inputs, dtype=bool)
             for g, members in enumerate(fc.groups):  # a group's member features belong to earlier groups
-                involves[g] = action_inputs[members].any()
+                involves = action_inputs[members].any()
                 own = np.flatnonzero(fc.feature_group[: fc.n_features] == g)
-                action_inputs[fc.n_sensed + own] = involves[g]
-            self._attendable_mask = np.concatenate([np.ones(self._primitive, dtype=bool), ~action_inputs[fc.n_sensed :]])
+                action_inputs[fc.n_sensed + own] = involves
+                if not involves:
+                    represented[members] = True
+            keep = ~(action_inputs | represented)
+            primitive = keep[: self.n_observations] if self._primitive else np.zeros(0, dtype=bool)
+            self._attendable_mask = np.concatenate([primitive, keep[fc.n_sensed :]])
             self._attendable_key = key
         return self._attendable_mask
 

@@ -100,9 +100,10 @@ class Config:
     feature); ``"active"`` adds the activity of every attendable feature, so working memory
     holds conjunctions (size and colour, row and column) that no single feature carries."""
 
-    working_memory_decay: float = 0.4
+    working_memory_decay: float = 0.5
     """Each step working memory is multiplied by (1 - decay) before the attended feature is
-    added (MATLAB working-memory decay 0.4), then clipped to [0, 1]. In [0, 1]."""
+    added (MATLAB working-memory decay 0.4, the paper preset). In [0, 1]; 1 keeps no trace
+    of earlier steps."""
 
     working_memory_floor: float = 0.01
     """Working-memory entries that decay below this are set to zero, which keeps working memory
@@ -116,9 +117,10 @@ class Config:
     """Cap on cause-effect pairs (MATLAB max entries 1e4); when full, the least counted pair
     is replaced."""
 
-    exploration: float = 0.2
+    exploration: float = 0.05
     """alpha: fraction of steps on which a random exploratory action replaces the chosen one
-    (MATLAB planner exploration 0.2)."""
+    (MATLAB planner exploration 0.2, the paper preset; the value planner also tries untried
+    actions through ``unknown_value``, so it needs less)."""
 
     reward_rate: float = 0.1
     """Rate at which the reward map moves toward the reward received, weighted by each
@@ -130,7 +132,7 @@ class Config:
     also learns the discounted value of what follows it (a temporal-difference update), and
     the action whose matching pairs promise the highest count-weighted value is chosen."""
 
-    discount: float = 0.8
+    discount: float = 0.9
     """Discount of future reward for the ``"value"`` planner, in [0, 1)."""
 
     value_rate: float = 0.2
