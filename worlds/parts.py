@@ -42,6 +42,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from worlds.encoders import pixelize, with_complements
+
 __all__ = [
     "scene", "light", "floor", "material", "textured_wall", "target_marker", "pan_tilt_head", "planar_arm",
     "Head", "Arm", "Eye", "to_xml", "compile_model", "to_spec", "export",
@@ -358,8 +360,6 @@ class Eye:
 
     def look(self) -> np.ndarray:
         """Render, pixelize and return the view with its complements, shape (2 * n_pixels**2,)."""
-        from worlds.encoders import pixelize, with_complements
-
         self.frame = self.camera.frame()
         self.pixels = pixelize(self.frame, self.n_pixels)
         return with_complements(self.pixels)
