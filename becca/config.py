@@ -138,9 +138,11 @@ class Config:
     value_rate: float = 0.2
     """Rate of the temporal-difference update of pair values (``"value"`` planner)."""
 
-    unknown_value: float = 0.0
-    """Value the ``"value"`` planner assumes for an action never tried in the current context;
-    above the costs of moving, so untried actions get tried (optimism)."""
+    unknown_value: float = 10.0
+    """Value the ``"value"`` planner assumes for an action never tried in the current context.
+    The default is optimistic, the largest return possible with rewards <= 1 at the default
+    discount (1 / (1 - 0.9)), so every action gets tried in every context it meets; 0 was
+    measured worse on the image and grid worlds (docs/benchmarks.md, "agent variants")."""
 
     idle_action: bool = True
     """Whether "no action" (all zeros) is one of the agent's choices, beside the one-hot
