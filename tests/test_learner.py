@@ -92,7 +92,10 @@ def test_value_planner_learns_the_value_of_each_action_in_context():
         rl.update_value(bad, -1.0, np.zeros(3))
     values = rl.predict_values()  # by action index + 1: [idle, action 0, action 1]
     assert values[1] == pytest.approx(1.0) and values[2] == pytest.approx(-1.0)
-    assert rl.greedy(values) == 0
+    assert rl.greedy(values) == -1  # idling is untried here: optimism tries it first
+    idle = rl.update_model(-1, context, effect=0)
+    rl.update_value(idle, 0.0, np.zeros(3))
+    assert rl.greedy(rl.predict_values()) == 0
 
 
 def test_exploration_replaces_a_fraction_alpha_of_actions():
