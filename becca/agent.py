@@ -169,7 +169,7 @@ class Agent:
         n, l = self.learner.n_pairs, self._primitive + self.n_features
         return {
             "action": self.learner.cause_action[:n].copy(),
-            "cause": self.learner.cause_working_memory[:n, :l].astype(np.float64),
+            "cause": self.learner.cause_working_memory[:l, :n].T.astype(np.float64),
             "effect": self.learner.effect[:n].copy(),
             "count": self.learner.count[:n].copy(),
             "value": self.learner.value[:n].copy(),

@@ -52,21 +52,24 @@ class ReinforcementLearner:
         self.action_values = np.zeros(self.n_actions + 1)  # by action index + 1 (IDLE first)
 
     def _allocate(self, capacity: int) -> None:
-        old = getattr(self, "cause_working_memory", None)
         n = self.n_pairs
         fields = {
-            "cause_action": (np.int64, ()),
-            "cause_action_weight": (np.float64, ()),
-            "cause_working_memory": (np.float32, (self.n_features,)),
-            "effect": (np.int64, ()),
-            "count": (np.float64, ()),
-            "value": (np.float64, ()),
+            "cause_action": np.int64,
+            "cause_action_weight": np.float64,
+            "effect": np.int64,
+            "count": np.float64,
+            "value": np.float64,
         }
-        for name, (dtype, shape) in fields.items():
-            array = np.zeros((capacity, *shape), dtype=dtype)
-            if old is not None:
+        for name, dtype in fields.items():
+            array = np.zeros(capacity, dtype=dtype)
+            if hasattr(self, name):
                 array[:n] = getattr(self, name)[:n]
             setattr(self, name, array)
+        # One column per pair, so that a similarity reads only the rows of the active features.
+        causes = np.zeros((self.n_features, capacity), dtype=np.float32)
+        if hasattr(self, "cause_working_memory"):
+            causes[:, :n] = self.cause_working_memory[:, :n]
+        self.cause_working_memory = causes
         self.capacity = capacity
 
     def step(self, features: np.ndarray, reward: float, attendable: np.ndarray | None = None) -> int:
@@ -152,7 +155,7 @@ class ReinforcementLearner:
         matches = np.flatnonzero(self.effect[:n] == effect)
         if matches.size:
             active = np.flatnonzero(cause_wm)
-            similarity = self.cause_working_memory[np.ix_(matches, active)] @ cause_wm[active].astype(np.float32)
+            similarity = cause_wm[active].astype(np.float32) @ self.cause_working_memory[np.ix_(active, matches)]
             same_action = self.cause_action[matches] == action
             similarity = similarity + same_action * self.cause_action_weight[matches] * action_weight
             best = int(np.argmax(similarity))
@@ -172,8 +175,8 @@ class ReinforcementLearner:
             pair = int(np.argmin(self.count[: self.n_pairs]))
         self.cause_action[pair] = action
         self.cause_action_weight[pair] = action_weight
-        self.cause_working_memory[pair] = 0.0
-        self.cause_working_memory[pair, : cause_wm.size] = cause_wm
+        self.cause_working_memory[:, pair] = 0.0
+        self.cause_working_memory[: cause_wm.size, pair] = cause_wm
         self.effect[pair] = effect
         self.count[pair] = 1.0
         self.value[pair] = 0.0
@@ -185,11 +188,11 @@ class ReinforcementLearner:
         active = np.flatnonzero(w)
         if active.size == 0:
             return np.zeros(self.n_pairs)
-        causes = self.cause_working_memory[: self.n_pairs]
-        if active.size * 4 < active[-1]:  # sparse: gather the few active columns
-            return (causes[:, active] @ w[active].astype(np.float32)).astype(np.float64)
+        causes = self.cause_working_memory
+        if active.size * 2 < active[-1]:  # sparse: gather the rows of the few active features
+            return (w[active].astype(np.float32) @ causes[active, : self.n_pairs]).astype(np.float64)
         width = active[-1] + 1
-        return (causes[:, :width] @ w[:width].astype(np.float32)).astype(np.float64)
+        return (w[:width].astype(np.float32) @ causes[:width, : self.n_pairs]).astype(np.float64)
 
     def select_by_pair(self) -> int:
         """Steps 4-5 as in the paper: weight each pair by log(count + 1) x similarity(cause, working
@@ -222,18 +225,17 @@ class ReinforcementLearner:
         if n == 0:
             return values
         w = self.working_memory[: self.width]
-        w_norm2 = w @ w
-        s = self.working_memory_similarity()
-        acting = self.cause_action[:n] != IDLE
-        similarity = np.where(
-            acting,
-            (self.cause_action_weight[:n] + s) / np.sqrt(1.0 + w_norm2),
-            s / np.sqrt(w_norm2) if w_norm2 > 0 else 0.0,
-        )
-        weight = self.count[:n] * (similarity >= self.config.similarity_threshold)
-        slot = self.cause_action[:n] + 1
+        w_norm2 = float(w @ w)
+        threshold = self.config.similarity_threshold
+        # Cosine >= threshold, with both sides multiplied by the norm of (action + working memory).
+        acting_limit = threshold * np.sqrt(1.0 + w_norm2) - self.cause_action_weight[:n]
+        idle_limit = threshold * np.sqrt(w_norm2) if w_norm2 > 0 else threshold
+        limit = np.where(self.cause_action[:n] != IDLE, acting_limit, idle_limit)
+        predicting = np.flatnonzero(self.working_memory_similarity() >= limit)
+        slot = self.cause_action[predicting] + 1
+        weight = self.count[predicting]
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
-        weighted = np.bincount(slot, weights=weight * self.value[:n], minlength=self.n_actions + 1)
+        weighted = np.bincount(slot, weights=weight * self.value[predicting], minlength=self.n_actions + 1)
         known = total > 0
         values[known] = weighted[known] / total[known]
         return values
@@ -271,11 +273,12 @@ class ReinforcementLearner:
 
     # --- Saving -----------------------------------------------------------------------------------
 
-    _PAIR_FIELDS = ("cause_action", "cause_action_weight", "cause_working_memory", "effect", "count", "value")
+    _PAIR_FIELDS = ("cause_action", "cause_action_weight", "effect", "count", "value")
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         n = self.n_pairs
         arrays = {name: getattr(self, name)[:n] for name in self._PAIR_FIELDS}
+        arrays["cause_working_memory"] = self.cause_working_memory[:, :n].T  # saved one row per pair
         arrays.update(
             working_memory=self.working_memory,
             reward_map=self.reward_map,
@@ -293,6 +296,7 @@ class ReinforcementLearner:
         self._allocate(max(_INITIAL_CAPACITY, n))
         for name in self._PAIR_FIELDS:
             getattr(self, name)[:n] = arrays[name]
+        self.cause_working_memory[:, :n] = np.asarray(arrays["cause_working_memory"]).T
         self.n_pairs = n
         self.working_memory = np.array(arrays["working_memory"], dtype=np.float64)
         self.reward_map = np.array(arrays["reward_map"], dtype=np.float64)

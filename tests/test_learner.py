@@ -51,7 +51,7 @@ def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added():
     np.testing.assert_array_equal(rl.count[:4], [2, 1, 1, 1])
     # The stored cause is normalize(action + working memory).
     assert rl.cause_action_weight[first] == pytest.approx(1 / np.sqrt(2))
-    np.testing.assert_allclose(rl.cause_working_memory[first], wm / np.sqrt(2), rtol=1e-6)
+    np.testing.assert_allclose(rl.cause_working_memory[:, first], wm / np.sqrt(2), rtol=1e-6)
 
 
 def test_the_model_is_capped_and_replaces_its_least_counted_pair():
@@ -63,7 +63,7 @@ def test_the_model_is_capped_and_replaces_its_least_counted_pair():
     rl.update_model(0, wm[2], 1)  # full: replaces the pair counted once
     assert rl.n_pairs == 2
     np.testing.assert_array_equal(rl.count[:2], [2, 1])
-    assert rl.cause_working_memory[1, 2] > 0
+    assert rl.cause_working_memory[2, 1] > 0
 
 
 def test_paper_prediction_chooses_the_action_of_the_pair_with_highest_expected_reward():
