@@ -204,13 +204,14 @@ class ReinforcementLearner:
         norm = np.sqrt(w @ w)
         if n == 0 or norm == 0:
             return self.random_action()
-        weight = np.log(self.count[:n] + 1.0) * np.maximum(self.working_memory_similarity() / norm, 0.0)
+        similarity = self.working_memory_similarity() / norm
+        similar = np.flatnonzero(similarity > 0)  # the other pairs weigh nothing
+        weight = np.log(self.count[similar] + 1.0) * similarity[similar]
         total = weight.sum()
         if total <= 0:
             return self.random_action()
-        expected_reward = weight / total * self.reward_map[self.effect[:n]]  # expected effect x reward map
-        expected_reward[weight <= 0] = -np.inf
-        return int(self.cause_action[int(np.argmax(expected_reward))])
+        expected_reward = weight / total * self.reward_map[self.effect[similar]]  # expected effect x reward map
+        return int(self.cause_action[similar[int(np.argmax(expected_reward))]])
 
     def predict_values(self) -> np.ndarray:
         """Steps 4-5.1 for the ``"value"`` planner: the value of each action in the current context.

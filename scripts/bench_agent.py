@@ -122,7 +122,7 @@ def main() -> None:
     ]
     for r in rows:
         target = targets.get(r["inputs"])
-        met = "" if target is None or r["preset"] != "default" else ("yes" if r["median_us"] <= target else "**no**")
+        met = "" if target is None else ("yes" if r["median_us"] <= target else "**no**")
         lines.append(
             f"| {r['inputs']} | {r['preset']} | {r['median_us']:.0f} | {r['p90_us']:.0f} | {r['groups']} | {r['features']} | {r['pairs']} | "
             f"{'' if target is None else f'<= {target:,} us'} | {met} |"
