@@ -22,7 +22,8 @@ comment says so and what was chosen.
 ``Config()`` keeps the architecture and changes what the benchmark showed to help
 (see docs/benchmarks.md, "agent variants"): the learner also sees the raw
 observation as primitive features, plans with learned values instead of the
-immediate reward of the next feature, and estimates correlations faster.
+immediate reward of the next feature, holds the present alone in working memory, and
+estimates correlations faster.
 """
 from __future__ import annotations
 
@@ -100,10 +101,12 @@ class Config:
     feature); ``"active"`` adds the activity of every attendable feature, so working memory
     holds conjunctions (size and colour, row and column) that no single feature carries."""
 
-    working_memory_decay: float = 0.5
+    working_memory_decay: float = 1.0
     """Each step working memory is multiplied by (1 - decay) before the attended feature is
     added (MATLAB working-memory decay 0.4, the paper preset). In [0, 1]; 1 keeps no trace
-    of earlier steps."""
+    of earlier steps, so the context of a cause is the present alone: with the value planner,
+    which carries the past forward through learned values, this scored best (normalized score
+    .95 against .86 for decay 0.5, mean over seven worlds; scripts/bench_variants.py)."""
 
     working_memory_floor: float = 0.01
     """Working-memory entries that decay below this are set to zero, which keeps working memory
