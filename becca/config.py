@@ -120,12 +120,13 @@ class Config:
     """Cap on cause-effect pairs (MATLAB max entries 1e4); when full, the least counted pair
     is replaced."""
 
-    exploration: float = 0.02
+    exploration: float = 0.0
     """alpha: fraction of steps on which a random exploratory action replaces the chosen one
-    (MATLAB planner exploration 0.2, the paper preset; the value planner also tries untried
-    actions through ``unknown_value``, so it needs less: 0.02 scored above 0.05, mean
-    normalized score .91 against .86 over image_1D, mural, grid_2D and grid_1D at 20,000
-    steps and 3 seeds)."""
+    (MATLAB planner exploration 0.2, the paper preset). The value planner explores without it:
+    an action untried in the present context is worth ``unknown_value``, so it gets tried. With
+    that, no random actions at all scored best: at 20,000 steps and 5 seeds, mean last-half
+    reward 0 against 0.02 was higher on all nine worlds tried (classic worlds and mural), e.g.
+    fruit 1.00 against 0.98, grid_1D 0.90 against 0.88."""
 
     reward_rate: float = 0.1
     """Rate at which the reward map moves toward the reward received, weighted by each

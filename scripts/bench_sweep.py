@@ -94,11 +94,11 @@ HOW_TO = """### Running a sweep on a Ray cluster
 
    Without `--address`, `RAY_ADDRESS` is used when set, else a Ray is started on this
    machine with `--jobs` CPUs. Each cell is one Ray task of one CPU.
-   Recent Ray versions require token authentication (Ray 2.59 for local clusters, 2.61
-   for all): every node and the driver need the same token, e.g. generated once with
-   `ray get-auth-token --generate` and given to each as `RAY_AUTH_TOKEN` with
-   `RAY_AUTH_MODE=token` (see Ray's "token authentication" guide). Without it, joining
-   fails with `InvalidAuthToken` and `becca sweep` exits with "Failed to connect to Ray cluster".
+   A cluster with token authentication (Ray 2.52 and later, `RAY_AUTH_MODE=token`;
+   Ray has said it will become the default) needs the same token on every node and in
+   the driver: generate it once with `ray get-auth-token --generate` and give it to each
+   as `RAY_AUTH_TOKEN` (see Ray's "Ray token authentication" guide). Without it, joining
+   fails and `becca sweep` exits with "Failed to connect to Ray cluster".
 4. The driver (the `becca sweep` process) alone writes `results.csv`, `summary.png` and
    `sweep.json`. With `record = true` each task writes its MCAP log on the node it runs
    on, at `OUT/logs/...`: give `--out` a directory on storage shared by every node

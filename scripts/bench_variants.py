@@ -30,6 +30,7 @@ VARIANTS = {
     "features involving the action are attended": DEFAULT.replace(attend_action_features=True),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
     "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(working_memory_decay=0.4),
+    "random exploration on 2% of steps (alpha 0.02)": DEFAULT.replace(exploration=0.02),
     "paper's exploration (alpha 0.2)": DEFAULT.replace(exploration=0.2),
 }
 WORLDS = ("grid_1D", "grid_1D_ms", "grid_2D", "grid_2D_dc", "fruit", "image_1D", "mural")
