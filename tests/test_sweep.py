@@ -185,7 +185,7 @@ def test_example_sweeps_load():
         assert len(sweep.load(file)) > 0
     docs = sweep.load(EXAMPLES / "exploration.toml")
     assert len(docs) == 100  # the 100-cell sweep of docs/benchmarks.md
-    assert {c.config["exploration"] for c in docs.cells if c.config} == {0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4}
+    assert {c.config["exploration"] for c in docs.cells if c.config} == {0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35}
 
 
 # Running it ----------------------------------------------------------------------------------
