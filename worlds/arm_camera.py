@@ -50,6 +50,8 @@ JOINT_LIMIT = math.radians(60)
 def scene():
     """The arm_camera scene (:mod:`worlds.parts`): the raised arm with its eye, in a grey room with one checkered wall.
 
+    As plain MJCF: ``assets/scenes/arm_camera.xml`` (``scripts/export_scenes.py``).
+
     The checkered wall's face is the plane x = 0.6 m (1.6 m wide, 1 m high); grey side
     walls, back wall and floor fill every other direction the camera can turn to; the
     camera ``overview`` looks over the arm from behind. The patch is a mocap body

@@ -45,6 +45,8 @@ REQUIRED = {"texture": ["mural"], "geom": ["wall"], "camera": ["eye"], "joint": 
 def scene():
     """The mural scene, a ``dm_control.mjcf.RootElement`` made of :mod:`worlds.parts`.
 
+    As plain MJCF: ``assets/scenes/mural.xml`` (``scripts/export_scenes.py``).
+
     The head sits at the origin looking along +x; the wall (geom ``wall``, texture and
     material ``mural``, 2 m x 1 m, textured with ``bar``) is a plane 10 m away facing
     it, so the camera's narrow field of view (about 5.7 degrees for a 1 m view) sees

@@ -56,6 +56,8 @@ TARGET_RADII = (0.05, 0.22)
 def scene():
     """The reach scene (:mod:`worlds.parts`): the arm on a checkered floor seen from above, and a green target disc.
 
+    As plain MJCF: ``assets/scenes/reach.xml`` (``scripts/export_scenes.py``).
+
     The shoulder is 1 cm above the floor at the origin; the camera ``top`` looks down
     from 0.75 m; the target is a mocap body ``target`` with a disc geom ``target``
     (radius 0.04 m, which :class:`Reach` sets to its ``target_size``). No gravity and no

@@ -57,6 +57,8 @@ START_ERROR = 0.15
 def scene(resolution: int = 48, target_size: float = 0.1):
     """The tracking scene (:mod:`worlds.parts`): head, white wall 2 m away, black target disc of radius ``target_size`` m, one light.
 
+    As plain MJCF: ``assets/scenes/tracking.xml`` (``scripts/export_scenes.py``).
+
     Names: the head's (``pan``, ``tilt``, camera ``eye``), geom ``wall``, mocap body and
     disc geom ``target``. The wall (6 m x 5 m) fills the view at every reachable angle.
     """
