@@ -910,7 +910,8 @@ def plot_summary(rows: Sequence[dict[str, Any]], path: str | os.PathLike, *, tit
     for ax in list(axes.flat)[len(settings) :]:
         ax.axis("off")
     seeds = len({r["seed"] for r in good})
-    fig.suptitle(f"{title + ': ' if title else ''}mean over {seeds} seed(s), bars ± std over seeds, dots: seeds", fontsize="medium")
+    caption = f"mean over {seeds} seed(s), bars ± std over seeds, dots: seeds"
+    fig.suptitle(f"{title}\n{caption}" if title else caption, fontsize="medium")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=100)
