@@ -105,8 +105,8 @@ class Config:
     """Each step working memory is multiplied by (1 - decay) before the attended feature is
     added (MATLAB working-memory decay 0.4, the paper preset). In [0, 1]; 1 keeps no trace
     of earlier steps, so the context of a cause is the present alone: with the value planner,
-    which carries the past forward through learned values, this scored best (normalized score
-    .95 against .86 for decay 0.5, mean over seven worlds; scripts/bench_variants.py)."""
+    which carries the past forward through learned values, this scored best (mean normalized
+    score over seven worlds .95, against .78 with the paper's 0.4; scripts/bench_variants.py)."""
 
     working_memory_floor: float = 0.01
     """Working-memory entries that decay below this are set to zero, which keeps working memory
@@ -124,9 +124,9 @@ class Config:
     """alpha: fraction of steps on which a random exploratory action replaces the chosen one
     (MATLAB planner exploration 0.2, the paper preset). The value planner explores without it:
     an action untried in the present context is worth ``unknown_value``, so it gets tried. With
-    that, no random actions at all scored best: at 20,000 steps and 5 seeds, mean last-half
-    reward 0 against 0.02 was higher on all nine worlds tried (classic worlds and mural), e.g.
-    fruit 1.00 against 0.98, grid_1D 0.90 against 0.88."""
+    that, no random actions at all scored best: at 20,000 steps and 5 seeds the mean last-half
+    reward with exploration 0 was higher than with 0.02 on all nine worlds tried (the classic
+    worlds and mural), e.g. fruit 1.00 against 0.98, grid_1D 0.90 against 0.88."""
 
     reward_rate: float = 0.1
     """Rate at which the reward map moves toward the reward received, weighted by each

@@ -40,8 +40,9 @@ class ReinforcementLearner:
         self.reward_map = np.zeros(self.n_features)
         self.attended: int | None = None
         self.width = 0  # length of the feature vectors seen so far; arrays beyond it stay zero
-        # The model: one row per cause-effect pair. The cause is stored normalized, split into
-        # its action part (a weight on the one-hot action, 0 for IDLE) and its working-memory part.
+        # The model: one entry per cause-effect pair. The cause is stored normalized, split into
+        # its action part (a weight on the one-hot action, 0 for IDLE) and its working-memory part
+        # (``cause_working_memory``, one column per pair).
         self.n_pairs = 0
         self._allocate(_INITIAL_CAPACITY)
         # What the previous step left for this one.

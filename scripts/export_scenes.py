@@ -3,14 +3,13 @@
 The worlds compose their scenes in code from :mod:`worlds.parts` (``worlds.<world>.scene()``);
 these files are the same scenes as plain MJCF, for reading beside the code, opening in
 MuJoCo's ``simulate`` viewer, or passing to a world as ``model=`` (mural). Texture files
-are referred to where they lie, in ``assets/textures/``. ``tests/test_parts.py`` checks
+are referred to where they lie, in ``assets/textures/``. ``tests/test_scenes.py`` checks
 that the files match the code, so rerun this after changing a scene::
 
     python scripts/export_scenes.py
 """
 from __future__ import annotations
 
-import hashlib
 import sys
 from pathlib import Path
 
@@ -29,7 +28,7 @@ def scene_xml(world: str) -> str:
     for asset, contents in root.get_assets().items():
         stem, _, suffix = asset.rpartition(".")
         original = TEXTURES / f"{stem.rsplit('-', 1)[0]}.{suffix}"
-        if not original.is_file() or hashlib.sha1(original.read_bytes()).digest() != hashlib.sha1(contents).digest():
+        if not original.is_file() or original.read_bytes() != contents:
             raise SystemExit(f"export_scenes: texture {asset!r} of the {world} scene is not a file of {TEXTURES}")
         text = text.replace(f'"{asset}"', f'"../textures/{original.name}"')
     return text
