@@ -117,3 +117,33 @@ def test_step_runs_the_whole_algorithm():
     actions = [rl.step(np.eye(4)[t % 4], 0.0) for t in range(50)]
     assert all(IDLE <= a < 3 for a in actions)
     assert rl.n_pairs > 0 and rl.attended == 49 % 4
+
+
+def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories():
+    """The vectorized predictions equal the definition: a pair predicts for its action when
+    cos(its cause, action + working memory) >= threshold; its action's value is the
+    count-weighted mean of the predicting pairs' values."""
+    rng = np.random.default_rng(5)
+    rl = learner(Config(), n_features=40, n_actions=3)
+    contexts = (rng.random((6, 40)) < 0.15) * rng.random((6, 40))
+    for _ in range(300):
+        context = contexts[rng.integers(6)] * (rng.random(40) < 0.9)
+        pair = rl.update_model(int(rng.integers(-1, 3)), context, effect=int(rng.integers(40)))
+        rl.update_value(pair, float(rng.uniform(-1, 1)), np.zeros(4))
+    n = rl.n_pairs
+    assert 10 < n < 300
+    causes = np.column_stack([rl.cause_action_weight[:n], rl.cause_working_memory[:, :n].T])
+    sparse = np.where(contexts[1] >= np.sort(contexts[1])[-2], contexts[1], 0.0)  # its two largest entries
+    known = 0
+    for w in (contexts[0], sparse, np.full(40, 0.5)):  # typical, sparse, dense
+        rl.working_memory = w.copy()
+        expected = np.full(4, Config().unknown_value)
+        for action in range(-1, 3):
+            query = np.concatenate([[0.0 if action == IDLE else 1.0], w])
+            cosine = causes @ query / np.linalg.norm(query)
+            predicting = (rl.cause_action[:n] == action) & (cosine >= Config().similarity_threshold - 1e-6)
+            if predicting.any():
+                expected[action + 1] = np.average(rl.value[:n][predicting], weights=rl.count[:n][predicting])
+        np.testing.assert_allclose(rl.predict_values(), expected, rtol=1e-5)
+        known += int((expected != Config().unknown_value).sum())
+    assert known >= 2  # some predictions came from pairs, not only from optimism
