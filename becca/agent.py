@@ -90,8 +90,8 @@ class Agent:
         Unless ``attend_action_features``: a created feature is left out when its group
         takes in the agent's previous action, directly or through a lower feature (within
         such a group winner-take-all makes every feature's activity depend on that
-        action); and an input that belongs to a group that is kept is left out too,
-        since that group's features stand for it.
+        action); and, unless ``attend_grouped_inputs``, an input that belongs to a group
+        that is kept is left out too, since that group's features stand for it.
         """
         if self.config.attend_action_features:
             return None
@@ -105,7 +105,7 @@ class Agent:
                 involves = action_inputs[members].any()
                 own = np.flatnonzero(fc.feature_group[: fc.n_features] == g)
                 action_inputs[fc.n_sensed + own] = involves
-                if not involves:
+                if not involves and not self.config.attend_grouped_inputs:
                     represented[members] = True
             keep = ~(action_inputs | represented)
             primitive = keep[: self.n_observations] if self._primitive else np.zeros(0, dtype=bool)

@@ -96,6 +96,14 @@ class Config:
     by the action that led there; with False they are still made and fed back, but attention
     goes to features of the world."""
 
+    attend_grouped_inputs: bool = True
+    """Whether the learner may also attend to inputs (observation elements, lower features) that
+    belong to a group, when ``attend_action_features`` is False. With False a group's features
+    stand for its inputs; but a feature is coarse (inputs within the novelty threshold of it
+    look the same to it), so the finer differences the learner needs are lost: on image_1D,
+    where the bar's exact place in the view decides the step, False scored 0.84 and True
+    0.90 (with ``cause_action="separate"``; 5 seeds, 20,000 steps)."""
+
     working_memory_input: Literal["attended", "active"] = "active"
     """What is added to working memory each step: ``"attended"`` is the paper (the one attended
     feature); ``"active"`` adds the activity of every attendable feature, so working memory
@@ -107,6 +115,12 @@ class Config:
     of earlier steps, so the context of a cause is the present alone: with the value planner,
     which carries the past forward through learned values, this scored best (mean normalized
     score over seven worlds .95, against .78 with the paper's 0.4; scripts/bench_variants.py)."""
+
+    cause_action: Literal["summed", "separate"] = "separate"
+    """How a cause holds its action. ``"summed"`` is the paper: cause = normalize(action +
+    working memory), so the larger the working memory, the less the action weighs in a
+    cause's similarity. ``"separate"``: the action is a key of its own (a transition matches
+    only pairs with the same action) and the working memory is normalized alone."""
 
     working_memory_floor: float = 0.01
     """Working-memory entries that decay below this are set to zero, which keeps working memory
@@ -173,6 +187,7 @@ class Config:
             learner_inputs="features",
             planner="pair",
             attend_action_features=True,
+            cause_action="summed",
             working_memory_input="attended",
             idle_action=False,
         )
@@ -204,11 +219,11 @@ class Config:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"Config.{name} must be an integer >= {least}, got {value!r}")
-        choices = {"feature_activity": ("cosine", "dot"), "learner_inputs": ("features", "observation+features"), "planner": ("pair", "value"), "working_memory_input": ("attended", "active")}
+        choices = {"cause_action": ("summed", "separate"), "feature_activity": ("cosine", "dot"), "learner_inputs": ("features", "observation+features"), "planner": ("pair", "value"), "working_memory_input": ("attended", "active")}
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
                 raise ValueError(f"Config.{name} must be one of {allowed}, got {getattr(self, name)!r}")
-        for name in ("idle_action", "attend_action_features"):
+        for name in ("idle_action", "attend_action_features", "attend_grouped_inputs"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"Config.{name} must be True or False, got {getattr(self, name)!r}")
 

@@ -136,8 +136,12 @@ class ReinforcementLearner:
             w[attended] = 1.0
 
     def _cause(self, action: int, working_memory: np.ndarray) -> tuple[float, np.ndarray]:
-        """Step 3.1: cause = normalize(action + working memory), as (action weight, working-memory part)."""
-        acting = 1.0 if action != IDLE else 0.0
+        """Step 3.1: cause = normalize(action + working memory), as (action weight, working-memory part).
+
+        With ``cause_action="separate"`` the action is kept apart (weight 0) and the
+        working memory is normalized on its own.
+        """
+        acting = 1.0 if action != IDLE and self.config.cause_action == "summed" else 0.0
         norm = np.sqrt(acting + working_memory @ working_memory)
         if norm == 0:
             return 0.0, working_memory.copy()
@@ -153,7 +157,10 @@ class ReinforcementLearner:
         """
         action_weight, cause_wm = self._cause(action, working_memory[: self.width])
         n = self.n_pairs
-        matches = np.flatnonzero(self.effect[:n] == effect)
+        same_effect = self.effect[:n] == effect
+        if self.config.cause_action == "separate":
+            same_effect &= self.cause_action[:n] == action
+        matches = np.flatnonzero(same_effect)
         if matches.size:
             active = np.flatnonzero(cause_wm)
             similarity = cause_wm[active].astype(np.float32) @ self.cause_working_memory[np.ix_(active, matches)]
@@ -230,9 +237,12 @@ class ReinforcementLearner:
         w_norm2 = float(w @ w)
         threshold = self.config.similarity_threshold
         # Cosine >= threshold, with both sides multiplied by the norm of (action + working memory).
-        acting_limit = threshold * np.sqrt(1.0 + w_norm2) - self.cause_action_weight[:n]
         idle_limit = threshold * np.sqrt(w_norm2) if w_norm2 > 0 else threshold
-        limit = np.where(self.cause_action[:n] != IDLE, acting_limit, idle_limit)
+        if self.config.cause_action == "separate":
+            limit = np.full(n, idle_limit)
+        else:
+            acting_limit = threshold * np.sqrt(1.0 + w_norm2) - self.cause_action_weight[:n]
+            limit = np.where(self.cause_action[:n] != IDLE, acting_limit, idle_limit)
         predicting = np.flatnonzero(self.working_memory_similarity() >= limit)
         slot = self.cause_action[predicting] + 1
         weight = self.count[predicting]

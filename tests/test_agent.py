@@ -187,3 +187,23 @@ def test_config_round_trips_and_paper_preset_differs():
     with pytest.raises(ValueError, match="unknown Config field"):
         Config.from_dict({"threshold5": 1})
     assert becca.Config is Config
+
+
+@pytest.mark.parametrize("attend_grouped", [True, False])
+def test_attention_takes_grouped_inputs_only_when_configured(attend_grouped):
+    """Observation elements 0-2 always agree, so they form a group; whether attention may still
+    pick them follows ``attend_grouped_inputs``. Features whose group takes in the previous
+    action are never attendable while ``attend_action_features`` is False."""
+    stream, rewards = _stream(4, 600)
+    agent = Agent(6, 4, config=Config(correlation_rate=0.02, attend_grouped_inputs=attend_grouped), seed=9)
+    for o, r in zip(stream, rewards):
+        agent.step(o, r)
+    fc = agent.feature_creator
+    shared = next(g for g in fc.groups if {0, 1, 2} <= set(g.tolist()))
+    attendable = agent._attendable()
+    assert attendable.shape == (6 + agent.n_features,)
+    assert attendable[shared[shared < 6]].all() == attend_grouped
+    for g, members in enumerate(fc.groups):
+        own = 6 + np.flatnonzero(fc.feature_group[: agent.n_features] == g)
+        if ((members >= 6) & (members < 10)).any():  # takes in the previous action (inputs 6-9) directly
+            assert not attendable[own].any()

@@ -37,8 +37,9 @@ def test_active_working_memory_adds_every_active_feature():
     np.testing.assert_allclose(rl.working_memory, [1, 0, 0.5, 0])
 
 
-def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added():
-    rl = learner()
+@pytest.mark.parametrize("cause_action", ["summed", "separate"])
+def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added(cause_action):
+    rl = learner(Config(cause_action=cause_action))
     wm = np.array([1.0, 0.0, 0.0, 0.0])
     first = rl.update_model(0, wm, effect=2)
     assert rl.n_pairs == 1 and rl.count[first] == 1
@@ -49,9 +50,24 @@ def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added():
     other_cause = rl.update_model(0, np.array([0.0, 1.0, 0.0, 0.0]), effect=2)
     assert len({first, other_effect, other_action, other_cause}) == 4 and rl.n_pairs == 4
     np.testing.assert_array_equal(rl.count[:4], [2, 1, 1, 1])
-    # The stored cause is normalize(action + working memory).
-    assert rl.cause_action_weight[first] == pytest.approx(1 / np.sqrt(2))
-    np.testing.assert_allclose(rl.cause_working_memory[:, first], wm / np.sqrt(2), rtol=1e-6)
+    if cause_action == "summed":  # the stored cause is normalize(action + working memory)
+        assert rl.cause_action_weight[first] == pytest.approx(1 / np.sqrt(2))
+        np.testing.assert_allclose(rl.cause_working_memory[:, first], wm / np.sqrt(2), rtol=1e-6)
+    else:  # the action is kept apart and the working memory normalized alone
+        assert rl.cause_action_weight[first] == 0.0
+        np.testing.assert_allclose(rl.cause_working_memory[:, first], wm, rtol=1e-6)
+
+
+@pytest.mark.parametrize("cause_action, merged", [("summed", True), ("separate", False)])
+def test_with_a_large_working_memory_a_summed_cause_hardly_tells_actions_apart(cause_action, merged):
+    """normalize(action + working memory) gives the action a weight of 1/sqrt(1 + |w|^2): with 9
+    features active, two causes alike but for the action are 0.9 similar and merge into one pair."""
+    rl = learner(Config(cause_action=cause_action), n_features=12)
+    wm = np.r_[np.ones(9), np.zeros(3)]
+    first = rl.update_model(0, wm, effect=10)
+    other_action = rl.update_model(1, wm, effect=10)
+    assert (other_action == first) == merged
+    assert rl.n_pairs == (1 if merged else 2)
 
 
 def test_the_model_is_capped_and_replaces_its_least_counted_pair():
@@ -119,12 +135,14 @@ def test_step_runs_the_whole_algorithm():
     assert rl.n_pairs > 0 and rl.attended == 49 % 4
 
 
-def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories():
+@pytest.mark.parametrize("cause_action", ["summed", "separate"])
+def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(cause_action):
     """The vectorized predictions equal the definition: a pair predicts for its action when
-    cos(its cause, action + working memory) >= threshold; its action's value is the
+    cos(its cause, action + working memory) >= threshold ("summed"), or cos(its cause's
+    working memory, working memory) >= threshold ("separate"); its action's value is the
     count-weighted mean of the predicting pairs' values."""
     rng = np.random.default_rng(5)
-    rl = learner(Config(), n_features=40, n_actions=3)
+    rl = learner(Config(cause_action=cause_action), n_features=40, n_actions=3)
     contexts = (rng.random((6, 40)) < 0.15) * rng.random((6, 40))
     for _ in range(300):
         context = contexts[rng.integers(6)] * (rng.random(40) < 0.9)
@@ -139,7 +157,8 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories():
         rl.working_memory = w.copy()
         expected = np.full(4, Config().unknown_value)
         for action in range(-1, 3):
-            query = np.concatenate([[0.0 if action == IDLE else 1.0], w])
+            acting = 0.0 if action == IDLE or cause_action == "separate" else 1.0
+            query = np.concatenate([[acting], w])
             cosine = causes @ query / np.linalg.norm(query)
             predicting = (rl.cause_action[:n] == action) & (cosine >= Config().similarity_threshold - 1e-6)
             if predicting.any():
