@@ -24,6 +24,8 @@ DEFAULT = Config()
 VARIANTS = {
     "default": DEFAULT,
     "paper (Config.paper())": Config.paper(),
+    "cause is normalize(action + working memory) (the paper's summed cause)": DEFAULT.replace(cause_action="summed"),
+    "grouped inputs are left to their group's features": DEFAULT.replace(attend_grouped_inputs=False),
     "learner attends to created features only": DEFAULT.replace(learner_inputs="features"),
     "working memory adds the attended feature only": DEFAULT.replace(working_memory_input="attended"),
     "paper's planner (pair with highest expected reward)": DEFAULT.replace(planner="pair"),
