@@ -21,9 +21,9 @@ comment says so and what was chosen.
 ``Config.paper()`` is the algorithm as the paper describes it. The default
 ``Config()`` keeps the architecture and changes what the benchmark showed to help
 (see docs/benchmarks.md, "agent variants"): the learner also sees the raw
-observation as primitive features, plans with learned values instead of the
-immediate reward of the next feature, holds the present alone in working memory, and
-estimates correlations faster.
+observation as primitive features (grouped or not), plans with learned values instead
+of the immediate reward of the next feature, holds the present alone in working memory,
+keeps a cause's action apart from its working memory, and estimates correlations faster.
 """
 from __future__ import annotations
 
@@ -101,8 +101,8 @@ class Config:
     belong to a group, when ``attend_action_features`` is False. With False a group's features
     stand for its inputs; but a feature is coarse (inputs within the novelty threshold of it
     look the same to it), so the finer differences the learner needs are lost: on image_1D,
-    where the bar's exact place in the view decides the step, False scored 0.84 and True
-    0.90 (with ``cause_action="separate"``; 5 seeds, 20,000 steps)."""
+    where the bar's exact place in the view decides the step, False scored 0.82 and True
+    0.90 (last-half reward, 5 seeds, 20,000 steps)."""
 
     working_memory_input: Literal["attended", "active"] = "active"
     """What is added to working memory each step: ``"attended"`` is the paper (the one attended
@@ -118,9 +118,13 @@ class Config:
 
     cause_action: Literal["summed", "separate"] = "separate"
     """How a cause holds its action. ``"summed"`` is the paper: cause = normalize(action +
-    working memory), so the larger the working memory, the less the action weighs in a
-    cause's similarity. ``"separate"``: the action is a key of its own (a transition matches
-    only pairs with the same action) and the working memory is normalized alone."""
+    working memory), which gives the action a weight of 1 / sqrt(1 + |working memory|^2): with
+    ten features active, transitions that differ only in their action are 0.95 similar and
+    count as one pair, so the model no longer knows which action did what. ``"separate"``: the
+    action is a key of its own (a transition matches only pairs with the same action) and the
+    working memory is normalized alone. On image_1D (5 seeds, 20,000 steps, last-half reward)
+    "summed" scored 0.70 and "separate" 0.90; on the other classic worlds, whose working
+    memories are small, the two are within 0.02."""
 
     working_memory_floor: float = 0.01
     """Working-memory entries that decay below this are set to zero, which keeps working memory
