@@ -151,9 +151,10 @@ class ReinforcementLearner:
         """Steps 3.1-3.7: add the transition as a new pair, or increment the count of the nearest pair.
 
         The effect is the attended feature (one-hot, so normalized). Among the pairs
-        with this effect, the one whose cause is most similar (cosine) to this cause
-        is incremented if the similarity reaches ``similarity_threshold``; otherwise
-        a new pair is added. Returns the pair's index.
+        with this effect (and, with ``cause_action="separate"``, this action), the one
+        whose cause is most similar (cosine) to this cause is incremented if the
+        similarity reaches ``similarity_threshold``; otherwise a new pair is added.
+        Returns the pair's index.
         """
         action_weight, cause_wm = self._cause(action, working_memory[: self.width])
         n = self.n_pairs
@@ -225,7 +226,9 @@ class ReinforcementLearner:
         """Steps 4-5.1 for the ``"value"`` planner: the value of each action in the current context.
 
         A pair predicts for its own action when its whole cause is at least
-        ``similarity_threshold`` similar to (that action + current working memory).
+        ``similarity_threshold`` similar to (that action + current working memory);
+        with ``cause_action="separate"``, when its working-memory part is that similar
+        to the current working memory.
         An action's value is the count-weighted mean value of its predicting pairs,
         or ``unknown_value`` when none predicts. Returns (n_actions + 1,) by index + 1.
         """
