@@ -102,7 +102,8 @@ class Config:
     stand for its inputs; but a feature is coarse (inputs within the novelty threshold of it
     look the same to it), so the finer differences the learner needs are lost: on image_1D,
     where the bar's exact place in the view decides the step, False scored 0.82 and True
-    0.90 (last-half reward, 5 seeds, 20,000 steps)."""
+    0.90 (last-half reward, 5 seeds, 20,000 steps; two of the five seeds fail with False, so
+    the variants table, 2 seeds and 10,000 steps, shows the two alike)."""
 
     working_memory_input: Literal["attended", "active"] = "active"
     """What is added to working memory each step: ``"attended"`` is the paper (the one attended
@@ -114,7 +115,7 @@ class Config:
     added (MATLAB working-memory decay 0.4, the paper preset). In [0, 1]; 1 keeps no trace
     of earlier steps, so the context of a cause is the present alone: with the value planner,
     which carries the past forward through learned values, this scored best (mean normalized
-    score over seven worlds .95, against .78 with the paper's 0.4; scripts/bench_variants.py)."""
+    score over seven worlds .97, against .89 with the paper's 0.4; scripts/bench_variants.py)."""
 
     cause_action: Literal["summed", "separate"] = "separate"
     """How a cause holds its action. ``"summed"`` is the paper: cause = normalize(action +
@@ -123,8 +124,9 @@ class Config:
     count as one pair, so the model no longer knows which action did what. ``"separate"``: the
     action is a key of its own (a transition matches only pairs with the same action) and the
     working memory is normalized alone. On image_1D (5 seeds, 20,000 steps, last-half reward)
-    "summed" scored 0.70 and "separate" 0.90; on the other classic worlds, whose working
-    memories are small, the two are within 0.02."""
+    "summed" scored 0.70 and "separate" 0.90, and on mural (2 seeds, 10,000 steps, normalized)
+    -0.28 against 1.00; on the other classic worlds, whose working memories are small, the
+    two are within 0.02."""
 
     working_memory_floor: float = 0.01
     """Working-memory entries that decay below this are set to zero, which keeps working memory
@@ -144,7 +146,9 @@ class Config:
     an action untried in the present context is worth ``unknown_value``, so it gets tried. With
     that, no random actions at all scored best: at 20,000 steps and 5 seeds the mean last-half
     reward with exploration 0 was higher than with 0.02 on all nine worlds tried (the classic
-    worlds and mural), e.g. fruit 1.00 against 0.98, grid_1D 0.90 against 0.88."""
+    worlds and mural), e.g. fruit 1.00 against 0.98, grid_1D 0.90 against 0.88 (measured with
+    the paper's summed cause; with the current defaults the variants table agrees, a mean
+    normalized score of .97 against .95)."""
 
     reward_rate: float = 0.1
     """Rate at which the reward map moves toward the reward received, weighted by each
