@@ -22,7 +22,10 @@ from .feature_creator import FeatureCreator
 from .learner import IDLE, ReinforcementLearner
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+# Config fields added since a file version, with the values that version's agents ran with:
+# a file saved before a field existed loads with the behaviour it was saved with.
+_CONFIG_BEFORE = {1: {"cause_action": "summed", "attend_grouped_inputs": False}, 2: {}}
 
 
 def agent_generator(seed: int | None) -> np.random.Generator:
@@ -230,10 +233,12 @@ class Agent:
             raise ValueError(f"{path}: not a BECCA agent file (no valid metadata: {error})") from None
         if not isinstance(meta, dict) or meta.get("format") != FORMAT:
             raise ValueError(f"{path}: not a BECCA agent file (format {meta.get('format') if isinstance(meta, dict) else None!r})")
-        if meta.get("version") != FORMAT_VERSION:
-            raise ValueError(f"{path}: BECCA agent file version {meta.get('version')!r}, this code reads version {FORMAT_VERSION}")
+        version = meta.get("version")
+        if version not in _CONFIG_BEFORE:
+            raise ValueError(f"{path}: BECCA agent file version {version!r}, this code reads versions {sorted(_CONFIG_BEFORE)}")
         try:
-            agent = cls(meta["n_observations"], meta["n_actions"], config=Config.from_dict(meta["config"]), seed=meta["seed"])
+            config = Config.from_dict({**_CONFIG_BEFORE[version], **meta["config"]})
+            agent = cls(meta["n_observations"], meta["n_actions"], config=config, seed=meta["seed"])
             agent.rng.bit_generator.state = meta["rng"]
             agent.steps = int(meta["steps"])
             agent.action = np.array(arrays["action"], dtype=np.float64)

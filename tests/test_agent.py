@@ -1,4 +1,6 @@
 """The whole agent: learning, determinism, save and load, bad input."""
+import json
+
 import numpy as np
 import pytest
 
@@ -66,6 +68,38 @@ def test_save_and_load_continue_exactly(tmp_path):
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(agent.learner.reward_map, loaded.learner.reward_map)
     np.testing.assert_array_equal(agent.feature_creator.coactivity, loaded.feature_creator.coactivity)
+
+
+def _rewrite_meta(path, **changes):
+    """Rewrite the metadata of an agent file in place (as an older or foreign writer would have)."""
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    meta = json.loads(str(arrays["meta"]))
+    meta.update(changes)
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez_compressed(path, **arrays)
+
+
+def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
+    """Version 1 files predate ``cause_action`` and ``attend_grouped_inputs``: their agents had a
+    summed cause and left grouped inputs to their features, and load that way."""
+    stream, rewards = _stream(4, 1200)
+    old = Config(correlation_rate=0.02, cause_action="summed", attend_grouped_inputs=False)
+    agent = Agent(6, 4, config=old, seed=9)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    path = tmp_path / "v1.npz"
+    agent.save(path)
+    config = {k: v for k, v in old.to_dict().items() if k not in ("cause_action", "attend_grouped_inputs")}
+    _rewrite_meta(path, version=1, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config == old
+    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    np.testing.assert_array_equal(a, b)
+    _rewrite_meta(path, version=99)
+    with pytest.raises(ValueError, match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2\]"):
+        Agent.load(path)
 
 
 def test_a_crash_while_saving_leaves_the_previous_file_intact(tmp_path, monkeypatch):
