@@ -241,8 +241,8 @@ class ReinforcementLearner:
         threshold = self.config.similarity_threshold
         # Cosine >= threshold, with both sides multiplied by the norm of (action + working memory).
         idle_limit = threshold * np.sqrt(w_norm2) if w_norm2 > 0 else threshold
-        if self.config.cause_action == "separate":
-            limit = np.full(n, idle_limit)
+        if self.config.cause_action == "separate":  # a cause's action weighs nothing: one limit for all
+            limit = idle_limit
         else:
             acting_limit = threshold * np.sqrt(1.0 + w_norm2) - self.cause_action_weight[:n]
             limit = np.where(self.cause_action[:n] != IDLE, acting_limit, idle_limit)

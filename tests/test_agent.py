@@ -226,18 +226,17 @@ def test_config_round_trips_and_paper_preset_differs():
 @pytest.mark.parametrize("attend_grouped", [True, False])
 def test_attention_takes_grouped_inputs_only_when_configured(attend_grouped):
     """Observation elements 0-2 always agree, so they form a group; whether attention may still
-    pick them follows ``attend_grouped_inputs``. Features whose group takes in the previous
-    action are never attendable while ``attend_action_features`` is False."""
+    pick them follows ``attend_grouped_inputs``, and the group's own features are attendable either way."""
     stream, rewards = _stream(4, 600)
     agent = Agent(6, 4, config=Config(correlation_rate=0.02, attend_grouped_inputs=attend_grouped), seed=9)
     for o, r in zip(stream, rewards):
         agent.step(o, r)
     fc = agent.feature_creator
-    shared = next(g for g in fc.groups if {0, 1, 2} <= set(g.tolist()))
+    g, shared = next((i, members) for i, members in enumerate(fc.groups) if {0, 1, 2} <= set(members.tolist()))
     attendable = agent._attendable()
     assert attendable.shape == (6 + agent.n_features,)
-    assert attendable[shared[shared < 6]].all() == attend_grouped
-    for g, members in enumerate(fc.groups):
-        own = 6 + np.flatnonzero(fc.feature_group[: agent.n_features] == g)
-        if ((members >= 6) & (members < 10)).any():  # takes in the previous action (inputs 6-9) directly
-            assert not attendable[own].any()
+    assert (attendable[shared[shared < 6]] == attend_grouped).all()
+    ungrouped = np.flatnonzero(fc.input_group[:6] < 0)
+    assert ungrouped.size > 0 and attendable[ungrouped].all()
+    own = 6 + np.flatnonzero(fc.feature_group[: agent.n_features] == g)
+    assert own.size > 0 and attendable[own].all()
