@@ -6,6 +6,7 @@ two algorithms: the feature creator (:mod:`becca.feature_creator`) and the
 model-based reinforcement learner (:mod:`becca.learner`). It depends on numpy
 alone and meets every world through :class:`World` and :func:`run`.
 """
+
 from .config import Config
 from .agent import Agent
 from .world import World

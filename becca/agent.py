@@ -5,6 +5,7 @@ action (for the mural task 50 + 8 = 58 elements), the feature creator turns that
 into feature activity, and the reinforcement learner turns feature activity and
 reward into the next action.
 """
+
 from __future__ import annotations
 
 import json
@@ -35,7 +36,9 @@ def agent_generator(seed: int | None) -> np.random.Generator:
     draw unrelated streams: ``default_rng(s)`` on both sides would correlate the
     agent's choices with the world's draws.
     """
-    return np.random.default_rng(None if seed is None else np.random.SeedSequence(seed, spawn_key=(1,)))
+    return np.random.default_rng(
+        None if seed is None else np.random.SeedSequence(seed, spawn_key=(1,))
+    )
 
 
 class Agent:
@@ -50,7 +53,14 @@ class Agent:
             same seed and the same inputs give the same actions, bit for bit.
     """
 
-    def __init__(self, n_observations: int, n_actions: int, *, config: Config | None = None, seed: int | None = None) -> None:
+    def __init__(
+        self,
+        n_observations: int,
+        n_actions: int,
+        *,
+        config: Config | None = None,
+        seed: int | None = None,
+    ) -> None:
         for name, value in (("n_observations", n_observations), ("n_actions", n_actions)):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise ValueError(f"Agent: {name} must be a positive integer, got {value!r}")
@@ -62,9 +72,13 @@ class Agent:
         self.seed = seed
         self.rng = agent_generator(seed)
         self.feature_creator = FeatureCreator(self.n_observations + self.n_actions, self.config)
-        primitive = self.n_observations if self.config.learner_inputs == "observation+features" else 0
+        primitive = (
+            self.n_observations if self.config.learner_inputs == "observation+features" else 0
+        )
         self._primitive = primitive
-        self.learner = ReinforcementLearner(primitive + self.config.max_features, self.n_actions, self.config, self.rng)
+        self.learner = ReinforcementLearner(
+            primitive + self.config.max_features, self.n_actions, self.config, self.rng
+        )
         self.action = np.zeros(self.n_actions)
         self.steps = 0
 
@@ -104,7 +118,9 @@ class Agent:
             action_inputs = np.zeros(fc.n_inputs, dtype=bool)
             action_inputs[self.n_observations : fc.n_sensed] = True
             represented = np.zeros(fc.n_inputs, dtype=bool)
-            for g, members in enumerate(fc.groups):  # a group's member features belong to earlier groups
+            for g, members in enumerate(
+                fc.groups
+            ):  # a group's member features belong to earlier groups
                 involves = action_inputs[members].any()
                 own = np.flatnonzero(fc.feature_group[: fc.n_features] == g)
                 action_inputs[fc.n_sensed + own] = involves
@@ -179,7 +195,12 @@ class Agent:
         }
 
     def summary(self) -> dict[str, Any]:
-        return {"steps": self.steps, "groups": self.n_groups, "features": self.n_features, "pairs": self.n_pairs}
+        return {
+            "steps": self.steps,
+            "groups": self.n_groups,
+            "features": self.n_features,
+            "pairs": self.n_pairs,
+        }
 
     # --- Saving and loading -----------------------------------------------------------------------
 
@@ -226,24 +247,36 @@ class Agent:
         except FileNotFoundError:
             raise
         except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as error:
-            raise ValueError(f"{path}: not a readable BECCA agent file (truncated or corrupt?): {error}") from None
+            raise ValueError(
+                f"{path}: not a readable BECCA agent file (truncated or corrupt?): {error}"
+            ) from None
         try:
             meta = json.loads(str(arrays["meta"]))
         except (KeyError, json.JSONDecodeError) as error:
-            raise ValueError(f"{path}: not a BECCA agent file (no valid metadata: {error})") from None
+            raise ValueError(
+                f"{path}: not a BECCA agent file (no valid metadata: {error})"
+            ) from None
         if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-            raise ValueError(f"{path}: not a BECCA agent file (format {meta.get('format') if isinstance(meta, dict) else None!r})")
+            raise ValueError(
+                f"{path}: not a BECCA agent file (format {meta.get('format') if isinstance(meta, dict) else None!r})"
+            )
         version = meta.get("version")
         if version not in _CONFIG_BEFORE:
-            raise ValueError(f"{path}: BECCA agent file version {version!r}, this code reads versions {sorted(_CONFIG_BEFORE)}")
+            raise ValueError(
+                f"{path}: BECCA agent file version {version!r}, this code reads versions {sorted(_CONFIG_BEFORE)}"
+            )
         try:
             config = Config.from_dict({**_CONFIG_BEFORE[version], **meta["config"]})
             agent = cls(meta["n_observations"], meta["n_actions"], config=config, seed=meta["seed"])
             agent.rng.bit_generator.state = meta["rng"]
             agent.steps = int(meta["steps"])
             agent.action = np.array(arrays["action"], dtype=np.float64)
-            agent.feature_creator.load_arrays({k[3:]: v for k, v in arrays.items() if k.startswith("fc.")})
+            agent.feature_creator.load_arrays(
+                {k[3:]: v for k, v in arrays.items() if k.startswith("fc.")}
+            )
             agent.learner.load_arrays({k[3:]: v for k, v in arrays.items() if k.startswith("rl.")})
         except (KeyError, ValueError, TypeError) as error:
-            raise ValueError(f"{path}: BECCA agent file is inconsistent or incomplete: {error}") from None
+            raise ValueError(
+                f"{path}: BECCA agent file is inconsistent or incomplete: {error}"
+            ) from None
         return agent

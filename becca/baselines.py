@@ -4,6 +4,7 @@ Each has ``step(observation, reward) -> action`` (a float vector in [0, 1]) like
 :class:`becca.Agent`, so :func:`becca.run` drives any of them. :func:`make_agent`
 builds one by name. Numpy only; a world is only ever met through its interface.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -24,7 +25,9 @@ def _check_count(owner: str, option: str, value, low: int, high: int | None = No
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ValueError(f"{owner} option {option!r}: expected an integer {allowed}, got {value!r}")
     if value < low or (high is not None and value > high):
-        raise ValueError(f"{owner} option {option!r}: got {value!r}, outside the allowed range {allowed}")
+        raise ValueError(
+            f"{owner} option {option!r}: got {value!r}, outside the allowed range {allowed}"
+        )
     return int(value)
 
 
@@ -88,13 +91,23 @@ class QLearningAgent:
         self.n_observations = _check_count("QLearningAgent", "n_observations", n_observations, 1)
         self.n_actions = _check_count("QLearningAgent", "n_actions", n_actions, 1)
         self.bins = _check_count("QLearningAgent", "bins", bins, 2, 256)
-        self.learning_rate = check_scalar(learning_rate, what="QLearningAgent option 'learning_rate'", low=0.0, high=1.0)
+        self.learning_rate = check_scalar(
+            learning_rate, what="QLearningAgent option 'learning_rate'", low=0.0, high=1.0
+        )
         if self.learning_rate == 0.0:
-            raise ValueError("QLearningAgent option 'learning_rate': got 0.0, expected a number in (0, 1]")
-        self.discount = check_scalar(discount, what="QLearningAgent option 'discount'", low=0.0, high=1.0)
+            raise ValueError(
+                "QLearningAgent option 'learning_rate': got 0.0, expected a number in (0, 1]"
+            )
+        self.discount = check_scalar(
+            discount, what="QLearningAgent option 'discount'", low=0.0, high=1.0
+        )
         if self.discount == 1.0:
-            raise ValueError("QLearningAgent option 'discount': got 1.0, expected a number in [0, 1)")
-        self.epsilon = check_scalar(epsilon, what="QLearningAgent option 'epsilon'", low=0.0, high=1.0)
+            raise ValueError(
+                "QLearningAgent option 'discount': got 1.0, expected a number in [0, 1)"
+            )
+        self.epsilon = check_scalar(
+            epsilon, what="QLearningAgent option 'epsilon'", low=0.0, high=1.0
+        )
         self.rng = agent_generator(seed)
         self.q: dict[tuple[int, ...], np.ndarray] = {}
         self._previous: tuple[tuple[int, ...], int] | None = None
@@ -104,7 +117,9 @@ class QLearningAgent:
         return tuple(np.minimum((observation * self.bins).astype(int), self.bins - 1).tolist())
 
     def step(self, observation: np.ndarray, reward: float) -> np.ndarray:
-        observation = check_vector(observation, self.n_observations, what="observation given to QLearningAgent")
+        observation = check_vector(
+            observation, self.n_observations, what="observation given to QLearningAgent"
+        )
         reward = check_scalar(reward, what="reward given to QLearningAgent")
         state = self.state_key(observation)
         values = self.q.setdefault(state, np.zeros(self.n_actions + 1))
@@ -131,7 +146,9 @@ class ExpertAgent:
 
     def __init__(self, world: World) -> None:
         if not getattr(world, "has_expert", False):
-            raise ValueError(f"world {getattr(world, 'name', world)!r} has no expert (it does not implement expert_action)")
+            raise ValueError(
+                f"world {getattr(world, 'name', world)!r} has no expert (it does not implement expert_action)"
+            )
         self.world = world
 
     def step(self, observation: np.ndarray, reward: float) -> np.ndarray:
@@ -160,5 +177,7 @@ def make_agent(kind: str, world: World, *, seed: int | None = None, config: Any 
         return QLearningAgent(world.n_observations, world.n_actions, seed=seed)
     if not world.has_expert:
         usable = [k for k in KINDS if k != "expert"]
-        raise ValueError(f"world {world.name!r} has no expert; agent kinds available for it: {', '.join(usable)}")
+        raise ValueError(
+            f"world {world.name!r} has no expert; agent kinds available for it: {', '.join(usable)}"
+        )
     return ExpertAgent(world)

@@ -5,12 +5,15 @@ finite and inside its range": the agent uses it on what it is given, the runner
 on what a world returns. Each failure is a ``ValueError`` naming who sent the
 value, which element was wrong and what was expected.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 
-def check_vector(values, length: int, *, what: str, low: float = 0.0, high: float = 1.0) -> np.ndarray:
+def check_vector(
+    values, length: int, *, what: str, low: float = 0.0, high: float = 1.0
+) -> np.ndarray:
     """Return ``values`` as a float64 vector of ``length`` elements in [low, high].
 
     ``what`` names the value in the error message (e.g. ``"observation from world 'grid_1D'"``).
@@ -19,25 +22,35 @@ def check_vector(values, length: int, *, what: str, low: float = 0.0, high: floa
     try:
         vector = np.asarray(values, dtype=np.float64)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{what}: expected {length} numbers in [{low}, {high}], got a non-numeric value ({error})") from None
+        raise ValueError(
+            f"{what}: expected {length} numbers in [{low}, {high}], got a non-numeric value ({error})"
+        ) from None
     if vector.ndim != 1 or vector.shape[0] != length:
         raise ValueError(f"{what}: expected a vector of length {length}, got shape {vector.shape}")
     bad = ~np.isfinite(vector)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{what}: element {i} is {vector[i]}, expected a finite number in [{low}, {high}]")
+        raise ValueError(
+            f"{what}: element {i} is {vector[i]}, expected a finite number in [{low}, {high}]"
+        )
     out = (vector < low) | (vector > high)
     if out.any():
         i = int(np.flatnonzero(out)[0])
-        raise ValueError(f"{what}: element {i} is {vector[i]}, outside the expected range [{low}, {high}]")
+        raise ValueError(
+            f"{what}: element {i} is {vector[i]}, outside the expected range [{low}, {high}]"
+        )
     return vector
 
 
 def check_scalar(value, *, what: str, low: float = -1.0, high: float = 1.0) -> float:
     """Return ``value`` as a float in [low, high]; ``ValueError`` naming ``what`` otherwise."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
         if not (isinstance(value, np.ndarray) and value.shape == ()):
-            raise ValueError(f"{what}: expected a number in [{low}, {high}], got {type(value).__name__} {value!r}")
+            raise ValueError(
+                f"{what}: expected a number in [{low}, {high}], got {type(value).__name__} {value!r}"
+            )
     number = float(value)
     if not np.isfinite(number):
         raise ValueError(f"{what}: got {number}, expected a finite number in [{low}, {high}]")

@@ -25,6 +25,7 @@ observation as primitive features (grouped or not), plans with learned values in
 of the immediate reward of the next feature, holds the present alone in working memory,
 keeps a cause's action apart from its working memory, and estimates correlations faster.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -213,7 +214,14 @@ class Config:
         return dataclasses.asdict(self)
 
     def __post_init__(self) -> None:
-        unit = ["working_memory_floor", "nucleation_threshold", "growth_threshold", "similarity_threshold", "exploration", "working_memory_decay"]
+        unit = [
+            "working_memory_floor",
+            "nucleation_threshold",
+            "growth_threshold",
+            "similarity_threshold",
+            "exploration",
+            "working_memory_decay",
+        ]
         for name in unit:
             _check_range(name, getattr(self, name), 0.0, 1.0)
         _check_range("novelty_threshold", self.novelty_threshold, 0.0, 2.0)
@@ -223,23 +231,49 @@ class Config:
         _check_range("correlation_warmup", self.correlation_warmup, 0.0, 1e6)
         _check_range("min_feature_size", self.min_feature_size, 0.0, 1e6)
         _check_range("unknown_value", self.unknown_value, -1e6, 1e6)
-        for name, least in (("max_group_size", 2), ("max_groups", 0), ("max_features", 0), ("max_pairs", 1), ("nucleation_interval", 1)):
+        for name, least in (
+            ("max_group_size", 2),
+            ("max_groups", 0),
+            ("max_features", 0),
+            ("max_pairs", 1),
+            ("nucleation_interval", 1),
+        ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"Config.{name} must be an integer >= {least}, got {value!r}")
-        choices = {"cause_action": ("summed", "separate"), "feature_activity": ("cosine", "dot"), "learner_inputs": ("features", "observation+features"), "planner": ("pair", "value"), "working_memory_input": ("attended", "active")}
+        choices = {
+            "cause_action": ("summed", "separate"),
+            "feature_activity": ("cosine", "dot"),
+            "learner_inputs": ("features", "observation+features"),
+            "planner": ("pair", "value"),
+            "working_memory_input": ("attended", "active"),
+        }
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
-                raise ValueError(f"Config.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"Config.{name} must be one of {allowed}, got {getattr(self, name)!r}"
+                )
         for name in ("idle_action", "attend_action_features", "attend_grouped_inputs"):
             if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"Config.{name} must be True or False, got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"Config.{name} must be True or False, got {getattr(self, name)!r}"
+                )
 
 
-def _check_range(name: str, value: Any, low: float, high: float, *, low_open: bool = False, high_open: bool = False) -> None:
+def _check_range(
+    name: str,
+    value: Any,
+    low: float,
+    high: float,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> None:
     ok = isinstance(value, (int, float)) and not isinstance(value, bool)
     if ok:
-        ok = (value > low if low_open else value >= low) and (value < high if high_open else value <= high)
+        ok = (value > low if low_open else value >= low) and (
+            value < high if high_open else value <= high
+        )
     if not ok:
         interval = f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
         raise ValueError(f"Config.{name} must be a number in {interval}, got {value!r}")

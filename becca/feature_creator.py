@@ -11,6 +11,7 @@ next step, so groups can form over features and make higher-level features.
 Features never change once made. State grows with groups and features, within the
 caps of :class:`becca.Config`; arrays are allocated once at their caps' size.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -123,7 +124,9 @@ class FeatureCreator:
         if k == 0:
             return
         rows = self.pending[:k, :n]
-        self.coactivity[:n, :n] += (rows * self.pending_weight[:k, None].astype(np.float32)).T @ rows
+        self.coactivity[:n, :n] += (
+            rows * self.pending_weight[:k, None].astype(np.float32)
+        ).T @ rows
         rows[:] = 0.0
         self.n_pending = 0
 
@@ -155,7 +158,9 @@ class FeatureCreator:
 
     def _warm(self, birth: np.ndarray) -> np.ndarray:
         """Whether inputs born at ``birth`` have been estimated long enough to be grouped."""
-        return (self.steps + 1 - birth) * self.config.correlation_rate >= self.config.correlation_warmup
+        return (
+            self.steps + 1 - birth
+        ) * self.config.correlation_rate >= self.config.correlation_warmup
 
     def nucleate_group(self) -> np.ndarray | None:
         """Steps 3-9: nucleate a group from the most correlated ungrouped pair and grow it.
@@ -202,7 +207,9 @@ class FeatureCreator:
             return np.zeros(0)
         n = x.size
         grouped = self.input_group[:n] >= 0
-        sums = np.bincount(self.input_group[:n][grouped], weights=x[grouped] ** 2, minlength=self.n_groups)
+        sums = np.bincount(
+            self.input_group[:n][grouped], weights=x[grouped] ** 2, minlength=self.n_groups
+        )
         return np.sqrt(sums)
 
     def create_features(self, x: np.ndarray, group_norm: np.ndarray) -> list[int]:
@@ -220,7 +227,9 @@ class FeatureCreator:
             projection = self.features[:nf, :n] @ x.astype(np.float32)
             cosine = projection / np.maximum(group_norm[self.feature_group[:nf]], 1e-12)
             np.maximum.at(best, self.feature_group[:nf], cosine)
-        novel = (group_norm >= self.config.min_feature_size) & (1.0 - best > self.config.novelty_threshold)
+        novel = (group_norm >= self.config.min_feature_size) & (
+            1.0 - best > self.config.novelty_threshold
+        )
         made = []
         for g in np.flatnonzero(novel):  # new features are rare events, one per novel group
             if self.n_features >= self.config.max_features:
@@ -229,9 +238,13 @@ class FeatureCreator:
             f = self.n_features
             self.features[f, members] = x[members] / group_norm[g]
             self.feature_group[f] = g
-            self.birth[self.n_sensed + f] = self.steps + 1  # as an input, it first appears next step
+            self.birth[self.n_sensed + f] = (
+                self.steps + 1
+            )  # as an input, it first appears next step
             lower = self.features[f, self.n_sensed : n]
-            self.footprint[f] = self.features[f, : self.n_sensed] + lower @ self.footprint[: n - self.n_sensed]
+            self.footprint[f] = (
+                self.features[f, : self.n_sensed] + lower @ self.footprint[: n - self.n_sensed]
+            )
             self.n_features += 1
             made.append(f)
         return made
@@ -307,7 +320,9 @@ class FeatureCreator:
         nf = int(arrays["features"].shape[0])
         n = self.n_sensed + nf
         if arrays["coactivity"].shape != (n, n) or nf > self.config.max_features:
-            raise ValueError(f"feature creator state does not fit: {nf} features, coactivity {arrays['coactivity'].shape}")
+            raise ValueError(
+                f"feature creator state does not fit: {nf} features, coactivity {arrays['coactivity'].shape}"
+            )
         self.steps = int(arrays["steps"])
         self.coactivity[:] = 0
         self.coactivity[:n, :n] = arrays["coactivity"]
@@ -322,7 +337,9 @@ class FeatureCreator:
         self.pending_weight[: self.n_pending] = arrays["pending_weight"]
         self.input_group[:] = -1
         self.input_group[:n] = arrays["input_group"]
-        self.groups = [np.flatnonzero(self.input_group[:n] == g) for g in range(arrays["group_sizes"].size)]
+        self.groups = [
+            np.flatnonzero(self.input_group[:n] == g) for g in range(arrays["group_sizes"].size)
+        ]
         self.features[:] = 0
         self.features[:nf, :n] = arrays["features"]
         self.feature_group[:nf] = arrays["feature_group"]

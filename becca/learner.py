@@ -10,6 +10,7 @@ alpha of steps, a random one), and updates the reward map.
 Actions are discrete: index ``a`` in 0..n_actions-1 is the one-hot action vector
 ``e_a``; ``IDLE`` (-1) is the all-zeros vector (no action).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,7 +32,13 @@ class ReinforcementLearner:
         rng: the generator for exploration and tie-breaking.
     """
 
-    def __init__(self, n_features: int, n_actions: int, config: Config | None = None, rng: np.random.Generator | None = None) -> None:
+    def __init__(
+        self,
+        n_features: int,
+        n_actions: int,
+        config: Config | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
         self.config = config or Config()
         self.rng = rng if rng is not None else np.random.default_rng()
         self.n_features = int(n_features)
@@ -73,7 +80,9 @@ class ReinforcementLearner:
         self.cause_working_memory = causes
         self.capacity = capacity
 
-    def step(self, features: np.ndarray, reward: float, attendable: np.ndarray | None = None) -> int:
+    def step(
+        self, features: np.ndarray, reward: float, attendable: np.ndarray | None = None
+    ) -> int:
         """Take the feature activity (length <= n_features, in [0, 1]) and reward; return an action index.
 
         ``attendable`` (bool, same length as ``features``) excludes features from attention.
@@ -90,7 +99,9 @@ class ReinforcementLearner:
         self.update_working_memory(self.attended, salient)
         self.last_pair = None
         if self.has_previous and self.attended is not None:
-            self.last_pair = self.update_model(self.previous_action, self.previous_working_memory, self.attended)
+            self.last_pair = self.update_model(
+                self.previous_action, self.previous_working_memory, self.attended
+            )
         if self.config.planner == "pair":
             action = self.select_by_pair()
         else:
@@ -164,9 +175,14 @@ class ReinforcementLearner:
         matches = np.flatnonzero(same_effect)
         if matches.size:
             active = np.flatnonzero(cause_wm)
-            similarity = cause_wm[active].astype(np.float32) @ self.cause_working_memory[np.ix_(active, matches)]
+            similarity = (
+                cause_wm[active].astype(np.float32)
+                @ self.cause_working_memory[np.ix_(active, matches)]
+            )
             same_action = self.cause_action[matches] == action
-            similarity = similarity + same_action * self.cause_action_weight[matches] * action_weight
+            similarity = (
+                similarity + same_action * self.cause_action_weight[matches] * action_weight
+            )
             best = int(np.argmax(similarity))
             if similarity[best] >= self.config.similarity_threshold:
                 pair = int(matches[best])
@@ -174,7 +190,9 @@ class ReinforcementLearner:
                 return pair
         return self._add_pair(action, action_weight, cause_wm, effect)
 
-    def _add_pair(self, action: int, action_weight: float, cause_wm: np.ndarray, effect: int) -> int:
+    def _add_pair(
+        self, action: int, action_weight: float, cause_wm: np.ndarray, effect: int
+    ) -> int:
         if self.n_pairs < self.config.max_pairs:
             if self.n_pairs == self.capacity:
                 self._allocate(min(2 * self.capacity, self.config.max_pairs))
@@ -199,7 +217,9 @@ class ReinforcementLearner:
             return np.zeros(self.n_pairs)
         causes = self.cause_working_memory
         if active.size * 2 < active[-1]:  # sparse: gather the rows of the few active features
-            return (w[active].astype(np.float32) @ causes[active, : self.n_pairs]).astype(np.float64)
+            return (w[active].astype(np.float32) @ causes[active, : self.n_pairs]).astype(
+                np.float64
+            )
         width = active[-1] + 1
         return (w[:width].astype(np.float32) @ causes[:width, : self.n_pairs]).astype(np.float64)
 
@@ -219,7 +239,9 @@ class ReinforcementLearner:
         total = weight.sum()
         if total <= 0:
             return self.random_action()
-        expected_reward = weight / total * self.reward_map[self.effect[similar]]  # expected effect x reward map
+        expected_reward = (
+            weight / total * self.reward_map[self.effect[similar]]
+        )  # expected effect x reward map
         return int(self.cause_action[similar[int(np.argmax(expected_reward))]])
 
     def predict_values(self) -> np.ndarray:
@@ -241,7 +263,9 @@ class ReinforcementLearner:
         threshold = self.config.similarity_threshold
         # Cosine >= threshold, with both sides multiplied by the norm of (action + working memory).
         idle_limit = threshold * np.sqrt(w_norm2) if w_norm2 > 0 else threshold
-        if self.config.cause_action == "separate":  # a cause's action weighs nothing: one limit for all
+        if (
+            self.config.cause_action == "separate"
+        ):  # a cause's action weighs nothing: one limit for all
             limit = idle_limit
         else:
             acting_limit = threshold * np.sqrt(1.0 + w_norm2) - self.cause_action_weight[:n]
@@ -250,7 +274,9 @@ class ReinforcementLearner:
         slot = self.cause_action[predicting] + 1
         weight = self.count[predicting]
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
-        weighted = np.bincount(slot, weights=weight * self.value[predicting], minlength=self.n_actions + 1)
+        weighted = np.bincount(
+            slot, weights=weight * self.value[predicting], minlength=self.n_actions + 1
+        )
         known = total > 0
         values[known] = weighted[known] / total[known]
         return values
@@ -293,20 +319,32 @@ class ReinforcementLearner:
     def state_arrays(self) -> dict[str, np.ndarray]:
         n = self.n_pairs
         arrays = {name: getattr(self, name)[:n] for name in self._PAIR_FIELDS}
-        arrays["cause_working_memory"] = self.cause_working_memory[:, :n].T  # saved one row per pair
+        arrays["cause_working_memory"] = self.cause_working_memory[
+            :, :n
+        ].T  # saved one row per pair
         arrays.update(
             working_memory=self.working_memory,
             reward_map=self.reward_map,
             previous_working_memory=self.previous_working_memory,
             action_values=self.action_values,
-            scalars=np.array([self.previous_action, int(self.has_previous), -1 if self.attended is None else self.attended, -1 if self.last_pair is None else self.last_pair, self.width]),
+            scalars=np.array(
+                [
+                    self.previous_action,
+                    int(self.has_previous),
+                    -1 if self.attended is None else self.attended,
+                    -1 if self.last_pair is None else self.last_pair,
+                    self.width,
+                ]
+            ),
         )
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         n = int(arrays["count"].shape[0])
         if n > self.config.max_pairs or arrays["working_memory"].shape != (self.n_features,):
-            raise ValueError(f"learner state does not fit: {n} pairs, working memory {arrays['working_memory'].shape}")
+            raise ValueError(
+                f"learner state does not fit: {n} pairs, working memory {arrays['working_memory'].shape}"
+            )
         self.n_pairs = 0
         self._allocate(max(_INITIAL_CAPACITY, n))
         for name in self._PAIR_FIELDS:
@@ -317,7 +355,9 @@ class ReinforcementLearner:
         self.reward_map = np.array(arrays["reward_map"], dtype=np.float64)
         self.previous_working_memory = np.array(arrays["previous_working_memory"], dtype=np.float64)
         self.action_values = np.array(arrays["action_values"], dtype=np.float64)
-        previous_action, has_previous, attended, last_pair, self.width = (int(v) for v in arrays["scalars"])
+        previous_action, has_previous, attended, last_pair, self.width = (
+            int(v) for v in arrays["scalars"]
+        )
         self.previous_action, self.has_previous = previous_action, bool(has_previous)
         self.attended = None if attended < 0 else attended
         self.last_pair = None if last_pair < 0 else last_pair

@@ -4,6 +4,7 @@
 world, validates what the world returns, and hands every step to callbacks, so that
 recording, plotting and checkpointing hook in without touching the loop.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -42,7 +43,9 @@ class Step:
 class Callback:
     """Hooks into :func:`run`. Override any of them; all default to doing nothing."""
 
-    def on_start(self, agent: StepAgent, world: World, observation: np.ndarray, steps: int, seed: int | None) -> None:
+    def on_start(
+        self, agent: StepAgent, world: World, observation: np.ndarray, steps: int, seed: int | None
+    ) -> None:
         """Called once after ``world.reset``, with the first observation."""
 
     def on_step(self, step: Step, agent: StepAgent, world: World) -> None:
@@ -87,11 +90,17 @@ class RunResult:
     @property
     def ms_per_step(self) -> float:
         """Median wall-clock milliseconds per step, agent and world together."""
-        return float(np.median(self.agent_seconds + self.world_seconds) * 1e3) if self.steps else float("nan")
+        return (
+            float(np.median(self.agent_seconds + self.world_seconds) * 1e3)
+            if self.steps
+            else float("nan")
+        )
 
 
 def check_observation(world: World, observation) -> np.ndarray:
-    return check_vector(observation, world.n_observations, what=f"observation from world {world.name!r}")
+    return check_vector(
+        observation, world.n_observations, what=f"observation from world {world.name!r}"
+    )
 
 
 def run(
@@ -140,7 +149,11 @@ def run(
         try:
             for index in range(steps):
                 t0 = time.perf_counter()
-                action = check_vector(agent.step(observation, reward), world.n_actions, what=f"action from {type(agent).__name__}")
+                action = check_vector(
+                    agent.step(observation, reward),
+                    world.n_actions,
+                    what=f"action from {type(agent).__name__}",
+                )
                 t1 = time.perf_counter()
                 observation, reward = world.step(action)
                 t2 = time.perf_counter()
@@ -158,11 +171,23 @@ def run(
             interrupted = True
         except BaseException as exc:
             error = f"{type(exc).__name__}: {exc}"
-            result = _result(world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error)
+            result = _result(
+                world,
+                steps,
+                done,
+                rewards,
+                actions,
+                agent_seconds,
+                world_seconds,
+                interrupted,
+                error,
+            )
             for callback in callbacks:
                 callback.on_end(result, agent, world)
             raise
-    result = _result(world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error)
+    result = _result(
+        world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error
+    )
     episodes = getattr(world, "episodes", None)
     if episodes is not None:
         result.extra["episodes"] = int(episodes)
@@ -186,7 +211,9 @@ def single_threaded_blas():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def _result(world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error) -> RunResult:
+def _result(
+    world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error
+) -> RunResult:
     return RunResult(
         world=world.name,
         steps_requested=steps,

@@ -4,6 +4,7 @@ A world is anything with the attributes and methods of :class:`World`. The agent
 never sees it directly; the runner (:func:`becca.run`) passes observations and
 rewards to the agent and the agent's actions back to the world.
 """
+
 from __future__ import annotations
 
 from typing import Any

@@ -8,6 +8,7 @@ agent senses: observation plus its 8 previous-action elements (58 for the mural)
     python scripts/bench_agent.py            # full run, writes docs/benchmarks.md section "agent"
     python scripts/bench_agent.py --quick    # fewer steps, prints only
 """
+
 from __future__ import annotations
 
 import argparse
@@ -49,7 +50,11 @@ class MuralStream:
         return with_complements(view)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
-        self.gaze = float(np.clip(self.gaze + (action @ STEPS) * self.half, self.half, self.image.size - self.half))
+        self.gaze = float(
+            np.clip(
+                self.gaze + (action @ STEPS) * self.half, self.half, self.image.size - self.half
+            )
+        )
         if self.rng.random() < 0.1:
             self.gaze = float(self.rng.uniform(self.half, self.image.size - self.half))
         reward = 1.0 if abs(self.gaze - self.image.size / 2) < self.image.size / 16 else 0.0
@@ -88,13 +93,23 @@ def measure(inputs: int, warmup: int, timed: int, preset: str) -> dict:
 def in_subprocess(inputs: int, warmup: int, timed: int, preset: str) -> dict:
     """Each measurement in a fresh process, so peak memory is its own."""
     code = f"import bench_agent, json; print(json.dumps(bench_agent.measure({inputs}, {warmup}, {timed}, {preset!r})))"
-    out = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).parent, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=Path(__file__).parent,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true", help="1,000 warm-up steps, no long-run memory test, no doc")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help="1,000 warm-up steps, no long-run memory test, no doc"
+    )
     args = parser.parse_args()
     warmup, timed = (1000, 500) if args.quick else (10_000, 2_000)
     rows = []

@@ -6,6 +6,7 @@ docs/figures/bench_embodied.png.
 
     python scripts/bench_embodied.py [--seeds 3] [--steps 20000] [--jobs 2]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,14 +22,26 @@ FIGURE = Path(__file__).resolve().parents[1] / "docs" / "figures" / "bench_embod
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument("--jobs", type=int, default=None)
     args = parser.parse_args()
     agents = ("becca", "becca-paper", "random", "qlearning", "expert")
-    result = bench.run_bench(WORLDS, agents, range(args.seeds), args.steps, jobs=args.jobs, progress=True, options=OPTIONS)
-    result["meta"]["command"] = f"python scripts/bench_embodied.py --seeds {args.seeds} --steps {args.steps}"
+    result = bench.run_bench(
+        WORLDS,
+        agents,
+        range(args.seeds),
+        args.steps,
+        jobs=args.jobs,
+        progress=True,
+        options=OPTIONS,
+    )
+    result["meta"]["command"] = (
+        f"python scripts/bench_embodied.py --seeds {args.seeds} --steps {args.steps}"
+    )
     print(bench.table_markdown(result["cells"]))
     bench.write_doc(result, section="embodied", figure=FIGURE)
 

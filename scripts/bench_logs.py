@@ -14,6 +14,7 @@ recorded mural run, docs/figures/report_example.png.
     .venv/bin/python scripts/bench_logs.py            # about 6 minutes on 2 cores
     .venv/bin/python scripts/bench_logs.py --steps 2000 --repeats 1 --no-doc
 """
+
 from __future__ import annotations
 
 import argparse
@@ -62,7 +63,9 @@ class TimedRecorder(logs.Recorder):
         self.seconds += time.thread_time() - t
 
 
-def timed_run(world_name: str, steps: int, path: Path | None, **record_options) -> tuple[float, float, float, int]:
+def timed_run(
+    world_name: str, steps: int, path: Path | None, **record_options
+) -> tuple[float, float, float, int]:
     """(wall seconds, CPU seconds of this process, recorder CPU seconds, file bytes) of one fresh ``becca.run``."""
     with worlds.make(world_name) as world:
         agent = becca.Agent(world.n_observations, world.n_actions, seed=AGENT_SEED)
@@ -83,8 +86,14 @@ def clock(function, *args, **kwargs) -> tuple[float, object]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=10_000, help="steps per run (default 10000)")
-    parser.add_argument("--repeats", type=int, default=5, help="runs per condition, alternating (default 5)")
-    parser.add_argument("--no-doc", action="store_true", help="print the section instead of writing docs/benchmarks.md and the figure")
+    parser.add_argument(
+        "--repeats", type=int, default=5, help="runs per condition, alternating (default 5)"
+    )
+    parser.add_argument(
+        "--no-doc",
+        action="store_true",
+        help="print the section instead of writing docs/benchmarks.md and the figure",
+    )
     args = parser.parse_args(argv)
     if args.steps < 100 or args.repeats < 1:
         parser.error("need --steps >= 100 and --repeats >= 1")
@@ -105,7 +114,10 @@ def main(argv: list[str] | None = None) -> int:
             recorded.append(wall)
             recorded_cpu.append(cpu)
             inside.append(seconds)
-            print(f"separate {repeat + 1}: plain {plain[-1]:.2f} s (CPU {plain_cpu[-1]:.2f}), recorded {wall:.2f} s (CPU {cpu:.2f}, recorder {seconds:.2f})", file=sys.stderr)
+            print(
+                f"separate {repeat + 1}: plain {plain[-1]:.2f} s (CPU {plain_cpu[-1]:.2f}), recorded {wall:.2f} s (CPU {cpu:.2f}, recorder {seconds:.2f})",
+                file=sys.stderr,
+            )
 
         sizes = [("mural", "64x64 camera + 5x5 view", mural_size)]
         for name, label, options in (
@@ -121,7 +133,9 @@ def main(argv: list[str] | None = None) -> int:
         read_plain, _ = clock(logs.read, mural_log)
         read_images, _ = clock(logs.read, mural_log, images=True)
         iter_seconds, count = clock(lambda: sum(1 for _ in logs.iter_steps(mural_log)))
-        replay_seconds, frames = clock(replay_video, mural_log, tmp / "replay.mp4", stop=min(2000, n))
+        replay_seconds, frames = clock(
+            replay_video, mural_log, tmp / "replay.mp4", stop=min(2000, n)
+        )
         report_seconds, _ = clock(write_report, mural_log, tmp / "report.png")
         if not args.no_doc:
             FIGURE.parent.mkdir(parents=True, exist_ok=True)

@@ -12,6 +12,7 @@ sweep on a Ray cluster::
     python scripts/bench_sweep.py --jobs 1 2 4      # more workers (on a bigger machine)
     python scripts/bench_sweep.py --no-doc          # print only
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,7 +47,17 @@ def time_sweep(spec: sweep.Sweep, backend: str, jobs: int) -> dict:
             import ray
 
             t0 = time.perf_counter()
-            ray.init(num_cpus=jobs, include_dashboard=False, runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}})
+            ray.init(
+                num_cpus=jobs,
+                include_dashboard=False,
+                runtime_env={
+                    "env_vars": {
+                        "OMP_NUM_THREADS": "1",
+                        "OPENBLAS_NUM_THREADS": "1",
+                        "MKL_NUM_THREADS": "1",
+                    }
+                },
+            )
             startup = time.perf_counter() - t0
         load_before = _load()
         t0 = time.perf_counter()
@@ -55,7 +66,9 @@ def time_sweep(spec: sweep.Sweep, backend: str, jobs: int) -> dict:
         if backend == "ray":
             ray.shutdown()
         if result.failed or result.interrupted or result.ran != len(spec):
-            raise RuntimeError(f"{backend} with {jobs} workers: {result.ran} of {len(spec)} cells ran, {result.failed} failed")
+            raise RuntimeError(
+                f"{backend} with {jobs} workers: {result.ran} of {len(spec)} cells ran, {result.failed} failed"
+            )
         return {
             "backend": backend, "jobs": jobs, "wall": wall, "startup": startup, "rows": result.rows,
             "cell_wall": sum(r["wall_seconds"] for r in result.rows), "cell_cpu": sum(r["cpu_seconds"] for r in result.rows),
@@ -110,11 +123,21 @@ HOW_TO = """### Running a sweep on a Ray cluster
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--jobs", type=int, nargs="+", default=[1, 2], help="local worker counts to time (default 1 2)")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        nargs="+",
+        default=[1, 2],
+        help="local worker counts to time (default 1 2)",
+    )
     parser.add_argument("--ray-jobs", type=int, default=2, help="CPUs of the local Ray (default 2)")
     parser.add_argument("--no-ray", action="store_true", help="skip the Ray backend")
-    parser.add_argument("--no-doc", action="store_true", help="print the section without writing docs/benchmarks.md")
+    parser.add_argument(
+        "--no-doc", action="store_true", help="print the section without writing docs/benchmarks.md"
+    )
     args = parser.parse_args(argv)
     if any(j < 1 for j in args.jobs) or args.ray_jobs < 1:
         parser.error("worker counts must be positive integers")
@@ -130,9 +153,16 @@ def main(argv: list[str] | None = None) -> int:
     for backend, jobs in plan:
         run = time_sweep(spec, backend, jobs)
         runs.append(run)
-        print(f"{backend:5s} {jobs} workers: {run['wall']:7.1f} s wall (+{run['startup']:.1f} s startup), load {run['load'][0]:.1f} -> {run['load'][1]:.1f}", flush=True)
+        print(
+            f"{backend:5s} {jobs} workers: {run['wall']:7.1f} s wall (+{run['startup']:.1f} s startup), load {run['load'][0]:.1f} -> {run['load'][1]:.1f}",
+            flush=True,
+        )
     for run in runs[1:]:
-        differ = [a["key"] for a, b in zip(reproducible(run["rows"]), reproducible(runs[0]["rows"])) if a != b]
+        differ = [
+            a["key"]
+            for a, b in zip(reproducible(run["rows"]), reproducible(runs[0]["rows"]))
+            if a != b
+        ]
         if differ or len(run["rows"]) != len(runs[0]["rows"]):
             raise SystemExit(
                 f"bench_sweep: {run['backend']} with {run['jobs']} workers gave a different table ({len(differ)} rows differ, e.g. cell {differ[:1]}) "
@@ -153,7 +183,9 @@ def main(argv: list[str] | None = None) -> int:
         "|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for run in runs:
-        wall = f"{run['wall']:.1f}" + (f" (+{run['startup']:.1f} to start Ray)" if run["backend"] == "ray" else "")
+        wall = f"{run['wall']:.1f}" + (
+            f" (+{run['startup']:.1f} to start Ray)" if run["backend"] == "ray" else ""
+        )
         lines.append(
             f"| {run['backend']} | {run['jobs']} | {wall} | {60 * len(spec) / run['wall']:.0f} | {base['wall'] / run['wall']:.2f} | "
             f"{run['cell_cpu']:.1f} | {run['cell_wall']:.1f} | {run['cell_cpu'] / run['wall']:.2f} | {run['load'][0]:.1f} → {run['load'][1]:.1f} |"

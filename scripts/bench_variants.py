@@ -6,6 +6,7 @@ section "variants".
 
     python scripts/bench_variants.py [--seeds 2] [--steps 10000] [--worlds ...]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,14 +25,22 @@ DEFAULT = Config()
 VARIANTS = {
     "default": DEFAULT,
     "paper (Config.paper())": Config.paper(),
-    "cause is normalize(action + working memory) (the paper's summed cause)": DEFAULT.replace(cause_action="summed"),
-    "grouped inputs are left to their group's features": DEFAULT.replace(attend_grouped_inputs=False),
+    "cause is normalize(action + working memory) (the paper's summed cause)": DEFAULT.replace(
+        cause_action="summed"
+    ),
+    "grouped inputs are left to their group's features": DEFAULT.replace(
+        attend_grouped_inputs=False
+    ),
     "learner attends to created features only": DEFAULT.replace(learner_inputs="features"),
-    "working memory adds the attended feature only": DEFAULT.replace(working_memory_input="attended"),
+    "working memory adds the attended feature only": DEFAULT.replace(
+        working_memory_input="attended"
+    ),
     "paper's planner (pair with highest expected reward)": DEFAULT.replace(planner="pair"),
     "features involving the action are attended": DEFAULT.replace(attend_action_features=True),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
-    "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(working_memory_decay=0.4),
+    "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(
+        working_memory_decay=0.4
+    ),
     "random exploration on 2% of steps (alpha 0.02)": DEFAULT.replace(exploration=0.02),
     "paper's exploration (alpha 0.2)": DEFAULT.replace(exploration=0.2),
 }
@@ -39,7 +48,9 @@ WORLDS = ("grid_1D", "grid_1D_ms", "grid_2D", "grid_2D_dc", "fruit", "image_1D",
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--steps", type=int, default=10_000)
     parser.add_argument("--worlds", nargs="+", default=list(WORLDS))
@@ -47,22 +58,44 @@ def main() -> None:
     parser.add_argument("--no-doc", action="store_true")
     args = parser.parse_args()
     seeds = range(args.seeds)
-    specs = [{"world": w, "agent": a, "seed": s, "steps": args.steps} for w in args.worlds for a in ("random", "expert") for s in seeds]
+    specs = [
+        {"world": w, "agent": a, "seed": s, "steps": args.steps}
+        for w in args.worlds
+        for a in ("random", "expert")
+        for s in seeds
+    ]
     labels = []
     for label, config in VARIANTS.items():
         for w in args.worlds:
             for s in seeds:
-                specs.append({"world": w, "agent": "becca", "seed": s, "steps": args.steps, "config": config.to_dict()})
+                specs.append(
+                    {
+                        "world": w,
+                        "agent": "becca",
+                        "seed": s,
+                        "steps": args.steps,
+                        "config": config.to_dict(),
+                    }
+                )
                 labels.append(label)
     started = time.perf_counter()
     cells, interrupted = bench.run_cells(specs, jobs=args.jobs, progress=True)
     if interrupted:
         sys.exit("interrupted: nothing written")
-    reference = {(c["world"], c["agent"], c["seed"]): c["last_half_mean"] for c in cells if c["agent"] != "becca"}
+    reference = {
+        (c["world"], c["agent"], c["seed"]): c["last_half_mean"]
+        for c in cells
+        if c["agent"] != "becca"
+    }
     scores: dict[tuple[str, str], list[float]] = {}
     for label, cell in zip(labels, [c for c in cells if c["agent"] == "becca"]):
-        low, high = reference[(cell["world"], "random", cell["seed"])], reference[(cell["world"], "expert", cell["seed"])]
-        scores.setdefault((label, cell["world"]), []).append((cell["last_half_mean"] - low) / (high - low))
+        low, high = (
+            reference[(cell["world"], "random", cell["seed"])],
+            reference[(cell["world"], "expert", cell["seed"])],
+        )
+        scores.setdefault((label, cell["world"]), []).append(
+            (cell["last_half_mean"] - low) / (high - low)
+        )
     header = "| variant | " + " | ".join(args.worlds) + " | mean |"
     lines = [
         "## Agent variants (`scripts/bench_variants.py`)",
@@ -77,7 +110,9 @@ def main() -> None:
     ]
     for label in VARIANTS:
         means = [float(np.mean(scores[(label, w)])) for w in args.worlds]
-        lines.append(f"| {label} | " + " | ".join(f"{m:.2f}" for m in means) + f" | {np.mean(means):.2f} |")
+        lines.append(
+            f"| {label} | " + " | ".join(f"{m:.2f}" for m in means) + f" | {np.mean(means):.2f} |"
+        )
     text = "\n".join(lines)
     print(text)
     if not args.no_doc:

@@ -13,6 +13,7 @@ Prefix adapters (``dmc:``, ``gym:``) are skipped unless named on the command lin
     python scripts/bench_worlds.py mural dmc:reacher-easy --steps 500
     python scripts/bench_worlds.py --no-doc             # print only
 """
+
 from __future__ import annotations
 
 import argparse
@@ -62,10 +63,18 @@ def time_world(name: str, steps: int, **options) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("names", nargs="*", help="worlds to time (default: every registered world without a prefix)")
-    parser.add_argument("--steps", type=int, default=2000, help="timed steps per world (default 2000)")
-    parser.add_argument("--no-doc", action="store_true", help="print the table without writing docs/benchmarks.md")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "names", nargs="*", help="worlds to time (default: every registered world without a prefix)"
+    )
+    parser.add_argument(
+        "--steps", type=int, default=2000, help="timed steps per world (default 2000)"
+    )
+    parser.add_argument(
+        "--no-doc", action="store_true", help="print the table without writing docs/benchmarks.md"
+    )
     args = parser.parse_args(argv)
     if args.steps < 10:
         parser.error(f"--steps must be at least 10, got {args.steps}")
@@ -79,13 +88,24 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as error:  # a broken world is reported, not fatal to the table
             rows.append({"world": name, "error": f"{type(error).__name__}: {error}"})
         row = rows[-1]
-        print(f"{name:28s} " + (f"{row['median_ms']:8.3f} ms median  {row['p90_ms']:8.3f} ms p90  {row['cpu_ms']:8.3f} ms CPU" if "error" not in row else row["error"]), flush=True)
+        print(
+            f"{name:28s} "
+            + (
+                f"{row['median_ms']:8.3f} ms median  {row['p90_ms']:8.3f} ms p90  {row['cpu_ms']:8.3f} ms CPU"
+                if "error" not in row
+                else row["error"]
+            ),
+            flush=True,
+        )
 
     sweep = []
     if "mural" in names:
         for resolution in MURAL_RESOLUTIONS:
             sweep.append(time_world("mural", args.steps, resolution=resolution))
-            print(f"mural resolution={resolution:<4d} {sweep[-1]['median_ms']:8.3f} ms median  {sweep[-1]['cpu_ms']:8.3f} ms CPU", flush=True)
+            print(
+                f"mural resolution={resolution:<4d} {sweep[-1]['median_ms']:8.3f} ms median  {sweep[-1]['cpu_ms']:8.3f} ms CPU",
+                flush=True,
+            )
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [
@@ -103,7 +123,9 @@ def main(argv: list[str] | None = None) -> int:
         if "error" in row:
             lines.append(f"| {row['world']} | | | failed: {row['error']} | | |")
         else:
-            lines.append(f"| {row['world']} | {row['n_observations']} | {row['n_actions']} | {row['median_ms']:.3f} | {row['p90_ms']:.3f} | {row['cpu_ms']:.3f} |")
+            lines.append(
+                f"| {row['world']} | {row['n_observations']} | {row['n_actions']} | {row['median_ms']:.3f} | {row['p90_ms']:.3f} | {row['cpu_ms']:.3f} |"
+            )
     if sweep:
         lines += [
             "",
@@ -112,7 +134,10 @@ def main(argv: list[str] | None = None) -> int:
             "| camera resolution | median ms/step | p90 ms/step | median CPU ms/step |",
             "|---:|---:|---:|---:|",
         ]
-        lines += [f"| {r['options']['resolution']}x{r['options']['resolution']} | {r['median_ms']:.3f} | {r['p90_ms']:.3f} | {r['cpu_ms']:.3f} |" for r in sweep]
+        lines += [
+            f"| {r['options']['resolution']}x{r['options']['resolution']} | {r['median_ms']:.3f} | {r['p90_ms']:.3f} | {r['cpu_ms']:.3f} |"
+            for r in sweep
+        ]
     markdown = "## World step cost\n\n" + "\n".join(lines)
     if not args.no_doc:
         benchdoc.update_section("worlds", markdown)

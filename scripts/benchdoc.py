@@ -4,6 +4,7 @@ Each benchmark script owns one section, delimited by HTML comments, and replaces
 only that section, so scripts can be rerun in any order. Every section is stamped
 with the date and the machine it was measured on.
 """
+
 from __future__ import annotations
 
 import datetime
@@ -46,7 +47,11 @@ def update_section(name: str, markdown: str, doc: Path = DOC) -> None:
     begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
     block = f"{begin}\n{markdown.rstrip()}\n\n_{stamp()}_\n{end}"
     pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
-    text = pattern.sub(lambda _: block, text) if pattern.search(text) else text.rstrip() + "\n\n" + block + "\n"
+    text = (
+        pattern.sub(lambda _: block, text)
+        if pattern.search(text)
+        else text.rstrip() + "\n\n" + block + "\n"
+    )
     tmp = doc.with_suffix(".tmp")
     tmp.write_text(text)
     tmp.replace(doc)

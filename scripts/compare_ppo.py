@@ -20,6 +20,7 @@ Not part of the test suite.
     python scripts/compare_ppo.py                                # mural, reach, grid_2D; 10,000 steps; 2 seeds
     python scripts/compare_ppo.py --worlds reach --steps 2000 --seeds 1 --no-doc
 """
+
 from __future__ import annotations
 
 import argparse
@@ -90,10 +91,29 @@ def run_all(worlds: list[str], seeds: int, steps: int, n_steps: int) -> list[dic
                 started = time.perf_counter()
                 cell = run_cell(world, agent, seed, steps)
                 cell["ms_per_step"] = (time.perf_counter() - started) / max(1, cell["steps"]) * 1e3
-                cells.append({key: cell[key] for key in ("world", "agent", "seed", "steps", "last_half_mean", "mean", "ms_per_step")})
-                print(f"{world:10s} {agent:6s} seed {seed}: last-half {cell['last_half_mean']:+.3f}", file=sys.stderr)
+                cells.append(
+                    {
+                        key: cell[key]
+                        for key in (
+                            "world",
+                            "agent",
+                            "seed",
+                            "steps",
+                            "last_half_mean",
+                            "mean",
+                            "ms_per_step",
+                        )
+                    }
+                )
+                print(
+                    f"{world:10s} {agent:6s} seed {seed}: last-half {cell['last_half_mean']:+.3f}",
+                    file=sys.stderr,
+                )
             cells.append(run_ppo(world, seed, steps, n_steps))
-            print(f"{world:10s} ppo    seed {seed}: last-half {cells[-1]['last_half_mean']:+.3f}", file=sys.stderr)
+            print(
+                f"{world:10s} ppo    seed {seed}: last-half {cells[-1]['last_half_mean']:+.3f}",
+                file=sys.stderr,
+            )
     return cells
 
 
@@ -118,32 +138,60 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
         "through `worlds.gym_adapter.BeccaEnv` (Discrete(n_actions + 1), 0 = no action)"
         + (f"; code at revision `{at}`." if at else "."),
         "",
-        "| world | " + " | ".join(f"{a} last-half" for a in agents) + " | " + " | ".join(f"{a} whole run" for a in agents) + " | becca ms/step | ppo ms/step |",
+        "| world | "
+        + " | ".join(f"{a} last-half" for a in agents)
+        + " | "
+        + " | ".join(f"{a} whole run" for a in agents)
+        + " | becca ms/step | ppo ms/step |",
         "|---|" + "---:|" * (2 * len(agents) + 2),
     ]
     for world in dict.fromkeys(c["world"] for c in cells):
-        pick = lambda agent, key: [c[key] for c in cells if c["world"] == world and c["agent"] == agent]  # noqa: E731
-        row = [_mean_std(pick(a, "last_half_mean")) for a in agents] + [_mean_std(pick(a, "mean")) for a in agents]
-        row += [f"{np.median(pick('becca', 'ms_per_step')):.2f}", f"{np.median(pick('ppo', 'ms_per_step')):.2f}"]
+        pick = lambda agent, key: [
+            c[key] for c in cells if c["world"] == world and c["agent"] == agent
+        ]  # noqa: E731
+        row = [_mean_std(pick(a, "last_half_mean")) for a in agents] + [
+            _mean_std(pick(a, "mean")) for a in agents
+        ]
+        row += [
+            f"{np.median(pick('becca', 'ms_per_step')):.2f}",
+            f"{np.median(pick('ppo', 'ms_per_step')):.2f}",
+        ]
         lines.append(f"| {world} | " + " | ".join(row) + " |")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--worlds", nargs="+", default=list(WORLDS), help=f"registered worlds (default: {' '.join(WORLDS)})")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--worlds",
+        nargs="+",
+        default=list(WORLDS),
+        help=f"registered worlds (default: {' '.join(WORLDS)})",
+    )
     parser.add_argument("--steps", type=int, default=10_000, help="steps per run (default 10000)")
     parser.add_argument("--seeds", type=int, default=2, help="seeds per world (default 2)")
-    parser.add_argument("--n-steps", type=int, default=1024, help="PPO rollout length (default 1024)")
-    parser.add_argument("--json", type=Path, default=None, help="also write the cells to this JSON file")
-    parser.add_argument("--no-doc", action="store_true", help="print the table only; do not write docs/benchmarks.md")
+    parser.add_argument(
+        "--n-steps", type=int, default=1024, help="PPO rollout length (default 1024)"
+    )
+    parser.add_argument(
+        "--json", type=Path, default=None, help="also write the cells to this JSON file"
+    )
+    parser.add_argument(
+        "--no-doc",
+        action="store_true",
+        help="print the table only; do not write docs/benchmarks.md",
+    )
     args = parser.parse_args(argv)
     if args.steps < 2 or args.seeds < 1 or args.n_steps < 2:
         parser.error("--steps and --n-steps must be at least 2 and --seeds at least 1")
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
-        parser.error("stable-baselines3 is not installed: pip install torch==2.13.0, then pip install -e '.[ppo]'")
+        parser.error(
+            "stable-baselines3 is not installed: pip install torch==2.13.0, then pip install -e '.[ppo]'"
+        )
     cells = run_all(args.worlds, args.seeds, args.steps, args.n_steps)
     markdown = table(cells, args.steps, args.seeds, args.n_steps)
     print(markdown)

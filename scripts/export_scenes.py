@@ -8,6 +8,7 @@ that the files match the code, so rerun this after changing a scene::
 
     python scripts/export_scenes.py
 """
+
 from __future__ import annotations
 
 import sys
@@ -29,7 +30,9 @@ def scene_xml(world: str) -> str:
         stem, _, suffix = asset.rpartition(".")
         original = TEXTURES / f"{stem.rsplit('-', 1)[0]}.{suffix}"
         if not original.is_file() or original.read_bytes() != contents:
-            raise SystemExit(f"export_scenes: texture {asset!r} of the {world} scene is not a file of {TEXTURES}")
+            raise SystemExit(
+                f"export_scenes: texture {asset!r} of the {world} scene is not a file of {TEXTURES}"
+            )
         text = text.replace(f'"{asset}"', f'"../textures/{original.name}"')
     return text
 

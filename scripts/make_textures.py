@@ -11,6 +11,7 @@
 
 Run ``python scripts/make_textures.py`` to redraw them; the output is deterministic.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -35,7 +36,15 @@ def bars(shape=WIDE) -> np.ndarray:
     """White field with seven black bars of widths 2% to 15% of the width, placed irregularly."""
     image = np.ones(shape)
     columns = np.arange(shape[1]) / shape[1]
-    for left, width in [(0.04, 0.02), (0.13, 0.08), (0.31, 0.04), (0.45, 0.06), (0.60, 0.15), (0.83, 0.03), (0.91, 0.05)]:
+    for left, width in [
+        (0.04, 0.02),
+        (0.13, 0.08),
+        (0.31, 0.04),
+        (0.45, 0.06),
+        (0.60, 0.15),
+        (0.83, 0.03),
+        (0.91, 0.05),
+    ]:
         image[:, (columns >= left) & (columns < left + width)] = 0.0
     return image
 
@@ -45,7 +54,9 @@ def natural(shape=WIDE, seed=4) -> np.ndarray:
     rng = np.random.default_rng(seed)
     image = np.zeros(shape)
     for sigma in (64, 32, 16, 8):
-        noise = cv2.GaussianBlur(rng.standard_normal(shape), (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
+        noise = cv2.GaussianBlur(
+            rng.standard_normal(shape), (0, 0), sigma, borderType=cv2.BORDER_REFLECT
+        )
         image += sigma * noise / noise.std()
     low, high = np.percentile(image, [1, 99])
     return np.clip(0.05 + 0.9 * (image - low) / (high - low), 0.0, 1.0)
@@ -53,7 +64,9 @@ def natural(shape=WIDE, seed=4) -> np.ndarray:
 
 def cross(shape=SQUARE, width=0.2) -> np.ndarray:
     """White field with a black vertical and a black horizontal bar, each ``width`` of the side, crossing at the centre."""
-    return np.minimum(bar(shape, 0.5 - width / 2, width), bar(shape[::-1], 0.5 - width / 2, width).T)
+    return np.minimum(
+        bar(shape, 0.5 - width / 2, width), bar(shape[::-1], 0.5 - width / 2, width).T
+    )
 
 
 TEXTURES = {"bar": bar, "bars": bars, "natural": natural, "cross": cross}

@@ -26,6 +26,7 @@ Usage::
 World and agent seeds are derived from each run seed by
 :func:`testbed.bench.split_seed`, so they draw independent streams.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -75,7 +76,14 @@ def run_one(kind: str, seed: int, steps: int, config_name: str, world_options: d
         start = time.perf_counter()
         result = becca.run(agent, world, steps, seed=world_seed, callbacks=[recorder])
         seconds = time.perf_counter() - start
-        out = {"kind": kind, "seed": seed, "rewards": result.rewards, "gaze": recorder.gaze, "seconds": seconds, "ms_per_step": result.ms_per_step}
+        out = {
+            "kind": kind,
+            "seed": seed,
+            "rewards": result.rewards,
+            "gaze": recorder.gaze,
+            "seconds": seconds,
+            "ms_per_step": result.ms_per_step,
+        }
         if kind == "becca":
             out["features"], out["feature_message"] = _introspect(agent)
         return out
@@ -83,12 +91,23 @@ def run_one(kind: str, seed: int, steps: int, config_name: str, world_options: d
 
 def _introspect(agent) -> tuple[dict | None, str | None]:
     """The agent's feature vectors and expected reward per feature, or a message saying what it lacks."""
-    missing = [name for name in ("feature_vectors", "expected_reward_per_feature") if not callable(getattr(agent, name, None))]
+    missing = [
+        name
+        for name in ("feature_vectors", "expected_reward_per_feature")
+        if not callable(getattr(agent, name, None))
+    ]
     if missing:
-        return None, f"{type(agent).__name__} has no {' or '.join(m + '()' for m in missing)}: Fig. 5d-e not drawn"
+        return (
+            None,
+            f"{type(agent).__name__} has no {' or '.join(m + '()' for m in missing)}: Fig. 5d-e not drawn",
+        )
     vectors = [np.asarray(v, dtype=float) for v in agent.feature_vectors()]
     expected = np.asarray(agent.expected_reward_per_feature(), dtype=float)
-    return {"vectors": vectors, "expected_reward": expected, "n_actions": int(agent.n_actions)}, None
+    return {
+        "vectors": vectors,
+        "expected_reward": expected,
+        "n_actions": int(agent.n_actions),
+    }, None
 
 
 def pixel_weights(vectors: list[np.ndarray], n_actions: int, depth: int = 4) -> np.ndarray:
@@ -99,7 +118,11 @@ def pixel_weights(vectors: list[np.ndarray], n_actions: int, depth: int = 4) -> 
     expanded into that feature's own pixel weights, down to ``depth`` levels.
     """
     lower_start = N_OBSERVATIONS + n_actions
-    direct = np.array([v[:N_OBSERVATIONS] for v in vectors]) if vectors else np.zeros((0, N_OBSERVATIONS))
+    direct = (
+        np.array([v[:N_OBSERVATIONS] for v in vectors])
+        if vectors
+        else np.zeros((0, N_OBSERVATIONS))
+    )
     weights = direct.copy()
     for _ in range(depth):
         expanded = direct.copy()
@@ -121,7 +144,11 @@ def feature_image(weights: np.ndarray) -> np.ndarray:
 def window_mean(rewards: np.ndarray, start: float, stop: float) -> float:
     """Mean reward over the steps from fraction ``start`` to ``stop`` of the run."""
     n = len(rewards)
-    return float(np.mean(rewards[int(round(start * n)) : max(int(round(stop * n)), int(round(start * n)) + 1)]))
+    return float(
+        np.mean(
+            rewards[int(round(start * n)) : max(int(round(stop * n)), int(round(start * n)) + 1)]
+        )
+    )
 
 
 def draw_fig4(world, runs: dict, path: Path) -> None:
@@ -136,8 +163,15 @@ def draw_fig4(world, runs: dict, path: Path) -> None:
     ax = axes[0, 0]
     gaze = np.linspace(0, 1, 1001)
     ax.plot(gaze, world.reward_function(gaze), color="k")
-    ax.axvspan(world.gaze_low[0], world.gaze_high[0], color="tab:blue", alpha=0.08, label="reachable gaze")
-    ax.set(xlabel="gaze position (fraction of wall width)", ylabel="reward", title="a) reward as a function of gaze", ylim=(-0.1, 1.15))
+    ax.axvspan(
+        world.gaze_low[0], world.gaze_high[0], color="tab:blue", alpha=0.08, label="reachable gaze"
+    )
+    ax.set(
+        xlabel="gaze position (fraction of wall width)",
+        ylabel="reward",
+        title="a) reward as a function of gaze",
+        ylim=(-0.1, 1.15),
+    )
     ax.legend(loc="upper right", fontsize=8)
 
     ax = axes[0, 1]
@@ -150,16 +184,38 @@ def draw_fig4(world, runs: dict, path: Path) -> None:
     ax.plot(steps, first["gaze"], ".", markersize=1.2, color=COLOURS["becca"])
     for edge in band:
         ax.axhline(edge, color="k", linewidth=0.6)
-    ax.set(xlabel="time step", ylabel="gaze position", title=f"c) BECCA's gaze history (seed {first['seed']})", ylim=(world.gaze_low[0] - 0.02, world.gaze_high[0] + 0.02))
+    ax.set(
+        xlabel="time step",
+        ylabel="gaze position",
+        title=f"c) BECCA's gaze history (seed {first['seed']})",
+        ylim=(world.gaze_low[0] - 0.02, world.gaze_high[0] + 0.02),
+    )
 
     ax = axes[1, 1]
     for kind in KINDS:
         curves = np.array([learning_curve(run["rewards"], 50)[1] for run in runs[kind]])
         ends = learning_curve(runs[kind][0]["rewards"], 50)[0]
-        ax.plot(ends, curves.mean(axis=0), color=COLOURS[kind], label=f"{kind} (mean of {len(curves)} seeds)")
+        ax.plot(
+            ends,
+            curves.mean(axis=0),
+            color=COLOURS[kind],
+            label=f"{kind} (mean of {len(curves)} seeds)",
+        )
         if len(curves) > 1:
-            ax.fill_between(ends, curves.min(axis=0), curves.max(axis=0), color=COLOURS[kind], alpha=0.15, linewidth=0)
-    ax.set(xlabel="time step", ylabel="average reward per step", title="d) average reward per time step", ylim=(-0.05, 1.05))
+            ax.fill_between(
+                ends,
+                curves.min(axis=0),
+                curves.max(axis=0),
+                color=COLOURS[kind],
+                alpha=0.15,
+                linewidth=0,
+            )
+    ax.set(
+        xlabel="time step",
+        ylabel="average reward per step",
+        title="d) average reward per time step",
+        ylim=(-0.05, 1.05),
+    )
     ax.legend(loc="center right", fontsize=8)
 
     fig.suptitle("Fig. 4: the one-dimensional visual tracking task (MuJoCo mural world)")
@@ -172,9 +228,23 @@ def _draw_mural(ax, world, gaze_x: float) -> None:
     import matplotlib.image as mpimg
     from matplotlib.patches import Rectangle
 
-    ax.imshow(mpimg.imread(world.texture), extent=(0, 1, 0, 1), aspect=world.wall_size[1] / world.wall_size[0], cmap="gray")
+    ax.imshow(
+        mpimg.imread(world.texture),
+        extent=(0, 1, 0, 1),
+        aspect=world.wall_size[1] / world.wall_size[0],
+        cmap="gray",
+    )
     half_view = world.half_view[0]
-    ax.add_patch(Rectangle((gaze_x - half_view, 0.005), 2 * half_view, 0.99, fill=False, edgecolor="tab:red", linewidth=2))
+    ax.add_patch(
+        Rectangle(
+            (gaze_x - half_view, 0.005),
+            2 * half_view,
+            0.99,
+            fill=False,
+            edgecolor="tab:red",
+            linewidth=2,
+        )
+    )
     ax.plot([gaze_x], [0.5], "+", color="tab:red", markersize=14, markeredgewidth=2)
     for edge in world.reward_band:
         ax.axvline(edge, color="tab:green", linestyle="--", linewidth=1)
@@ -218,13 +288,26 @@ def draw_fig5(world, becca_run: dict, path: Path) -> str | None:
         ax = fig.add_subplot(grid[2 + rows, :])
         expected = features["expected_reward"][:n_features]
         ax.bar(np.arange(1, len(expected) + 1), expected, color=COLOURS["becca"])
-        ax.set(xlabel="feature number", ylabel="expected reward", title=f"d) the {n_features} features created (above; gray = indifferent), e) the reward expected from each")
+        ax.set(
+            xlabel="feature number",
+            ylabel="expected reward",
+            title=f"d) the {n_features} features created (above; gray = indifferent), e) the reward expected from each",
+        )
         ax.set_xlim(0.4, max(len(expected), 1) + 0.6)
     else:
         ax = fig.add_subplot(grid[2 + rows, :])
         ax.axis("off")
-        ax.text(0.5, 0.5, message or "BECCA created no features in this run", ha="center", va="center", fontsize=12)
-    fig.suptitle(f"Fig. 5: feature creation in the visual tracking task (seed {becca_run['seed']}, {len(becca_run['rewards'])} steps)")
+        ax.text(
+            0.5,
+            0.5,
+            message or "BECCA created no features in this run",
+            ha="center",
+            va="center",
+            fontsize=12,
+        )
+    fig.suptitle(
+        f"Fig. 5: feature creation in the visual tracking task (seed {becca_run['seed']}, {len(becca_run['rewards'])} steps)"
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -239,13 +322,22 @@ def summarize(runs: dict, steps: int) -> tuple[str, dict]:
         a, b = windows[name]
         return f"{int(round(a * steps))}-{int(round(b * steps))}"
 
-    means = {kind: {w: [window_mean(r["rewards"], *windows[w]) for r in runs[kind]] for w in windows} for kind in KINDS}
+    means = {
+        kind: {w: [window_mean(r["rewards"], *windows[w]) for r in runs[kind]] for w in windows}
+        for kind in KINDS
+    }
     normalized = []
     for b, r, e in zip(means["becca"]["last"], means["random"]["last"], means["expert"]["last"]):
         normalized.append((b - r) / (e - r) if e != r else float("nan"))
     med = {kind: {w: float(np.median(v)) for w, v in means[kind].items()} for kind in KINDS}
-    ratio = med["becca"]["sixth"] / med["becca"]["early"] if med["becca"]["early"] > 0 else float("nan")
-    ratio_random = med["becca"]["sixth"] / med["random"]["sixth"] if med["random"]["sixth"] > 0 else float("nan")
+    ratio = (
+        med["becca"]["sixth"] / med["becca"]["early"] if med["becca"]["early"] > 0 else float("nan")
+    )
+    ratio_random = (
+        med["becca"]["sixth"] / med["random"]["sixth"]
+        if med["random"]["sixth"] > 0
+        else float("nan")
+    )
     score = float(np.median(normalized))
     features = [len(r["features"]["vectors"]) for r in runs["becca"] if r.get("features")]
     ms = np.median([r["ms_per_step"] for r in runs["becca"]])
@@ -261,7 +353,9 @@ def summarize(runs: dict, steps: int) -> tuple[str, dict]:
         "|---|---:|---:|---:|",
     ]
     for kind in KINDS:
-        lines.append(f"| {kind} | {med[kind]['early']:.3f} | {med[kind]['sixth']:.3f} | {med[kind]['last']:.3f} |")
+        lines.append(
+            f"| {kind} | {med[kind]['early']:.3f} | {med[kind]['sixth']:.3f} | {med[kind]['last']:.3f} |"
+        )
     lines += [
         "",
         f"- BECCA's reward over steps {span('sixth')} is {ratio:.2f}x its own over steps {span('early')} "
@@ -275,17 +369,43 @@ def summarize(runs: dict, steps: int) -> tuple[str, dict]:
         "",
         "![Fig. 5](figures/fig5_features.png)",
     ]
-    numbers = {"median": med, "ratio_early": ratio, "ratio_random": ratio_random, "normalized": normalized, "normalized_median": score, "features": features}
+    numbers = {
+        "median": med,
+        "ratio_early": ratio,
+        "ratio_random": ratio_random,
+        "normalized": normalized,
+        "normalized_median": score,
+        "features": features,
+    }
     return "\n".join(lines), numbers
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--steps", type=int, default=10_000, help="steps per run (default 10000)")
-    parser.add_argument("--seeds", type=int, default=5, help="number of seeds, 0..seeds-1 (default 5)")
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: one per core)")
-    parser.add_argument("--config", choices=("default", "paper"), default="default", help="BECCA's Config: the project default or Config.paper()")
-    parser.add_argument("--figures", type=Path, default=FIGURES, help=f"directory for the figures (default {FIGURES.relative_to(REPO)})")
+    parser.add_argument(
+        "--seeds", type=int, default=5, help="number of seeds, 0..seeds-1 (default 5)"
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="worker processes (default: one per core)",
+    )
+    parser.add_argument(
+        "--config",
+        choices=("default", "paper"),
+        default="default",
+        help="BECCA's Config: the project default or Config.paper()",
+    )
+    parser.add_argument(
+        "--figures",
+        type=Path,
+        default=FIGURES,
+        help=f"directory for the figures (default {FIGURES.relative_to(REPO)})",
+    )
     parser.add_argument("--no-doc", action="store_true", help="do not write docs/benchmarks.md")
     args = parser.parse_args(argv)
     if args.steps < 100:
@@ -306,11 +426,17 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=min(args.workers, len(jobs)), mp_context=context) as pool:
-        futures = [pool.submit(run_one, kind, seed, args.steps, args.config, world_options) for kind, seed in jobs]
+        futures = [
+            pool.submit(run_one, kind, seed, args.steps, args.config, world_options)
+            for kind, seed in jobs
+        ]
         for future in futures:
             run = future.result()
             runs[run["kind"]].append(run)
-            print(f"{run['kind']:7s} seed {run['seed']}: mean reward {run['rewards'].mean():.3f}, {run['ms_per_step']:.2f} ms/step, {run['seconds']:.0f} s", flush=True)
+            print(
+                f"{run['kind']:7s} seed {run['seed']}: mean reward {run['rewards'].mean():.3f}, {run['ms_per_step']:.2f} ms/step, {run['seconds']:.0f} s",
+                flush=True,
+            )
     for kind in KINDS:
         runs[kind].sort(key=lambda run: run["seed"])
     print(f"all runs done in {time.perf_counter() - start:.0f} s")

@@ -14,6 +14,7 @@ The score of a run is its mean reward per step over the second half of the run
 It is taken against the random and expert runs of the same world and seed when
 they exist, else against the mean of those runs over seeds.
 """
+
 from __future__ import annotations
 
 import datetime
@@ -37,7 +38,16 @@ from becca.baselines import KINDS as AGENTS
 # The agents a benchmark runs unless told otherwise (AGENTS lists every kind there is).
 DEFAULT_AGENTS = ("becca", "random", "qlearning", "expert")
 
-CLASSIC_WORLDS = ("grid_1D", "grid_1D_ms", "grid_1D_noise", "grid_1D_delay", "grid_2D", "grid_2D_dc", "fruit", "image_1D")
+CLASSIC_WORLDS = (
+    "grid_1D",
+    "grid_1D_ms",
+    "grid_1D_noise",
+    "grid_1D_delay",
+    "grid_2D",
+    "grid_2D_dc",
+    "fruit",
+    "image_1D",
+)
 CURVE_POINTS = 100
 
 # Mean reward per step that BECCA 0.6.2 reported on its own versions of these worlds
@@ -70,7 +80,9 @@ def split_seed(seed: int | None) -> tuple[int | None, int | None]:
     return int(world.generate_state(1)[0]), int(agent.generate_state(1)[0])
 
 
-def learning_curve(rewards: Sequence[float], points: int = CURVE_POINTS) -> tuple[np.ndarray, np.ndarray]:
+def learning_curve(
+    rewards: Sequence[float], points: int = CURVE_POINTS
+) -> tuple[np.ndarray, np.ndarray]:
     """Downsample a reward sequence to at most ``points`` window means.
 
     Returns (ends, means): ``means[i]`` is the mean reward of the steps in window ``i``
@@ -96,11 +108,26 @@ def agent_stats(agent: Any) -> dict[str, int]:
     if callable(stats):
         stats = stats()
     if not isinstance(stats, dict):
-        stats = {name[2:]: getattr(agent, name) for name in ("n_groups", "n_features", "n_pairs") if hasattr(agent, name)}
-    return {str(k): int(v) for k, v in stats.items() if isinstance(v, (int, np.integer)) and not isinstance(v, bool)}
+        stats = {
+            name[2:]: getattr(agent, name)
+            for name in ("n_groups", "n_features", "n_pairs")
+            if hasattr(agent, name)
+        }
+    return {
+        str(k): int(v)
+        for k, v in stats.items()
+        if isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+    }
 
 
-def make_pair(world_name: str, agent_kind: str, seed: int | None, *, options: dict[str, Any] | None = None, config: dict[str, Any] | None = None):
+def make_pair(
+    world_name: str,
+    agent_kind: str,
+    seed: int | None,
+    *,
+    options: dict[str, Any] | None = None,
+    config: dict[str, Any] | None = None,
+):
     """Build the world ``world_name`` (with ``options``) and an agent of ``agent_kind`` for it.
 
     Returns (world, agent, world_seed). The agent kinds are those of
@@ -115,7 +142,9 @@ def make_pair(world_name: str, agent_kind: str, seed: int | None, *, options: di
     try:
         if config is not None:
             if agent_kind != "becca":
-                raise ValueError(f"agent config applies to the becca agent only, not to {agent_kind!r}")
+                raise ValueError(
+                    f"agent config applies to the becca agent only, not to {agent_kind!r}"
+                )
             from becca import Config
 
             agent = make_agent(agent_kind, world, seed=agent_seed, config=Config(**config))
@@ -155,7 +184,15 @@ def run_cell(
     started, cpu_started = time.perf_counter(), time.process_time()
     world_obj, agent_obj, world_seed = make_pair(world, agent, seed, options=options, config=config)
     try:
-        result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks, record=record, record_options=record_options)
+        result = becca.run(
+            agent_obj,
+            world_obj,
+            steps,
+            seed=world_seed,
+            callbacks=callbacks,
+            record=record,
+            record_options=record_options,
+        )
     finally:
         world_obj.close()
     ends, means = learning_curve(result.rewards, curve_points)
@@ -171,8 +208,12 @@ def run_cell(
         "last_half_mean": result.last_half_mean,
         "mean": result.mean_reward,
         "ms_per_step": result.ms_per_step,
-        "agent_ms_per_step": float(np.median(result.agent_seconds) * 1e3) if steps_done else math.nan,
-        "world_ms_per_step": float(np.median(result.world_seconds) * 1e3) if steps_done else math.nan,
+        "agent_ms_per_step": float(np.median(result.agent_seconds) * 1e3)
+        if steps_done
+        else math.nan,
+        "world_ms_per_step": float(np.median(result.world_seconds) * 1e3)
+        if steps_done
+        else math.nan,
         "wall_seconds": time.perf_counter() - started,
         "cpu_seconds": time.process_time() - cpu_started,
         "interrupted": result.interrupted,
@@ -204,7 +245,11 @@ _SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NU
 
 
 def run_cells(
-    specs: Iterable[dict[str, Any]], *, jobs: int | None = None, progress: bool = False, on_result: Callable[[int, dict[str, Any]], None] | None = None
+    specs: Iterable[dict[str, Any]],
+    *,
+    jobs: int | None = None,
+    progress: bool = False,
+    on_result: Callable[[int, dict[str, Any]], None] | None = None,
 ) -> tuple[list[dict[str, Any]], bool]:
     """Run cells described by ``specs`` (keyword arguments of :func:`run_cell`) on ``jobs`` processes.
 
@@ -234,7 +279,10 @@ def run_cells(
         if on_result is not None:
             on_result(i, cell)
         if cell.get("error"):
-            print(f"bench: {cell['world']}/{cell['agent']} seed {cell['seed']} failed: {cell['error']}", file=sys.stderr)
+            print(
+                f"bench: {cell['world']}/{cell['agent']} seed {cell['seed']} failed: {cell['error']}",
+                file=sys.stderr,
+            )
         if bar is not None:
             bar.update(1)
             bar.set_postfix_str(f"{cell['world']}/{cell['agent']}/{cell['seed']}")
@@ -304,7 +352,9 @@ def _run_pool(specs: list[dict[str, Any]], jobs: int, finish) -> bool:
     stop = context.Event()
     saved = {key: os.environ.get(key) for key in _SINGLE_THREADED}
     os.environ.update({key: value for key, value in _SINGLE_THREADED.items() if saved[key] is None})
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,))
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,)
+    )
     try:
         futures = {pool.submit(_worker_cell, spec): i for i, spec in enumerate(specs)}
         pending = set(futures)
@@ -341,7 +391,13 @@ def revision() -> str | None:
     import subprocess
 
     try:
-        done = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=REPO, capture_output=True, text=True, timeout=10)
+        done = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
     except (OSError, subprocess.TimeoutExpired):
         return None
     return done.stdout.strip() or None if done.returncode == 0 else None
@@ -397,7 +453,9 @@ def run_bench(
         "jobs": int(jobs or os.cpu_count() or 1),
         "wall_seconds": time.perf_counter() - started,
         "interrupted": interrupted,
-        "command": " ".join(["becca", *sys.argv[1:]]) if Path(sys.argv[0]).name == "becca" else None,
+        "command": " ".join(["becca", *sys.argv[1:]])
+        if Path(sys.argv[0]).name == "becca"
+        else None,
         "revision": revision(),
         # wall-clock ms/step on a shared machine includes waiting for a core when the load exceeds the cores
         "load_average": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
@@ -416,10 +474,14 @@ def _ok(cells: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
 def normalized_scores(cells: Sequence[dict[str, Any]]) -> list[float]:
     """Normalized score of each cell (NaN where random or expert is missing or they tie), in order."""
     good = _ok(cells)
-    by_seed: dict[tuple[str, str, int], float] = {(c["world"], c["agent"], c["seed"]): c["last_half_mean"] for c in good}
+    by_seed: dict[tuple[str, str, int], float] = {
+        (c["world"], c["agent"], c["seed"]): c["last_half_mean"] for c in good
+    }
     means: dict[tuple[str, str], float] = {}
     for key in {(c["world"], c["agent"]) for c in good}:
-        means[key] = float(np.mean([c["last_half_mean"] for c in good if (c["world"], c["agent"]) == key]))
+        means[key] = float(
+            np.mean([c["last_half_mean"] for c in good if (c["world"], c["agent"]) == key])
+        )
     scores = []
     for c in cells:
         if c.get("error") or c.get("steps", 0) == 0:
@@ -471,7 +533,9 @@ def summarize(cells: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                 "last_half_std": _std(lhm),
                 "normalized": _nanmean(norm),
                 "normalized_std": _std(norm),
-                "ms_per_step": float(np.median([cells[i]["ms_per_step"] for i in good])) if good else math.nan,
+                "ms_per_step": float(np.median([cells[i]["ms_per_step"] for i in good]))
+                if good
+                else math.nan,
                 "interrupted": sum(1 for i in good if cells[i].get("interrupted")),
                 "errors": [cells[i]["error"] for i in indices if cells[i].get("error")],
                 "published": PUBLISHED_0_6_2.get(world) if agent == "becca" else None,
@@ -495,9 +559,16 @@ def table_markdown(cells: Sequence[dict[str, Any]], *, published: bool = True) -
     head = ["world", "agent", "runs", "last-half reward", "normalized", "ms/step"]
     if published:
         head.append("BECCA 0.6.2 (published)")
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] * 2 + ["---:"] * (len(head) - 2)) + "|"]
+    lines = [
+        "| " + " | ".join(head) + " |",
+        "|" + "|".join(["---"] * 2 + ["---:"] * (len(head) - 2)) + "|",
+    ]
     for row in rows:
-        runs = str(row["seeds"]) + (f" ({row['interrupted']} cut short)" if row["interrupted"] else "") + (f" ({len(row['errors'])} failed)" if row["errors"] else "")
+        runs = (
+            str(row["seeds"])
+            + (f" ({row['interrupted']} cut short)" if row["interrupted"] else "")
+            + (f" ({len(row['errors'])} failed)" if row["errors"] else "")
+        )
         cols = [
             row["world"],
             row["agent"],
@@ -521,7 +592,9 @@ def table_markdown(cells: Sequence[dict[str, Any]], *, published: bool = True) -
             "- *BECCA 0.6.2 (published)*: mean reward per step that BECCA 0.6.2 reported on its own versions of these worlds, "
             "for reference only: the protocol differs (theirs: train 1e4 steps, then test 1e4 steps; ours: the second half of one learning run)."
         )
-    errors = [f"{c['world']}/{c['agent']} seed {c['seed']}: {c['error']}" for c in cells if c.get("error")]
+    errors = [
+        f"{c['world']}/{c['agent']} seed {c['seed']}: {c['error']}" for c in cells if c.get("error")
+    ]
     if errors:
         lines += ["", "Failed runs:", *[f"- {e}" for e in errors]]
     return "\n".join(lines)
@@ -554,7 +627,9 @@ def plot_curves(cells: Sequence[dict[str, Any]], path: str | os.PathLike) -> Pat
             ys = np.array([c["curve"] for c in runs if len(c["curve"]) == len(x)])
             ax.plot(x, ys.mean(axis=0), color=colors[agent], label=agent, lw=1.5)
             if len(ys) > 1:
-                ax.fill_between(x, ys.min(axis=0), ys.max(axis=0), color=colors[agent], alpha=0.2, lw=0)
+                ax.fill_between(
+                    x, ys.min(axis=0), ys.max(axis=0), color=colors[agent], alpha=0.2, lw=0
+                )
         ax.set_title(world)
         ax.set_xlabel("step")
         ax.set_ylabel("mean reward per step")
@@ -604,7 +679,13 @@ def _benchdoc():
     return module
 
 
-def write_doc(bench: dict[str, Any], *, section: str = "classic", doc: str | os.PathLike | None = None, figure: str | os.PathLike = DOC_FIGURE) -> None:
+def write_doc(
+    bench: dict[str, Any],
+    *,
+    section: str = "classic",
+    doc: str | os.PathLike | None = None,
+    figure: str | os.PathLike = DOC_FIGURE,
+) -> None:
     """Write the table into section ``section`` of ``docs/benchmarks.md`` and the plot to ``figure``.
 
     The section says how the figures were made (worlds, agents, seeds, steps, command)
@@ -624,7 +705,10 @@ def write_doc(bench: dict[str, Any], *, section: str = "classic", doc: str | os.
     except ValueError:
         figure_ref = str(figure)
     parts = [
-        "## " + {"classic": "Classic worlds", "embodied": "Embodied and adapter worlds"}.get(section, section),
+        "## "
+        + {"classic": "Classic worlds", "embodied": "Embodied and adapter worlds"}.get(
+            section, section
+        ),
         "",
         f"{len(meta['worlds'])} worlds x {len(meta['agents'])} agents x {len(meta['seeds'])} seeds, "
         f"{meta['steps']} steps per run, {meta['jobs']} parallel jobs, {meta['wall_seconds'] / 60:.1f} min wall-clock. "

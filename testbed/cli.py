@@ -14,6 +14,7 @@ one line to stderr and exit with status 2. A run ended by Ctrl-C keeps what it d
 the summary, the plot, the saved agent and the recording cover the completed steps,
 and the exit status is 130.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -61,7 +62,9 @@ def parse_options(pairs: Sequence[str]) -> dict[str, Any]:
         key, sep, value = pair.partition("=")
         key = key.strip()
         if not sep or not key.isidentifier():
-            raise UsageError(f"bad --option {pair!r}: expected name=value, with name a Python identifier")
+            raise UsageError(
+                f"bad --option {pair!r}: expected name=value, with name a Python identifier"
+            )
         if key in options:
             raise UsageError(f"--option {key!r} given twice")
         options[key] = parse_value(value)
@@ -87,13 +90,20 @@ def _writable(path: str | None, what: str, *, force: bool = True) -> Path | None
 
 def source_of(entry) -> str:
     """Where a registry entry comes from: its declared source, or the module defining its factory."""
-    return entry.source if entry.source != "worlds" else getattr(entry.factory, "__module__", entry.source)
+    return (
+        entry.source
+        if entry.source != "worlds"
+        else getattr(entry.factory, "__module__", entry.source)
+    )
 
 
 def cmd_worlds(args: argparse.Namespace) -> int:
     import worlds
 
-    shown = sorted((e.name + ("<name>" if e.name.endswith(":") else ""), source_of(e), e.description) for e in worlds.entries())
+    shown = sorted(
+        (e.name + ("<name>" if e.name.endswith(":") else ""), source_of(e), e.description)
+        for e in worlds.entries()
+    )
     if not shown:
         print("no worlds registered")
         return 0
@@ -159,17 +169,27 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     from .bench import AGENTS, agent_stats, make_pair, split_seed
 
-    BECCA_KINDS = [kind for kind in AGENTS if kind.startswith("becca")]  # the kinds that are a becca.Agent
+    BECCA_KINDS = [
+        kind for kind in AGENTS if kind.startswith("becca")
+    ]  # the kinds that are a becca.Agent
 
     if args.steps < 1:
         raise UsageError(f"--steps must be a positive integer, got {args.steps}")
     if (args.save or args.resume) and args.agent not in BECCA_KINDS:
-        raise UsageError(f"--save and --resume work with BECCA agents only (--agent {' or '.join(BECCA_KINDS)}), not with --agent {args.agent}")
+        raise UsageError(
+            f"--save and --resume work with BECCA agents only (--agent {' or '.join(BECCA_KINDS)}), not with --agent {args.agent}"
+        )
     options = parse_options(args.option)
-    same_file = args.save is not None and args.resume is not None and Path(args.save).resolve() == Path(args.resume).resolve()
+    same_file = (
+        args.save is not None
+        and args.resume is not None
+        and Path(args.save).resolve() == Path(args.resume).resolve()
+    )
     save = _writable(args.save, "--save", force=args.force or same_file)
     plot = _writable(args.plot, "--plot")
-    record = _writable(args.record, "--record")  # the recorder itself refuses to overwrite without --force
+    record = _writable(
+        args.record, "--record"
+    )  # the recorder itself refuses to overwrite without --force
 
     if args.resume:
         world = worlds.make(args.world, **options)
@@ -187,12 +207,24 @@ def cmd_run(args: argparse.Namespace) -> int:
             # The recorder logs the world's seed and options itself; add what only the command line knows.
             metadata = {"agent": args.agent, "run_seed": args.seed, "resumed_from": args.resume}
             record_options = {"force": args.force, "metadata": metadata}
-        result = becca.run(agent, world, args.steps, seed=world_seed, progress=not args.quiet, record=str(record) if record else None, record_options=record_options)
+        result = becca.run(
+            agent,
+            world,
+            args.steps,
+            seed=world_seed,
+            progress=not args.quiet,
+            record=str(record) if record else None,
+            record_options=record_options,
+        )
     finally:
         world.close()
 
     stats = agent_stats(agent)
-    done = f"{result.steps}" if not result.interrupted else f"{result.steps} of {result.steps_requested} (interrupted)"
+    done = (
+        f"{result.steps}"
+        if not result.interrupted
+        else f"{result.steps} of {result.steps_requested} (interrupted)"
+    )
     print(f"{args.world}: agent {args.agent}, seed {args.seed}")
     print(f"  steps           {done}")
     print(f"  mean reward     {result.mean_reward:+.4f}")
@@ -200,9 +232,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     if result.steps:
         agent_ms = float(result.agent_seconds.mean() * 1e3)
         world_ms = float(result.world_seconds.mean() * 1e3)
-        print(f"  ms/step         {result.ms_per_step:.3f} median (mean: agent {agent_ms:.3f}, world {world_ms:.3f})")
+        print(
+            f"  ms/step         {result.ms_per_step:.3f} median (mean: agent {agent_ms:.3f}, world {world_ms:.3f})"
+        )
     if stats:
-        print("  agent           " + ", ".join(f"{v} {_STAT_NAMES.get(k, k.replace('_', ' '))}" for k, v in stats.items()))
+        print(
+            "  agent           "
+            + ", ".join(f"{v} {_STAT_NAMES.get(k, k.replace('_', ' '))}" for k, v in stats.items())
+        )
     if "episodes" in result.extra:
         print(f"  episodes        {result.extra['episodes']}")
     if plot is not None and result.steps:
@@ -231,13 +268,26 @@ def cmd_bench(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {args.out!r} is a file, expected a directory")
-    results = bench.run_bench(args.worlds, args.agents, range(args.seeds), args.steps, jobs=args.jobs, progress=not args.quiet)
+    results = bench.run_bench(
+        args.worlds,
+        args.agents,
+        range(args.seeds),
+        args.steps,
+        jobs=args.jobs,
+        progress=not args.quiet,
+    )
     print(bench.table_markdown(results["cells"]))
     paths = bench.write_outputs(results, out)
-    print(f"\nresults: {paths['json']}\ntable:   {paths['table']}\nplot:    {paths['plot']}", file=sys.stderr)
+    print(
+        f"\nresults: {paths['json']}\ntable:   {paths['table']}\nplot:    {paths['plot']}",
+        file=sys.stderr,
+    )
     if args.doc:
         bench.write_doc(results)
-        print(f"doc:     {bench._benchdoc().DOC} (section 'classic'), {bench.DOC_FIGURE}", file=sys.stderr)
+        print(
+            f"doc:     {bench._benchdoc().DOC} (section 'classic'), {bench.DOC_FIGURE}",
+            file=sys.stderr,
+        )
     if results["meta"]["interrupted"]:
         return EXIT_INTERRUPTED
     return 1 if any(c.get("error") for c in results["cells"]) else 0
@@ -256,11 +306,20 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address goes with --backend ray")
     if args.backend == "ray" and importlib.util.find_spec("ray") is None:
-        raise UsageError("--backend ray needs Ray, which is not installed: .venv/bin/pip install -e '.[ray]'")
+        raise UsageError(
+            "--backend ray needs Ray, which is not installed: .venv/bin/pip install -e '.[ray]'"
+        )
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out!r} is a file, expected a directory")
     spec = sweep.load(args.file)  # a SweepFileError (ValueError) names the file and key: exit 2
-    result = sweep.run(spec, args.out, backend=args.backend, address=args.address, jobs=args.jobs, progress=not args.quiet)
+    result = sweep.run(
+        spec,
+        args.out,
+        backend=args.backend,
+        address=args.address,
+        jobs=args.jobs,
+        progress=not args.quiet,
+    )
     print(sweep.summary_markdown(result.rows))
     done = f"{len(spec)} cells: {result.ran} run, {result.skipped} already done, {result.failed} failed"
     if result.interrupted:
@@ -279,8 +338,14 @@ def cmd_new_world(args: argparse.Namespace) -> int:
 
     written = new_world(args.name, template=args.template, directory=args.dir, force=args.force)
     print("\n".join(f"wrote {path}" for path in written))
-    found = "" if Path(args.dir).resolve() == Path("becca_worlds").resolve() else f"BECCA_WORLDS_DIR={args.dir} "
-    print(f"next: {found}becca check-world {args.name}; pytest {written[-1]}; {found}becca run {args.name}")
+    found = (
+        ""
+        if Path(args.dir).resolve() == Path("becca_worlds").resolve()
+        else f"BECCA_WORLDS_DIR={args.dir} "
+    )
+    print(
+        f"next: {found}becca check-world {args.name}; pytest {written[-1]}; {found}becca run {args.name}"
+    )
     return 0
 
 
@@ -288,7 +353,9 @@ def cmd_check_world(args: argparse.Namespace) -> int:
     import worlds
 
     bar = {} if args.bar is None else {"bar_ms": args.bar}
-    report = worlds.check(args.world, options=parse_options(args.option), steps=args.steps, seed=args.seed, **bar)
+    report = worlds.check(
+        args.world, options=parse_options(args.option), steps=args.steps, seed=args.seed, **bar
+    )
     print(report.format())
     return 0 if report.ok else 1
 
@@ -329,62 +396,162 @@ def cmd_report(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from .bench import AGENTS, CLASSIC_WORLDS, DEFAULT_AGENTS
 
-    parser = _Parser(prog="becca", description="BECCA and its testbed: run agents in worlds, benchmark, replay and report.")
+    parser = _Parser(
+        prog="becca",
+        description="BECCA and its testbed: run agents in worlds, benchmark, replay and report.",
+    )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
 
-    p = commands.add_parser("worlds", help="list the worlds with descriptions and where they come from")
+    p = commands.add_parser(
+        "worlds", help="list the worlds with descriptions and where they come from"
+    )
     p.set_defaults(func=cmd_worlds)
 
     p = commands.add_parser("run", help="run one agent in one world")
     p.add_argument("world", help="world name (see 'becca worlds')")
     p.add_argument("--steps", type=int, default=1000, help="steps to run (default 1000)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the world and the agent (default: fresh randomness)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the world and the agent (default: fresh randomness)",
+    )
     p.add_argument("--agent", choices=AGENTS, default="becca", help="agent kind (default becca)")
     p.add_argument("--plot", metavar="PNG", help="write the reward's moving average to this PNG")
-    p.add_argument("--save", metavar="NPZ", help="save the agent here at the end (BECCA agents only)")
-    p.add_argument("--resume", metavar="NPZ", help="start from an agent saved with --save (BECCA agents only)")
+    p.add_argument(
+        "--save", metavar="NPZ", help="save the agent here at the end (BECCA agents only)"
+    )
+    p.add_argument(
+        "--resume", metavar="NPZ", help="start from an agent saved with --save (BECCA agents only)"
+    )
     p.add_argument("--record", metavar="MCAP", help="record the run to this MCAP file")
-    p.add_argument("--force", action="store_true", help="overwrite existing --record and --save files")
-    p.add_argument("--option", action="append", default=[], metavar="NAME=VALUE", help="world option; repeatable; values are int, float, true/false, JSON or text")
+    p.add_argument(
+        "--force", action="store_true", help="overwrite existing --record and --save files"
+    )
+    p.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="world option; repeatable; values are int, float, true/false, JSON or text",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 
-    p = commands.add_parser("bench", help="run worlds x agents x seeds in parallel and tabulate the scores")
-    p.add_argument("--worlds", nargs="+", default=list(CLASSIC_WORLDS), metavar="WORLD", help="default: the classic worlds")
-    p.add_argument("--agents", nargs="+", default=list(DEFAULT_AGENTS), choices=AGENTS, metavar="AGENT", help=f"any of {' '.join(AGENTS)}; default: {' '.join(DEFAULT_AGENTS)}")
+    p = commands.add_parser(
+        "bench", help="run worlds x agents x seeds in parallel and tabulate the scores"
+    )
+    p.add_argument(
+        "--worlds",
+        nargs="+",
+        default=list(CLASSIC_WORLDS),
+        metavar="WORLD",
+        help="default: the classic worlds",
+    )
+    p.add_argument(
+        "--agents",
+        nargs="+",
+        default=list(DEFAULT_AGENTS),
+        choices=AGENTS,
+        metavar="AGENT",
+        help=f"any of {' '.join(AGENTS)}; default: {' '.join(DEFAULT_AGENTS)}",
+    )
     p.add_argument("--seeds", type=int, default=5, help="number of seeds, 0..N-1 (default 5)")
     p.add_argument("--steps", type=int, default=20_000, help="steps per run (default 20000)")
-    p.add_argument("--jobs", type=int, default=None, help="parallel processes (default: one per core)")
-    p.add_argument("--out", default="out/bench", metavar="DIR", help="where results.json, table.md and curves.png go (default out/bench)")
-    p.add_argument("--doc", action="store_true", help="also write the table into docs/benchmarks.md (section 'classic') and the plot into docs/figures/bench_classic.png")
+    p.add_argument(
+        "--jobs", type=int, default=None, help="parallel processes (default: one per core)"
+    )
+    p.add_argument(
+        "--out",
+        default="out/bench",
+        metavar="DIR",
+        help="where results.json, table.md and curves.png go (default out/bench)",
+    )
+    p.add_argument(
+        "--doc",
+        action="store_true",
+        help="also write the table into docs/benchmarks.md (section 'classic') and the plot into docs/figures/bench_classic.png",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_bench)
 
-    p = commands.add_parser("sweep", help="run a sweep file: worlds x options x agents x config x seeds; resumable")
+    p = commands.add_parser(
+        "sweep", help="run a sweep file: worlds x options x agents x config x seeds; resumable"
+    )
     p.add_argument("file", help="the sweep's TOML file (see examples/sweeps/ and testbed/sweep.py)")
-    p.add_argument("--backend", choices=("local", "ray"), default="local", help="local: a process pool here (default); ray: Ray tasks")
-    p.add_argument("--address", metavar="ADDR", help="Ray cluster to join, e.g. 'auto' or HOST:6379 (default: RAY_ADDRESS, else start Ray here)")
-    p.add_argument("--jobs", type=int, default=None, help="parallel processes here, or CPUs of a Ray started here (default: one per core)")
-    p.add_argument("--out", metavar="DIR", help="where results.csv, summary.png and logs/ go (default: the file's 'out', else out/sweeps/NAME)")
+    p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local: a process pool here (default); ray: Ray tasks",
+    )
+    p.add_argument(
+        "--address",
+        metavar="ADDR",
+        help="Ray cluster to join, e.g. 'auto' or HOST:6379 (default: RAY_ADDRESS, else start Ray here)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="parallel processes here, or CPUs of a Ray started here (default: one per core)",
+    )
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="where results.csv, summary.png and logs/ go (default: the file's 'out', else out/sweeps/NAME)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
     from .scaffold import TEMPLATES
 
-    p = commands.add_parser("new-world", help="write a new world (module, MJCF scene, test) that runs out of the box")
+    p = commands.add_parser(
+        "new-world", help="write a new world (module, MJCF scene, test) that runs out of the box"
+    )
     p.add_argument("name", help="the world's name: lower-case letters, digits and _")
-    p.add_argument("--from", dest="template", choices=TEMPLATES, default="blank", help="what to start from (default blank: a slider on a rail)")
-    p.add_argument("--dir", default="becca_worlds", metavar="DIR", help="where to write it (default ./becca_worlds, where the registry looks)")
+    p.add_argument(
+        "--from",
+        dest="template",
+        choices=TEMPLATES,
+        default="blank",
+        help="what to start from (default blank: a slider on a rail)",
+    )
+    p.add_argument(
+        "--dir",
+        default="becca_worlds",
+        metavar="DIR",
+        help="where to write it (default ./becca_worlds, where the registry looks)",
+    )
     p.add_argument("--force", action="store_true", help="overwrite the world's files if they exist")
     p.set_defaults(func=cmd_new_world)
 
-    p = commands.add_parser("check-world", help="check a world's shapes, ranges, determinism, reset, state, rendering, expert and step cost")
+    p = commands.add_parser(
+        "check-world",
+        help="check a world's shapes, ranges, determinism, reset, state, rendering, expert and step cost",
+    )
     p.add_argument("world", help="world name (see 'becca worlds')")
-    p.add_argument("--steps", type=int, default=300, help="random steps per run, at least 20 (default 300)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the resets and random actions (default 0)")
-    p.add_argument("--bar", type=float, default=None, metavar="MS", help="step-cost bar, ms median wall-clock (default 1, worlds.check.SPEED_BAR_MS)")
-    p.add_argument("--option", action="append", default=[], metavar="NAME=VALUE", help="world option; repeatable")
+    p.add_argument(
+        "--steps", type=int, default=300, help="random steps per run, at least 20 (default 300)"
+    )
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of the resets and random actions (default 0)"
+    )
+    p.add_argument(
+        "--bar",
+        type=float,
+        default=None,
+        metavar="MS",
+        help="step-cost bar, ms median wall-clock (default 1, worlds.check.SPEED_BAR_MS)",
+    )
+    p.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="world option; repeatable",
+    )
     p.set_defaults(func=cmd_check_world)
 
     p = commands.add_parser("replay", help="render a recorded run to a video")
@@ -394,7 +561,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("report", help="plot a recorded run")
     p.add_argument("log", help="MCAP file written by 'becca run --record'")
-    p.add_argument("--out", metavar="PNG", help="the PNG to write, overwritten (default: the log's name with .png)")
+    p.add_argument(
+        "--out",
+        metavar="PNG",
+        help="the PNG to write, overwritten (default: the log's name with .png)",
+    )
     p.set_defaults(func=cmd_report)
     return parser
 

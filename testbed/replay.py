@@ -7,6 +7,7 @@ Logs without a camera show the view alone, and logs without a view the camera
 alone. The video is MPEG-4 part 2 (OpenCV's ``mp4v``), readable by
 ``cv2.VideoCapture`` and common players.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -50,7 +51,9 @@ def compose_frame(record: StepRecord, height: int = 256) -> np.ndarray:
     attended = record.agent["attended_feature"]
     text = f"step {record.step}   reward {record.reward:+.2f}   feature {attended if attended >= 0 else '-'}"
     scale = 0.5 if width >= 300 else 0.35
-    cv2.putText(frame, text, (6, CAPTION - 9), cv2.FONT_HERSHEY_SIMPLEX, scale, (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.putText(
+        frame, text, (6, CAPTION - 9), cv2.FONT_HERSHEY_SIMPLEX, scale, (0, 0, 0), 1, cv2.LINE_AA
+    )
     return frame
 
 
@@ -80,19 +83,31 @@ def replay_video(
     a range with no frames, or bad options.
     """
     if not isinstance(height, (int, np.integer)) or not 16 <= height <= 2048:
-        raise ValueError(f"replay_video: height must be an integer in [16, 2048] pixels, got {height!r}")
+        raise ValueError(
+            f"replay_video: height must be an integer in [16, 2048] pixels, got {height!r}"
+        )
     if not isinstance(every, (int, np.integer)) or every < 1:
         raise ValueError(f"replay_video: every must be an integer >= 1, got {every!r}")
-    if not isinstance(start, (int, np.integer)) or start < 0 or (stop is not None and (not isinstance(stop, (int, np.integer)) or stop < start)):
-        raise ValueError(f"replay_video: need integers 0 <= start <= stop, got start={start!r}, stop={stop!r}")
+    if (
+        not isinstance(start, (int, np.integer))
+        or start < 0
+        or (stop is not None and (not isinstance(stop, (int, np.integer)) or stop < start))
+    ):
+        raise ValueError(
+            f"replay_video: need integers 0 <= start <= stop, got start={start!r}, stop={stop!r}"
+        )
     if fps is not None and not (np.isfinite(fps) and 0 < fps <= 1000):
         raise ValueError(f"replay_video: fps must be in (0, 1000], got {fps!r}")
     meta = read_metadata(log_path)
     if meta.get("camera") is None and meta.get("view") is None:
-        raise ValueError(f"{str(log_path)!r} has no camera or pixel-view images to replay (world {meta['world']!r} does not render, or it was recorded with camera=False)")
+        raise ValueError(
+            f"{str(log_path)!r} has no camera or pixel-view images to replay (world {meta['world']!r} does not render, or it was recorded with camera=False)"
+        )
     key = "frame" if meta.get("camera") is not None else "view"
     if fps is None:
-        fps = min(MAX_FPS, 1e9 / (float(meta["step_ns"]) * every * (meta["camera"] or {}).get("every", 1)))
+        fps = min(
+            MAX_FPS, 1e9 / (float(meta["step_ns"]) * every * (meta["camera"] or {}).get("every", 1))
+        )
 
     video_path = Path(video_path)
     video_path.parent.mkdir(parents=True, exist_ok=True)
@@ -107,7 +122,9 @@ def replay_video(
             image = compose_frame(record, height)
             if writer is None:
                 size = (image.shape[1], image.shape[0])
-                writer = cv2.VideoWriter(str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), size)
+                writer = cv2.VideoWriter(
+                    str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), size
+                )
                 if not writer.isOpened():
                     raise RuntimeError(f"OpenCV cannot write an mp4v video to {str(video_path)!r}")
             writer.write(image)
@@ -116,5 +133,7 @@ def replay_video(
         if writer is not None:
             writer.release()
     if frames == 0:
-        raise ValueError(f"{str(log_path)!r}: no frames in steps [{start}, {stop if stop is not None else 'end'}) to replay")
+        raise ValueError(
+            f"{str(log_path)!r}: no frames in steps [{start}, {stop if stop is not None else 'end'}) to replay"
+        )
     return frames

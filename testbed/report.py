@@ -12,6 +12,7 @@ world option ``reward_band``): a dict ``{state key: [low, high]}``; one pair
 ``[low, high]``, drawn on the first state key containing ``gaze`` (else the first
 numeric key); or a list of pairs, drawn on the ``gaze`` keys in order.
 """
+
 from __future__ import annotations
 
 import math
@@ -71,7 +72,9 @@ def _bands(band: Any, keys: list[str]) -> dict[str, tuple[float, float]]:
     return {}
 
 
-def feature_images(episode: Episode, log_path: str | Path) -> tuple[list[tuple[int, np.ndarray]], str | None]:
+def feature_images(
+    episode: Episode, log_path: str | Path
+) -> tuple[list[tuple[int, np.ndarray]], str | None]:
     """The learned features as (index, (h, w) image) pairs, from the log's last agent snapshot.
 
     Each image is the feature's weight on each pixel; where the observation is
@@ -99,7 +102,9 @@ def feature_images(episode: Episode, log_path: str | Path) -> tuple[list[tuple[i
     p = h * w
     n_obs, n_act = int(meta["n_observations"]), int(meta["n_actions"])
     obs = episode.observations
-    complements = n_obs >= 2 * p and len(obs) > 0 and np.allclose(obs[:, :p] + obs[:, p : 2 * p], 1.0)
+    complements = (
+        n_obs >= 2 * p and len(obs) > 0 and np.allclose(obs[:, :p] + obs[:, p : 2 * p], 1.0)
+    )
     offset = n_obs + n_act  # lower features follow the observation and the previous action
     images: list[np.ndarray] = []
     for index, vector in enumerate(vectors):
@@ -112,7 +117,9 @@ def feature_images(episode: Episode, log_path: str | Path) -> tuple[list[tuple[i
     return [(i, image.reshape(h, w)) for i, image in enumerate(images)], None
 
 
-def write_report(log_path: str | Path, out_png: str | Path, *, window: int | None = None, max_features: int = 36) -> Path:
+def write_report(
+    log_path: str | Path, out_png: str | Path, *, window: int | None = None, max_features: int = 36
+) -> Path:
     """Plot the log at ``log_path`` to the PNG ``out_png`` (overwritten; its directory is created) and return its path.
 
     ``window`` is the moving-average window in steps (default: a twentieth of the
@@ -121,7 +128,9 @@ def write_report(log_path: str | Path, out_png: str | Path, *, window: int | Non
     if window is not None and (not isinstance(window, (int, np.integer)) or window < 1):
         raise ValueError(f"write_report: window must be an integer >= 1 (steps), got {window!r}")
     if not isinstance(max_features, (int, np.integer)) or not 1 <= max_features <= 400:
-        raise ValueError(f"write_report: max_features must be an integer in [1, 400], got {max_features!r}")
+        raise ValueError(
+            f"write_report: max_features must be an integer in [1, 400], got {max_features!r}"
+        )
     episode = read(log_path)
     meta = episode.metadata
     steps = episode.steps + 1  # steps done
@@ -142,7 +151,13 @@ def write_report(log_path: str | Path, out_png: str | Path, *, window: int | Non
         if T <= 1000:  # longer runs show only the average: the raw trace would be a solid block
             ax_reward.plot(steps, episode.rewards, color="0.75", lw=0.5, label="reward")
         average = moving_average(episode.rewards, window)
-        ax_reward.plot(steps[window - 1 :], average, color="C0", lw=1.8, label=f"moving average ({window} steps)")
+        ax_reward.plot(
+            steps[window - 1 :],
+            average,
+            color="C0",
+            lw=1.8,
+            label=f"moving average ({window} steps)",
+        )
         ax_reward.legend(loc="lower right", fontsize=8)
     ax_reward.set_ylabel("reward")
     ax_reward.set_title("reward", fontsize=10, loc="left")
@@ -155,11 +170,20 @@ def write_report(log_path: str | Path, out_png: str | Path, *, window: int | Non
         ax_state.plot(steps, values, color=color, lw=0.7, label=key)
         if key in bands:
             low, high = bands[key]
-            ax_state.axhspan(low, high, color=color, alpha=0.15, lw=0, label=f"rewarded band ({key})")
+            ax_state.axhspan(
+                low, high, color=color, alpha=0.15, lw=0, label=f"rewarded band ({key})"
+            )
     if series:
         ax_state.legend(loc="upper right", fontsize=8, ncol=2)
     else:
-        ax_state.text(0.5, 0.5, "the world records no numeric state", ha="center", va="center", transform=ax_state.transAxes)
+        ax_state.text(
+            0.5,
+            0.5,
+            "the world records no numeric state",
+            ha="center",
+            va="center",
+            transform=ax_state.transAxes,
+        )
     ax_state.set_title("world state", fontsize=10, loc="left")
 
     # Agent.
@@ -173,7 +197,14 @@ def write_report(log_path: str | Path, out_png: str | Path, *, window: int | Non
         pairs.set_ylabel("model pairs", color="C2")
         ax_agent.legend(loc="upper left", fontsize=8)
     else:
-        ax_agent.text(0.5, 0.5, "the agent reports no features", ha="center", va="center", transform=ax_agent.transAxes)
+        ax_agent.text(
+            0.5,
+            0.5,
+            "the agent reports no features",
+            ha="center",
+            va="center",
+            transform=ax_agent.transAxes,
+        )
     ax_agent.set_title("agent model", fontsize=10, loc="left")
     ax_agent.set_xlabel("step")
 
@@ -190,7 +221,10 @@ def write_report(log_path: str | Path, out_png: str | Path, *, window: int | Non
         sub = cell.subgridspec(rows + 1, cols, height_ratios=[0.25] + [1] * rows)
         head = fig.add_subplot(sub[0, :])
         head.axis("off")
-        head.set_title(f"learned features: {len(shown)} of {len(features)}, most attended first\n(index: % of steps attended)", fontsize=10)
+        head.set_title(
+            f"learned features: {len(shown)} of {len(features)}, most attended first\n(index: % of steps attended)",
+            fontsize=10,
+        )
         for k, (index, image) in enumerate(shown):
             ax = fig.add_subplot(sub[1 + k // cols, k % cols])
             scale = float(np.abs(image).max()) or 1.0
@@ -214,11 +248,25 @@ def write_report(log_path: str | Path, out_png: str | Path, *, window: int | Non
     ]
     if T:
         half = episode.rewards[T // 2 :]
-        lines += [f"mean reward     {episode.rewards.mean():+.3f}", f"last-half mean  {half.mean():+.3f}"]
+        lines += [
+            f"mean reward     {episode.rewards.mean():+.3f}",
+            f"last-half mean  {half.mean():+.3f}",
+        ]
         if agent["n_features"].any():
-            lines.append(f"final model     {agent['n_groups'][-1]} groups, {agent['n_features'][-1]} features, {agent['n_pairs'][-1]} pairs")
+            lines.append(
+                f"final model     {agent['n_groups'][-1]} groups, {agent['n_features'][-1]} features, {agent['n_pairs'][-1]} pairs"
+            )
     lines.append(f"time base  {meta.get('time_base')}")
-    ax.text(0.0, 1.0, "\n".join(lines), ha="left", va="top", family="monospace", fontsize=8.5, transform=ax.transAxes)
+    ax.text(
+        0.0,
+        1.0,
+        "\n".join(lines),
+        ha="left",
+        va="top",
+        family="monospace",
+        fontsize=8.5,
+        transform=ax.transAxes,
+    )
 
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -13,6 +13,7 @@ Then ``becca run NAME`` runs it from the directory holding ``becca_worlds/`` (or
 from anywhere with ``BECCA_WORLDS_DIR=DIR``), ``becca check-world NAME`` checks it
 and ``pytest DIR/test_NAME.py`` tests it.
 """
+
 from __future__ import annotations
 
 import keyword
@@ -44,15 +45,47 @@ def blank_scene(name: str):
 
     root = parts.scene(name, timestep=0.01, gravity=False, contact=False, offscreen=256)
     parts.light(root, pos=(0, 0, 2), direction=(0, 0, -1))
-    root.worldbody.add("camera", name="side", pos=(0, -1.0, 0.55), xyaxes=(1, 0, 0, 0, 0.5, 1), fovy=60)
-    floor = parts.material(root, "floor", checker=((0.15, 0.2, 0.25), (0.2, 0.25, 0.3)), texrepeat=(8, 8))
+    root.worldbody.add(
+        "camera", name="side", pos=(0, -1.0, 0.55), xyaxes=(1, 0, 0, 0, 0.5, 1), fovy=60
+    )
+    floor = parts.material(
+        root, "floor", checker=((0.15, 0.2, 0.25), (0.2, 0.25, 0.3)), texrepeat=(8, 8)
+    )
     parts.floor(root, half_size=1.0, material=floor)
-    root.worldbody.add("geom", name="rail", type="capsule", fromto=(-0.55, 0, 0.03, 0.55, 0, 0.03), size=(0.01,), rgba=(0.5, 0.5, 0.55, 1), **parts.VISUAL_ONLY)
+    root.worldbody.add(
+        "geom",
+        name="rail",
+        type="capsule",
+        fromto=(-0.55, 0, 0.03, 0.55, 0, 0.03),
+        size=(0.01,),
+        rgba=(0.5, 0.5, 0.55, 1),
+        **parts.VISUAL_ONLY,
+    )
     slider = root.worldbody.add("body", name="slider", pos=(0, 0, 0.06))
-    joint = slider.add("joint", name="slider", type="slide", axis=(1, 0, 0), range=(-0.5, 0.5), limited=True)
-    slider.add("geom", name="slider", type="box", size=(0.03, 0.03, 0.03), mass=0.1, rgba=(0.9, 0.4, 0.2, 1), **parts.VISUAL_ONLY)
-    root.actuator.add("position", name="slider", joint=joint, kp=0.1 * 50**2, dampratio=1, ctrllimited=True, ctrlrange=(-0.5, 0.5))
-    parts.target_marker(root, pos=(0.2, 0, 0.002), type="cylinder", size=(0.05, 0.001), rgba=(0.2, 0.8, 0.3, 0.9))
+    joint = slider.add(
+        "joint", name="slider", type="slide", axis=(1, 0, 0), range=(-0.5, 0.5), limited=True
+    )
+    slider.add(
+        "geom",
+        name="slider",
+        type="box",
+        size=(0.03, 0.03, 0.03),
+        mass=0.1,
+        rgba=(0.9, 0.4, 0.2, 1),
+        **parts.VISUAL_ONLY,
+    )
+    root.actuator.add(
+        "position",
+        name="slider",
+        joint=joint,
+        kp=0.1 * 50**2,
+        dampratio=1,
+        ctrllimited=True,
+        ctrlrange=(-0.5, 0.5),
+    )
+    parts.target_marker(
+        root, pos=(0.2, 0, 0.002), type="cylinder", size=(0.05, 0.001), rgba=(0.2, 0.8, 0.3, 0.9)
+    )
     return root
 
 
@@ -76,20 +109,34 @@ def check_name(name: str, *, rewriting: Path | None = None) -> None:
     import worlds
 
     if not NAME_PATTERN.fullmatch(name) or keyword.iskeyword(name):
-        raise ValueError(f"world name {name!r}: expected lower-case letters, digits and '_', starting with a letter (it names the module and its files)")
+        raise ValueError(
+            f"world name {name!r}: expected lower-case letters, digits and '_', starting with a letter (it names the module and its files)"
+        )
     if name.startswith("test_"):
-        raise ValueError(f"world name {name!r}: must not start with 'test_' (those files are tests)")
+        raise ValueError(
+            f"world name {name!r}: must not start with 'test_' (those files are tests)"
+        )
     entry = {entry.name: entry for entry in worlds.entries()}.get(name)
     if entry is None:
         return
     defined_in = getattr(sys.modules.get(entry.factory.__module__), "__file__", None)
-    if rewriting is not None and defined_in is not None and Path(defined_in).resolve() == rewriting.resolve():
+    if (
+        rewriting is not None
+        and defined_in is not None
+        and Path(defined_in).resolve() == rewriting.resolve()
+    ):
         return
     where = entry.source if entry.source != "worlds" else entry.factory.__module__
     raise ValueError(f"world name {name!r} is taken (by {where}); choose another")
 
 
-def new_world(name: str, *, template: str = "blank", directory: str | Path = "becca_worlds", force: bool = False) -> list[Path]:
+def new_world(
+    name: str,
+    *,
+    template: str = "blank",
+    directory: str | Path = "becca_worlds",
+    force: bool = False,
+) -> list[Path]:
     """Write the world ``name`` from ``template`` into ``directory``; return the paths written, module first.
 
     Raises ``ValueError`` for a bad or taken name, an unknown template, or files that
@@ -98,10 +145,16 @@ def new_world(name: str, *, template: str = "blank", directory: str | Path = "be
     if template not in TEMPLATES:
         raise ValueError(f"unknown template {template!r}; templates: {', '.join(TEMPLATES)}")
     directory = Path(directory)
-    module, scene_file, test = directory / f"{name}.py", directory / f"{name}.xml", directory / f"test_{name}.py"
+    module, scene_file, test = (
+        directory / f"{name}.py",
+        directory / f"{name}.xml",
+        directory / f"test_{name}.py",
+    )
     existing = [str(path) for path in (module, scene_file, test) if path.exists()]
     if existing and not force:
-        raise ValueError(f"{', '.join(existing)} already exist{'s' * (len(existing) == 1)}; pass --force to overwrite")
+        raise ValueError(
+            f"{', '.join(existing)} already exist{'s' * (len(existing) == 1)}; pass --force to overwrite"
+        )
     check_name(name, rewriting=module)
     if directory.exists() and not directory.is_dir():
         raise ValueError(f"--dir {str(directory)!r} is a file, expected a directory")

@@ -57,6 +57,7 @@ the run), ``mean`` (over the whole run), ``final`` (over its last tenth) and
 took (building the world and agent included); ``stats`` the agent's counts (groups,
 features, pairs).
 """
+
 from __future__ import annotations
 
 import csv
@@ -92,8 +93,25 @@ TAIL_COLUMNS = (
     "last_half_mean", "mean", "final", "normalized", "ms_per_step", "agent_ms_per_step", "world_ms_per_step",
     "wall_seconds", "cpu_seconds", "stats", "options", "config", "log", "error", "finished", "revision",
 )  # fmt: skip
-FLOAT_COLUMNS = ("last_half_mean", "mean", "final", "normalized", "ms_per_step", "agent_ms_per_step", "world_ms_per_step", "wall_seconds", "cpu_seconds")
-TIMING_COLUMNS = ("ms_per_step", "agent_ms_per_step", "world_ms_per_step", "wall_seconds", "cpu_seconds", "finished")
+FLOAT_COLUMNS = (
+    "last_half_mean",
+    "mean",
+    "final",
+    "normalized",
+    "ms_per_step",
+    "agent_ms_per_step",
+    "world_ms_per_step",
+    "wall_seconds",
+    "cpu_seconds",
+)
+TIMING_COLUMNS = (
+    "ms_per_step",
+    "agent_ms_per_step",
+    "world_ms_per_step",
+    "wall_seconds",
+    "cpu_seconds",
+    "finished",
+)
 """Columns that differ between two runs of the same cell (the rest are reproducible)."""
 
 TABLE, PLOT, META, LOGS = "results.csv", "summary.png", "sweep.json", "logs"
@@ -134,7 +152,14 @@ class Cell:
     @property
     def settings(self) -> dict[str, Any]:
         """Everything that determines the run's outcome (the ``reference`` flag does not)."""
-        return {"world": self.world, "options": self.options, "agent": self.agent, "seed": self.seed, "steps": self.steps, "config": self.config}
+        return {
+            "world": self.world,
+            "options": self.options,
+            "agent": self.agent,
+            "seed": self.seed,
+            "steps": self.steps,
+            "config": self.config,
+        }
 
     @property
     def key(self) -> str:
@@ -179,7 +204,13 @@ def load(path: str | os.PathLike) -> Sweep:
     return parse(data, source=str(path), default_name=path.stem)
 
 
-def parse(data: dict[str, Any], *, source: str = "<sweep>", default_name: str = "sweep", check_worlds: bool = True) -> Sweep:
+def parse(
+    data: dict[str, Any],
+    *,
+    source: str = "<sweep>",
+    default_name: str = "sweep",
+    check_worlds: bool = True,
+) -> Sweep:
     """Validate the contents of a sweep file (a dict, as ``tomllib`` reads it) and expand it into cells.
 
     With ``check_worlds`` every world is built once with each combination of its options
@@ -207,7 +238,9 @@ def parse(data: dict[str, Any], *, source: str = "<sweep>", default_name: str = 
         raise fail("out", f"expected a directory path (a string), got {out!r}")
 
     if "steps" not in data:
-        raise fail("steps", "missing: give the steps per run, an integer >= 2 (or a list or range of them)")
+        raise fail(
+            "steps", "missing: give the steps per run, an integer >= 2 (or a list or range of them)"
+        )
     steps = _values(data["steps"], "steps", fail)
     for value in steps:
         if not _is_int(value) or value < 2:
@@ -227,10 +260,15 @@ def parse(data: dict[str, Any], *, source: str = "<sweep>", default_name: str = 
     agents_value = data.get("agents", ["becca"])
     agents = [agents_value] if isinstance(agents_value, str) else agents_value
     if not isinstance(agents, list) or not agents:
-        raise fail("agents", f"expected a non-empty list of agent kinds ({', '.join(KINDS)}), got {agents_value!r}")
+        raise fail(
+            "agents",
+            f"expected a non-empty list of agent kinds ({', '.join(KINDS)}), got {agents_value!r}",
+        )
     for i, agent in enumerate(agents):
         if agent not in KINDS:
-            raise fail(f"agents[{i}]", f"unknown agent kind {agent!r}; known kinds: {', '.join(KINDS)}")
+            raise fail(
+                f"agents[{i}]", f"unknown agent kind {agent!r}; known kinds: {', '.join(KINDS)}"
+            )
     if len(set(agents)) != len(agents):
         raise fail("agents", f"an agent kind appears twice in {agents}")
 
@@ -239,10 +277,15 @@ def parse(data: dict[str, Any], *, source: str = "<sweep>", default_name: str = 
         raise fail("config", f"expected a table of becca.Config fields, got {config_value!r}")
     config_axes = _config_axes(config_value, fail)
     if config_axes and "becca" not in agents:
-        raise fail("config", "Config overrides apply to the becca agent, but 'agents' has no 'becca'")
+        raise fail(
+            "config", "Config overrides apply to the becca agent, but 'agents' has no 'becca'"
+        )
 
     if "worlds" not in data:
-        raise fail("worlds", "missing: give a list of world names, or [[worlds]] tables with name and options")
+        raise fail(
+            "worlds",
+            "missing: give a list of world names, or [[worlds]] tables with name and options",
+        )
     world_axes = _world_axes(data["worlds"], fail)
 
     cells: dict[str, Cell] = {}
@@ -253,7 +296,9 @@ def parse(data: dict[str, Any], *, source: str = "<sweep>", default_name: str = 
     config_combos = _product(config_axes)
     for i, (world, option_axes) in enumerate(world_axes):
         for options in _product(option_axes):
-            has_expert = _check_world(world, options, i, bool(option_axes), fail) if check_worlds else True
+            has_expert = (
+                _check_world(world, options, i, bool(option_axes), fail) if check_worlds else True
+            )
             for n_steps in steps:
                 for agent in agents:
                     for config in config_combos if agent == "becca" else [None]:
@@ -264,8 +309,18 @@ def parse(data: dict[str, Any], *, source: str = "<sweep>", default_name: str = 
                         for seed in seeds:
                             add(Cell(world, kind, int(seed), int(n_steps), options, reference=True))
             if len(cells) > MAX_CELLS:
-                raise fail(None, f"the sweep expands to more than {MAX_CELLS} cells; is a range or list much longer than meant?")
-    return Sweep(name=name, cells=tuple(cells.values()), record=record, out=Path(out) if out else None, source=source, spec=data)
+                raise fail(
+                    None,
+                    f"the sweep expands to more than {MAX_CELLS} cells; is a range or list much longer than meant?",
+                )
+    return Sweep(
+        name=name,
+        cells=tuple(cells.values()),
+        record=record,
+        out=Path(out) if out else None,
+        source=source,
+        spec=data,
+    )
 
 
 def _is_int(value: Any) -> bool:
@@ -299,7 +354,10 @@ def _values(value: Any, key: str, fail, *, scalar: bool = True) -> list[Any]:
         try:
             text = _canonical(v)
         except (TypeError, ValueError):
-            raise fail(key, f"unsupported value {v!r}: expected numbers, strings, booleans or lists of them") from None
+            raise fail(
+                key,
+                f"unsupported value {v!r}: expected numbers, strings, booleans or lists of them",
+            ) from None
         if text in seen:
             raise fail(key, f"the value {v!r} appears twice")
         seen.add(text)
@@ -320,7 +378,10 @@ def _range(table: dict[str, Any], key: str, fail) -> list[Any]:
     start, stop = table["start"], table["stop"]
     integers = _is_int(start) and _is_int(stop)
     if "step" in table and "num" in table or not ("step" in table or "num" in table or integers):
-        raise fail(key, f"a range needs one of 'step' and 'num' ('step' is 1 by default between integers); {shape}")
+        raise fail(
+            key,
+            f"a range needs one of 'step' and 'num' ('step' is 1 by default between integers); {shape}",
+        )
     if "num" not in table:
         step = table.get("step", 1)
         if "log" in table:
@@ -336,7 +397,10 @@ def _range(table: dict[str, Any], key: str, fail) -> list[Any]:
     else:
         num, log = table["num"], table.get("log", False)
         if not _is_int(num) or num < 2:
-            raise fail(f"{key}.num", f"expected an integer >= 2 (a single value needs no range), got {num!r}")
+            raise fail(
+                f"{key}.num",
+                f"expected an integer >= 2 (a single value needs no range), got {num!r}",
+            )
         if not isinstance(log, bool):
             raise fail(f"{key}.log", f"expected true or false, got {log!r}")
         if log and (start <= 0 or stop <= 0):
@@ -357,7 +421,9 @@ def _config_axes(table: dict[str, Any], fail) -> list[tuple[str, list[Any]]]:
     for name, value in table.items():
         key = f"config.{name}"
         if name not in names:
-            raise fail(key, f"unknown Config field; the fields of becca.Config are: {', '.join(names)}")
+            raise fail(
+                key, f"unknown Config field; the fields of becca.Config are: {', '.join(names)}"
+            )
         values = _values(value, key, fail)
         for v in values:
             try:
@@ -369,21 +435,28 @@ def _config_axes(table: dict[str, Any], fail) -> list[tuple[str, list[Any]]]:
         try:
             Config.from_dict(combo)
         except (ValueError, TypeError) as error:
-            raise fail("config", f"the combination {combo} is not a valid Config: {error}") from None
+            raise fail(
+                "config", f"the combination {combo} is not a valid Config: {error}"
+            ) from None
     return axes
 
 
 def _world_axes(value: Any, fail) -> list[tuple[str, list[tuple[str, list[Any]]]]]:
     entries = [value] if isinstance(value, (str, dict)) else value
     if not isinstance(entries, list) or not entries:
-        raise fail("worlds", f"expected a non-empty list of world names or [[worlds]] tables, got {value!r}")
+        raise fail(
+            "worlds",
+            f"expected a non-empty list of world names or [[worlds]] tables, got {value!r}",
+        )
     axes = []
     for i, entry in enumerate(entries):
         key = f"worlds[{i}]"
         if isinstance(entry, str):
             entry = {"name": entry}
         if not isinstance(entry, dict):
-            raise fail(key, f"expected a world name or a table with 'name' and 'options', got {entry!r}")
+            raise fail(
+                key, f"expected a world name or a table with 'name' and 'options', got {entry!r}"
+            )
         for k in entry:
             if k not in WORLD_KEYS:
                 raise fail(f"{key}.{k}", f"unknown key; a world has: {', '.join(WORLD_KEYS)}")
@@ -393,7 +466,15 @@ def _world_axes(value: Any, fail) -> list[tuple[str, list[tuple[str, list[Any]]]
         options = entry.get("options", {})
         if not isinstance(options, dict):
             raise fail(f"{key}.options", f"expected a table of world options, got {options!r}")
-        axes.append((name, [(option, _values(v, f"{key}.options.{option}", fail)) for option, v in options.items()]))
+        axes.append(
+            (
+                name,
+                [
+                    (option, _values(v, f"{key}.options.{option}", fail))
+                    for option, v in options.items()
+                ],
+            )
+        )
     return axes
 
 
@@ -407,7 +488,10 @@ def _check_world(name: str, options: dict[str, Any], index: int, has_options: bo
     import worlds
 
     if ":" not in name and name not in worlds.available():
-        raise fail(f"worlds[{index}].name", f"unknown world {name!r}; available worlds: {', '.join(worlds.available())}")
+        raise fail(
+            f"worlds[{index}].name",
+            f"unknown world {name!r}; available worlds: {', '.join(worlds.available())}",
+        )
     try:
         world = worlds.make(name, **options)
     except Exception as error:
@@ -428,7 +512,9 @@ def _check_world(name: str, options: dict[str, Any], index: int, has_options: bo
 # The table -----------------------------------------------------------------------------------
 
 
-def _cell_row(cell: Cell, result: dict[str, Any], *, log: str | None, revision: str | None) -> dict[str, Any]:
+def _cell_row(
+    cell: Cell, result: dict[str, Any], *, log: str | None, revision: str | None
+) -> dict[str, Any]:
     """The table row of ``cell`` from :func:`testbed.bench.run_cell`'s result (or a failed cell's)."""
     failed = bool(result.get("error"))
     row: dict[str, Any] = {
@@ -477,7 +563,11 @@ def _setting_columns(settings: Iterable[tuple[dict[str, Any], dict[str, Any] | N
 
 
 def _csv_line(row: dict[str, Any], columns: Sequence[str]) -> str:
-    values = {**{f"opt.{k}": v for k, v in row["options"].items()}, **{f"cfg.{k}": v for k, v in (row["config"] or {}).items()}, **row}
+    values = {
+        **{f"opt.{k}": v for k, v in row["options"].items()},
+        **{f"cfg.{k}": v for k, v in (row["config"] or {}).items()},
+        **row,
+    }
     buffer = io.StringIO()
     csv.writer(buffer, lineterminator="\n").writerow([_text(values.get(c)) for c in columns])
     return buffer.getvalue()
@@ -513,7 +603,11 @@ def read_table(path: str | os.PathLike) -> list[dict[str, Any]]:
         print(f"sweep: {path}: dropping the last line, cut off mid-write", file=sys.stderr)
         text = text[: text.rfind("\n") + 1]
     reader = csv.DictReader(io.StringIO(text, newline=""))
-    missing = [c for c in (*HEAD_COLUMNS, "options", "config", "error") if c not in (reader.fieldnames or [])]
+    missing = [
+        c
+        for c in (*HEAD_COLUMNS, "options", "config", "error")
+        if c not in (reader.fieldnames or [])
+    ]
     if text and missing:
         raise ValueError(f"{path}: not a sweep table, it has no column {missing[0]!r}")
     rows: dict[str, dict[str, Any]] = {}
@@ -595,7 +689,11 @@ BACKENDS = ("local", "ray")
 
 
 def default_out(sweep: Sweep) -> Path:
-    return sweep.out if sweep.out is not None else Path("out") / "sweeps" / re.sub(r"[^A-Za-z0-9_.-]+", "_", sweep.name)
+    return (
+        sweep.out
+        if sweep.out is not None
+        else Path("out") / "sweeps" / re.sub(r"[^A-Za-z0-9_.-]+", "_", sweep.name)
+    )
 
 
 def run(
@@ -639,11 +737,24 @@ def run(
         logs.mkdir(exist_ok=True)
     specs, log_paths = [], []
     for cell in todo:
-        spec = {"world": cell.world, "agent": cell.agent, "seed": cell.seed, "steps": cell.steps, "options": cell.options, "config": cell.config}
+        spec = {
+            "world": cell.world,
+            "agent": cell.agent,
+            "seed": cell.seed,
+            "steps": cell.steps,
+            "options": cell.options,
+            "config": cell.config,
+        }
         log = str(logs / cell.log_name()) if sweep.record and not cell.reference else None
         if log is not None:
             # The key is unique, so a log at this path is from a run of this cell that never finished.
-            metadata = {"sweep": sweep.name, "sweep_key": cell.key, "run_seed": cell.seed, "agent": cell.agent, "config_overrides": cell.config}
+            metadata = {
+                "sweep": sweep.name,
+                "sweep_key": cell.key,
+                "run_seed": cell.seed,
+                "agent": cell.agent,
+                "config_overrides": cell.config,
+            }
             spec |= {"record": log, "record_options": {"force": True, "metadata": metadata}}
         specs.append(spec)
         log_paths.append(log)
@@ -654,7 +765,9 @@ def run(
         ours = set(order)
         return [rows[k] for k in order if k in rows] + [r for k, r in rows.items() if k not in ours]
 
-    settings = [(r["options"], r["config"]) for r in rows.values()] + [(c.options, c.config) for c in sweep.cells]
+    settings = [(r["options"], r["config"]) for r in rows.values()] + [
+        (c.options, c.config) for c in sweep.cells
+    ]
     table = _Table(table_path, [*HEAD_COLUMNS, *_setting_columns(settings), *TAIL_COLUMNS])
     table.rewrite(ordered())
     revision = bench.revision()
@@ -663,9 +776,18 @@ def run(
     if progress and todo:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(todo), desc=f"sweep {sweep.name}", unit="cell", dynamic_ncols=True, file=sys.stderr)
+        bar = tqdm(
+            total=len(todo),
+            desc=f"sweep {sweep.name}",
+            unit="cell",
+            dynamic_ncols=True,
+            file=sys.stderr,
+        )
         if skipped:
-            bar.write(f"sweep: {skipped} of {len(sweep.cells)} cells already done in {table_path}", file=sys.stderr)
+            bar.write(
+                f"sweep: {skipped} of {len(sweep.cells)} cells already done in {table_path}",
+                file=sys.stderr,
+            )
 
     def on_result(index: int, result: dict[str, Any]) -> None:
         if result.get("interrupted"):
@@ -677,7 +799,10 @@ def run(
         if bar is not None:
             failed = sum(1 for r in fresh.values() if r["error"])
             bar.update(1)
-            bar.set_postfix_str(f"{row['world']}/{row['agent']}/{row['seed']}" + (f", {failed} failed" if failed else ""))
+            bar.set_postfix_str(
+                f"{row['world']}/{row['agent']}/{row['seed']}"
+                + (f", {failed} failed" if failed else "")
+            )
 
     interrupted = False
     try:
@@ -700,12 +825,30 @@ def run(
     ours = [rows[k] for k in order if k in rows]
     plot = plot_summary(ours, out / PLOT, title=sweep.name) if ours else None
     failed = sum(1 for r in fresh.values() if r["error"])
-    result = SweepResult(ours, len(fresh), skipped, failed, interrupted, out, table_path, plot, time.perf_counter() - started, backend)
+    result = SweepResult(
+        ours,
+        len(fresh),
+        skipped,
+        failed,
+        interrupted,
+        out,
+        table_path,
+        plot,
+        time.perf_counter() - started,
+        backend,
+    )
     _write_meta(sweep, result, jobs=jobs, address=address, revision=revision)
     return result
 
 
-def _write_meta(sweep: Sweep, result: SweepResult, *, jobs: int | None, address: str | None, revision: str | None) -> None:
+def _write_meta(
+    sweep: Sweep,
+    result: SweepResult,
+    *,
+    jobs: int | None,
+    address: str | None,
+    revision: str | None,
+) -> None:
     meta = {
         "name": sweep.name, "source": sweep.source, "date": datetime.datetime.now().isoformat(timespec="seconds"),
         "backend": result.backend, "address": address, "jobs": jobs or os.cpu_count(), "cells": len(sweep.cells),
@@ -726,7 +869,13 @@ def _ray_cell(spec: dict[str, Any]) -> dict[str, Any]:
         return bench._failed_cell(spec, error)
 
 
-def _run_ray(specs: list[dict[str, Any]], on_result: Callable[[int, dict[str, Any]], None], *, address: str | None, jobs: int | None) -> bool:
+def _run_ray(
+    specs: list[dict[str, Any]],
+    on_result: Callable[[int, dict[str, Any]], None],
+    *,
+    address: str | None,
+    jobs: int | None,
+) -> bool:
     """Run ``specs`` as Ray tasks; call ``on_result`` as each ends; return whether Ctrl-C stopped them."""
     try:
         import ray
@@ -754,7 +903,10 @@ def _run_ray(specs: list[dict[str, Any]], on_result: Callable[[int, dict[str, An
                 except Exception as error:  # the worker died, or the task could not run there
                     cell = bench._failed_cell(specs[i], getattr(error, "cause", None) or error)
                 if cell.get("error"):
-                    print(f"sweep: {cell['world']}/{cell['agent']} seed {cell['seed']} failed: {cell['error']}", file=sys.stderr)
+                    print(
+                        f"sweep: {cell['world']}/{cell['agent']} seed {cell['seed']} failed: {cell['error']}",
+                        file=sys.stderr,
+                    )
                 on_result(i, cell)
         return False
     except KeyboardInterrupt:
@@ -784,7 +936,12 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     groups: dict[str, list[dict[str, Any]]] = {}
     for row in rows:
         if not row["reference"]:
-            groups.setdefault(_canonical([row["world"], row["agent"], row["steps"], row["options"], row["config"]]), []).append(row)
+            groups.setdefault(
+                _canonical(
+                    [row["world"], row["agent"], row["steps"], row["options"], row["config"]]
+                ),
+                [],
+            ).append(row)
     summary = []
     for members in groups.values():
         good = [r for r in members if not r["error"]]
@@ -803,18 +960,34 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def summary_markdown(rows: Sequence[dict[str, Any]]) -> str:
     """A markdown table of :func:`summary_rows`, with a note saying what the columns are."""
-    lines = ["| world | agent | steps | settings | runs | last-half reward | normalized | ms/step |", "|---|---|---:|---|---:|---:|---:|---:|"]
+    lines = [
+        "| world | agent | steps | settings | runs | last-half reward | normalized | ms/step |",
+        "|---|---|---:|---|---:|---:|---:|---:|",
+    ]
     for s in summary_rows(rows):
         runs = str(s["runs"]) + (f" ({s['failed']} failed)" if s["failed"] else "")
         ms = "—" if math.isnan(s["ms_per_step"]) else f"{s['ms_per_step']:.3f}"
-        cols = [s["world"], s["agent"], str(s["steps"]), s["settings"], runs, bench._pm(s["last_half_mean"], s["last_half_std"], "+.3f"), bench._pm(s["normalized"], s["normalized_std"], ".2f"), ms]
+        cols = [
+            s["world"],
+            s["agent"],
+            str(s["steps"]),
+            s["settings"],
+            runs,
+            bench._pm(s["last_half_mean"], s["last_half_std"], "+.3f"),
+            bench._pm(s["normalized"], s["normalized_std"], ".2f"),
+            ms,
+        ]
         lines.append("| " + " | ".join(cols) + " |")
     lines += [
         "",
         "- *last-half reward*: mean reward per step over the second half of a run; *normalized*: (run − random) / (expert − random) against the "
         "random and expert runs of the same world, options, steps and seed. Both: mean ± sample std over seeds.",
     ]
-    errors = [f"{r['world']}/{r['agent']} seed {r['seed']} ({_settings_text(r)}): {r['error']}" for r in rows if r["error"]]
+    errors = [
+        f"{r['world']}/{r['agent']} seed {r['seed']} ({_settings_text(r)}): {r['error']}"
+        for r in rows
+        if r["error"]
+    ]
     if errors:
         lines += ["", "Failed runs:", *[f"- {e}" for e in errors]]
     return "\n".join(lines)
@@ -845,7 +1018,9 @@ def _setting(row: dict[str, Any], name: str) -> Any:
 _MISSING = object()
 
 
-def plot_summary(rows: Sequence[dict[str, Any]], path: str | os.PathLike, *, title: str | None = None) -> Path:
+def plot_summary(
+    rows: Sequence[dict[str, Any]], path: str | os.PathLike, *, title: str | None = None
+) -> Path:
     """Write a PNG: one panel per swept setting, the score against the setting's values.
 
     One line per world and agent. Each point is the mean over seeds of the seed's mean
@@ -866,11 +1041,23 @@ def plot_summary(rows: Sequence[dict[str, Any]], path: str | os.PathLike, *, tit
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.5 * ncols, 3.4 * nrows), squeeze=False)
     for ax, name in zip(axes.flat, settings):
         members = [r for r in good if _setting(r, name) is not _MISSING]
-        metric = "normalized" if any(math.isfinite(r["normalized"]) for r in members) else "last_half_mean"
-        xs = sorted({_canonical(_setting(r, name)) for r in members}, key=lambda t: (not _is_number(json.loads(t)), json.loads(t) if _is_number(json.loads(t)) else t))
+        metric = (
+            "normalized"
+            if any(math.isfinite(r["normalized"]) for r in members)
+            else "last_half_mean"
+        )
+        xs = sorted(
+            {_canonical(_setting(r, name)) for r in members},
+            key=lambda t: (
+                not _is_number(json.loads(t)),
+                json.loads(t) if _is_number(json.loads(t)) else t,
+            ),
+        )
         numeric = all(_is_number(json.loads(x)) for x in xs)
         positions = {x: (json.loads(x) if numeric else i) for i, x in enumerate(xs)}
-        line_of = (lambda r: r["world"]) if name == "agent" else (lambda r: f"{r['world']}, {r['agent']}")
+        line_of = (
+            (lambda r: r["world"]) if name == "agent" else (lambda r: f"{r['world']}, {r['agent']}")
+        )
         lines = list(dict.fromkeys(line_of(r) for r in members))
         for n, label in enumerate(lines):
             ours = [r for r in members if line_of(r) == label]
@@ -891,18 +1078,42 @@ def plot_summary(rows: Sequence[dict[str, Any]], path: str | os.PathLike, *, tit
             px = np.array([p for p, _ in points], dtype=float) + shift
             mean = np.array([np.mean(s) for _, s in points])
             std = np.array([np.std(s, ddof=1) if len(s) > 1 else 0.0 for _, s in points])
-            ax.errorbar(px, mean, yerr=std, color=color, marker="o", ms=4, capsize=3, lw=1.5, ls="-" if numeric else "none", label=label)
+            ax.errorbar(
+                px,
+                mean,
+                yerr=std,
+                color=color,
+                marker="o",
+                ms=4,
+                capsize=3,
+                lw=1.5,
+                ls="-" if numeric else "none",
+                label=label,
+            )
             for p, s in points:
                 ax.scatter(np.full(len(s), p + shift), s, color=color, s=14, alpha=0.4, lw=0)
-        if numeric and len(xs) > 2 and min(positions.values()) > 0 and max(positions.values()) / min(positions.values()) >= 100:
+        if (
+            numeric
+            and len(xs) > 2
+            and min(positions.values()) > 0
+            and max(positions.values()) / min(positions.values()) >= 100
+        ):
             ax.set_xscale("log")
         if not numeric:
-            ax.set_xticks(range(len(xs)), [_text(json.loads(x)) for x in xs], rotation=30 if len(xs) > 4 else 0)
+            ax.set_xticks(
+                range(len(xs)),
+                [_text(json.loads(x)) for x in xs],
+                rotation=30 if len(xs) > 4 else 0,
+            )
             ax.set_xlim(-0.5, len(xs) - 0.5)
         if metric == "normalized":
             for level in (0.0, 1.0):
                 ax.axhline(level, color="0.6", lw=0.8, ls="--")
-        ax.set_xlabel({"steps": "steps per run", "agent": "agent"}.get(name, name.replace("opt.", "world option ").replace("cfg.", "config ")))
+        ax.set_xlabel(
+            {"steps": "steps per run", "agent": "agent"}.get(
+                name, name.replace("opt.", "world option ").replace("cfg.", "config ")
+            )
+        )
         ax.set_ylabel("normalized score" if metric == "normalized" else "last-half reward")
         ax.grid(alpha=0.3)
         if lines:

@@ -1,4 +1,5 @@
 """Shared helpers for the tests (a plain module: ``from helpers import ...``)."""
+
 from __future__ import annotations
 
 import numpy as np

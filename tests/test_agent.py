@@ -1,4 +1,5 @@
 """The whole agent: learning, determinism, save and load, bad input."""
+
 import json
 
 import numpy as np
@@ -25,7 +26,10 @@ def test_agent_senses_observation_and_previous_action():
     assert agent.feature_creator.n_sensed == 58
     agent.step(np.full(50, 0.5), 0.0)
     action = agent.step(np.full(50, 0.25), 0.0)
-    np.testing.assert_array_equal(agent.feature_creator.input[:58], np.concatenate([np.full(50, 0.25), agent.feature_creator.input[50:58]]))
+    np.testing.assert_array_equal(
+        agent.feature_creator.input[:58],
+        np.concatenate([np.full(50, 0.25), agent.feature_creator.input[50:58]]),
+    )
     assert action.shape == (8,) and ((action == 0) | (action == 1)).all() and action.sum() <= 1
 
 
@@ -51,7 +55,9 @@ def test_same_seed_same_actions_bit_for_bit():
 def _stream(seed, steps, n=6):
     rng = np.random.default_rng(seed)
     shared = rng.integers(0, 2, (steps, 1))
-    return np.hstack([np.repeat(shared, 3, axis=1), rng.integers(0, 2, (steps, n - 3))]).astype(float), rng.uniform(-1, 1, steps)
+    return np.hstack([np.repeat(shared, 3, axis=1), rng.integers(0, 2, (steps, n - 3))]).astype(
+        float
+    ), rng.uniform(-1, 1, steps)
 
 
 def test_save_and_load_continue_exactly(tmp_path):
@@ -67,7 +73,9 @@ def test_save_and_load_continue_exactly(tmp_path):
     b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(agent.learner.reward_map, loaded.learner.reward_map)
-    np.testing.assert_array_equal(agent.feature_creator.coactivity, loaded.feature_creator.coactivity)
+    np.testing.assert_array_equal(
+        agent.feature_creator.coactivity, loaded.feature_creator.coactivity
+    )
 
 
 def _rewrite_meta(path, **changes):
@@ -90,7 +98,9 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
         agent.step(o, r)
     path = tmp_path / "v1.npz"
     agent.save(path)
-    config = {k: v for k, v in old.to_dict().items() if k not in ("cause_action", "attend_grouped_inputs")}
+    config = {
+        k: v for k, v in old.to_dict().items() if k not in ("cause_action", "attend_grouped_inputs")
+    }
     _rewrite_meta(path, version=1, config=config)
     loaded = Agent.load(path)
     assert loaded.config == old
@@ -98,7 +108,9 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     np.testing.assert_array_equal(a, b)
     _rewrite_meta(path, version=99)
-    with pytest.raises(ValueError, match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2\]"):
+    with pytest.raises(
+        ValueError, match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2\]"
+    ):
         Agent.load(path)
 
 
@@ -155,7 +167,11 @@ def _state(agent):
         (np.ones(3), 0.0, "length 4"),
         (np.array([0.1, np.nan, 0.2, 0.3]), 0.0, "element 1 is nan"),
         (np.array([0.1, 0.2, np.inf, 0.3]), 0.0, "element 2 is inf"),
-        (np.array([0.1, 0.2, 0.3, 1.5]), 0.0, r"element 3 is 1.5, outside the expected range \[0.0, 1.0\]"),
+        (
+            np.array([0.1, 0.2, 0.3, 1.5]),
+            0.0,
+            r"element 3 is 1.5, outside the expected range \[0.0, 1.0\]",
+        ),
         (np.array([-0.1, 0.2, 0.3, 0.4]), 0.0, "element 0"),
         (["a", "b", "c", "d"], 0.0, "non-numeric"),
         (np.full(4, 0.5), float("nan"), "reward: got nan"),
@@ -193,7 +209,9 @@ def test_state_stays_within_the_caps_in_a_long_run():
     config = Config(max_features=20, max_groups=5, max_pairs=300, correlation_rate=0.02)
     agent = Agent(10, 4, config=config, seed=0)
     rng = np.random.default_rng(0)
-    for t in range(5000):  # a random position among 8 (many contexts) and a coin seen twice (a group)
+    for t in range(
+        5000
+    ):  # a random position among 8 (many contexts) and a coin seen twice (a group)
         coin = float(rng.integers(2))
         observation = np.concatenate([np.eye(8)[rng.integers(8)], [coin, coin]])
         agent.step(observation, float(rng.uniform(-1, 1)))
@@ -228,11 +246,15 @@ def test_attention_takes_grouped_inputs_only_when_configured(attend_grouped):
     """Observation elements 0-2 always agree, so they form a group; whether attention may still
     pick them follows ``attend_grouped_inputs``, and the group's own features are attendable either way."""
     stream, rewards = _stream(4, 600)
-    agent = Agent(6, 4, config=Config(correlation_rate=0.02, attend_grouped_inputs=attend_grouped), seed=9)
+    agent = Agent(
+        6, 4, config=Config(correlation_rate=0.02, attend_grouped_inputs=attend_grouped), seed=9
+    )
     for o, r in zip(stream, rewards):
         agent.step(o, r)
     fc = agent.feature_creator
-    g, shared = next((i, members) for i, members in enumerate(fc.groups) if {0, 1, 2} <= set(members.tolist()))
+    g, shared = next(
+        (i, members) for i, members in enumerate(fc.groups) if {0, 1, 2} <= set(members.tolist())
+    )
     attendable = agent._attendable()
     assert attendable.shape == (6 + agent.n_features,)
     assert (attendable[shared[shared < 6]] == attend_grouped).all()

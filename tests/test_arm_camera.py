@@ -1,4 +1,5 @@
 """The arm_camera world: real MuJoCo physics and a real offscreen camera every step."""
+
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
 """Baseline agents: random, tabular Q-learning, expert, and make_agent."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -78,7 +79,9 @@ def test_q_learning_update_credits_the_previous_state_and_choice():
 def test_q_learning_is_deterministic_under_a_seed():
     def run(seed):
         world = worlds.make("grid_1D")
-        return becca.run(QLearningAgent(world.n_observations, world.n_actions, seed=seed), world, 500, seed=1)
+        return becca.run(
+            QLearningAgent(world.n_observations, world.n_actions, seed=seed), world, 500, seed=1
+        )
 
     first, second, other = run(7), run(7), run(8)
     np.testing.assert_array_equal(first.actions, second.actions)
@@ -119,7 +122,9 @@ def test_baselines_reject_bad_sizes_and_observations():
     with pytest.raises(ValueError, match="'n_observations'"):
         QLearningAgent(0, 2)
     agent = QLearningAgent(3, 2)
-    with pytest.raises(ValueError, match="observation given to QLearningAgent: expected a vector of length 3"):
+    with pytest.raises(
+        ValueError, match="observation given to QLearningAgent: expected a vector of length 3"
+    ):
         agent.step(np.zeros(4), 0.0)
     with pytest.raises(ValueError, match="reward given to QLearningAgent"):
         agent.step(np.zeros(3), 2.0)
@@ -151,9 +156,15 @@ def test_make_agent_builds_each_kind_for_the_world():
 
 def test_make_agent_errors_list_what_exists():
     world = worlds.make("grid_1D")
-    with pytest.raises(ValueError, match="unknown agent kind 'ppo'; known kinds: becca, becca-paper, random, qlearning, expert"):
+    with pytest.raises(
+        ValueError,
+        match="unknown agent kind 'ppo'; known kinds: becca, becca-paper, random, qlearning, expert",
+    ):
         make_agent("ppo", world)
-    with pytest.raises(ValueError, match="world 'bandit' has no expert; agent kinds available for it: becca, becca-paper, random, qlearning"):
+    with pytest.raises(
+        ValueError,
+        match="world 'bandit' has no expert; agent kinds available for it: becca, becca-paper, random, qlearning",
+    ):
         make_agent("expert", ContextualBandit())
     with pytest.raises(ValueError, match="has no expert"):
         ExpertAgent(ContextualBandit())

@@ -1,4 +1,5 @@
 """worlds.check: each class of mistake, on a deliberately broken world, is reported in plain words."""
+
 from __future__ import annotations
 
 import re
@@ -60,18 +61,62 @@ def test_a_correct_world_has_no_problems():
 @pytest.mark.parametrize(
     "broken, check, message",
     [
-        ("short", "observation", r"observation after step 0: expected a vector of length 11, got shape \(10,\) \(and 39 more like it\)"),
-        ("above", "observation", r"observation after step \d+: element \d+ is 1.5, outside the expected range \[0.0, 1.0\]"),
-        ("nan", "observation", r"observation after step \d+: element 0 is nan, expected a finite number"),
-        ("reward_nan", "reward", r"reward after step \d+: got nan, expected a finite number in \[-1.0, 1.0\]"),
-        ("reward_big", "reward", r"reward after step \d+: got 2.0, outside the expected range \[-1.0, 1.0\]"),
-        ("global_random", "determinism", r"two runs with seed 0 and the same actions differ in the observation after step \d+.*outside self.rng"),
-        ("seeded_once", "reset", r"reset\(seed=0\) after 40 steps returned a different first observation"),
+        (
+            "short",
+            "observation",
+            r"observation after step 0: expected a vector of length 11, got shape \(10,\) \(and 39 more like it\)",
+        ),
+        (
+            "above",
+            "observation",
+            r"observation after step \d+: element \d+ is 1.5, outside the expected range \[0.0, 1.0\]",
+        ),
+        (
+            "nan",
+            "observation",
+            r"observation after step \d+: element 0 is nan, expected a finite number",
+        ),
+        (
+            "reward_nan",
+            "reward",
+            r"reward after step \d+: got nan, expected a finite number in \[-1.0, 1.0\]",
+        ),
+        (
+            "reward_big",
+            "reward",
+            r"reward after step \d+: got 2.0, outside the expected range \[-1.0, 1.0\]",
+        ),
+        (
+            "global_random",
+            "determinism",
+            r"two runs with seed 0 and the same actions differ in the observation after step \d+.*outside self.rng",
+        ),
+        (
+            "seeded_once",
+            "reset",
+            r"reset\(seed=0\) after 40 steps returned a different first observation",
+        ),
         ("bad_expert", "expert", r"the expert earned .* no more than random actions"),
-        ("lax_actions", "action", r"step\(\) accepted an action of length 3; expected a ValueError saying the length should be 2"),
-        ("float_render", "render", r"render\(\) returned a float64 array of shape \(4, 4\); expected uint8 RGB"),
-        ("changing_state", "state", r"state\(\) after step \d+ has keys that differ from the first state's \('extra'\)"),
-        ("object_state", "state", r"state\(\) after reset: world state 'where': cannot record a object"),
+        (
+            "lax_actions",
+            "action",
+            r"step\(\) accepted an action of length 3; expected a ValueError saying the length should be 2",
+        ),
+        (
+            "float_render",
+            "render",
+            r"render\(\) returned a float64 array of shape \(4, 4\); expected uint8 RGB",
+        ),
+        (
+            "changing_state",
+            "state",
+            r"state\(\) after step \d+ has keys that differ from the first state's \('extra'\)",
+        ),
+        (
+            "object_state",
+            "state",
+            r"state\(\) after reset: world state 'where': cannot record a object",
+        ),
         ("crash", "step", r"step 7 \(random actions\) raised ZeroDivisionError: boom"),
     ],
 )
@@ -80,7 +125,9 @@ def test_each_mistake_is_caught_and_named(broken, check, message):
     report = report_of(world)
     assert not report.ok
     assert check in report.checks_failed(), report.format()
-    assert any(re.search(message, p.message) for p in report.problems if p.check == check), report.format()
+    assert any(re.search(message, p.message) for p in report.problems if p.check == check), (
+        report.format()
+    )
     assert f"PROBLEM ({check})" in report.format()
 
 
@@ -89,7 +136,9 @@ def test_slow_step_is_flagged_against_the_bar():
     assert report.checks_failed() == {"speed"}, report.format()
     (problem,) = report.problems
     assert "over the 1 ms bar" in problem.message and report.measured["median_ms"] >= 5.0
-    assert report.measured["cpu_ms"] < report.measured["median_ms"]  # sleeping costs no CPU, and the report says so
+    assert (
+        report.measured["cpu_ms"] < report.measured["median_ms"]
+    )  # sleeping costs no CPU, and the report says so
 
 
 def test_bad_sizes_stop_the_check_with_a_plain_message():
@@ -183,7 +232,9 @@ class SeededOnce(Line):
 
 class BadExpert(Line):
     def expert_action(self):
-        return np.array([float(self.position > 5), float(self.position < 5)])  # away from the reward
+        return np.array(
+            [float(self.position > 5), float(self.position < 5)]
+        )  # away from the reward
 
 
 class LaxActions(Line):
@@ -221,7 +272,17 @@ class Slow(Line):
 
 
 BROKEN = {
-    "short": Short, "above": Above, "nan": NaN, "reward_nan": RewardNaN, "reward_big": RewardBig,
-    "global_random": GlobalRandom, "seeded_once": SeededOnce, "bad_expert": BadExpert, "lax_actions": LaxActions,
-    "float_render": FloatRender, "changing_state": ChangingState, "object_state": ObjectState, "crash": Crash,
+    "short": Short,
+    "above": Above,
+    "nan": NaN,
+    "reward_nan": RewardNaN,
+    "reward_big": RewardBig,
+    "global_random": GlobalRandom,
+    "seeded_once": SeededOnce,
+    "bad_expert": BadExpert,
+    "lax_actions": LaxActions,
+    "float_render": FloatRender,
+    "changing_state": ChangingState,
+    "object_state": ObjectState,
+    "crash": Crash,
 }

@@ -1,4 +1,5 @@
 """The classic numpy worlds: interface, determinism, rules, experts and errors."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -123,7 +124,9 @@ def test_bad_options_name_the_option_and_the_allowed_range(name, option, value, 
 
 
 def test_unknown_option_lists_the_options():
-    with pytest.raises(ValueError, match="its options are: energy_cost, jump_fraction, delay, n_distractors"):
+    with pytest.raises(
+        ValueError, match="its options are: energy_cost, jump_fraction, delay, n_distractors"
+    ):
         worlds.make("grid_1D", jump=0.2)
 
 
@@ -208,7 +211,9 @@ def test_delay_shifts_the_rewards_by_its_steps():
 
 def test_grid_1D_noise_has_one_hot_real_sensors_and_coin_flip_distractors():
     world = worlds.make("grid_1D_noise")
-    observations = np.array([world.reset(seed=1)] + [world.step(np.zeros(2))[0] for _ in range(400)])
+    observations = np.array(
+        [world.reset(seed=1)] + [world.step(np.zeros(2))[0] for _ in range(400)]
+    )
     real, noise = observations[:, :3], observations[:, 3:]
     np.testing.assert_array_equal(real.sum(axis=1), 1.0)
     assert set(np.unique(noise)) == {0.0, 1.0}
@@ -230,7 +235,12 @@ def test_grid_2D_wraps_on_a_torus_and_moves_both_axes_at_once():
     world.position = np.array([0, 0])
     _, reward = world.step(one_hot(0, 8) + one_hot(4, 8))  # +1 on both axes: (1, 1) is rewarded
     assert world.state()["position"] == [1, 1] and reward == pytest.approx(1 - 0.1)
-    assert [world.values.reshape(5, 5)[cell] for cell in [(1, 1), (3, 3), (1, 3), (3, 1)]] == [1, 1, -1, -1]
+    assert [world.values.reshape(5, 5)[cell] for cell in [(1, 1), (3, 3), (1, 3), (3, 1)]] == [
+        1,
+        1,
+        -1,
+        -1,
+    ]
 
 
 def test_grid_2D_dc_senses_row_and_column_separately():
@@ -240,7 +250,9 @@ def test_grid_2D_dc_senses_row_and_column_separately():
         cell_observation, cell_reward = cell_world.step(np.zeros(8))
         axes_observation, axes_reward = axes_world.step(np.zeros(8))
         np.testing.assert_array_equal(cell_observation, one_hot(5 * position[0] + position[1], 25))
-        np.testing.assert_array_equal(axes_observation, np.concatenate([one_hot(position[0], 5), one_hot(position[1], 5)]))
+        np.testing.assert_array_equal(
+            axes_observation, np.concatenate([one_hot(position[0], 5), one_hot(position[1], 5)])
+        )
         assert cell_reward == axes_reward
 
 
@@ -255,7 +267,9 @@ def test_grid_render_marks_the_point():
 # Fruit rules ----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("large, yellow", [(True, True), (True, False), (False, True), (False, False)])
+@pytest.mark.parametrize(
+    "large, yellow", [(True, True), (True, False), (False, True), (False, False)]
+)
 def test_fruit_rewards(large, yellow):
     world = worlds.make("fruit")
     world.reset(seed=0)
@@ -303,7 +317,9 @@ def test_image_1D_view_shows_the_bar_where_the_gaze_is():
     assert reward == 1.0 and world.state()["in_zone"]
     assert np.all(centred[:, 2] == 0.0) and np.all(centred[:, [0, 4]] == 1.0)
     np.testing.assert_allclose(centred, centred[:, ::-1])  # symmetric about the centre
-    world.gaze = world.gaze_range[0]  # view [0, 100): bar [80, 120) fills its last superpixel column
+    world.gaze = world.gaze_range[
+        0
+    ]  # view [0, 100): bar [80, 120) fills its last superpixel column
     observation, reward = world.step(np.zeros(8))
     left = pixels(observation)
     assert reward == 0.0 and np.all(left[:, 4] == 0.0) and np.all(left[:, :4] == 1.0)
@@ -312,7 +328,9 @@ def test_image_1D_view_shows_the_bar_where_the_gaze_is():
 def test_image_1D_step_sizes_cost_and_clamping():
     world = still_mural()
     half_width = world.width / 2
-    for index, fraction in enumerate([1 / 2, 1 / 4, 1 / 8, 1 / 16, -1 / 2, -1 / 4, -1 / 8, -1 / 16]):
+    for index, fraction in enumerate(
+        [1 / 2, 1 / 4, 1 / 8, 1 / 16, -1 / 2, -1 / 4, -1 / 8, -1 / 16]
+    ):
         world.gaze = world.centre
         _, reward = world.step(one_hot(index, 8))
         assert world.gaze == pytest.approx(world.centre + fraction * half_width)
@@ -322,7 +340,9 @@ def test_image_1D_step_sizes_cost_and_clamping():
     world.step(one_hot(0, 8))
     assert world.gaze == world.gaze_range[1]
     world.gaze = world.centre
-    world.step(0.5 * one_hot(0, 8) + one_hot(3, 8))  # weighted sum: 0.5 * 1/2 + 1/16 of the half-width
+    world.step(
+        0.5 * one_hot(0, 8) + one_hot(3, 8)
+    )  # weighted sum: 0.5 * 1/2 + 1/16 of the half-width
     assert world.gaze == pytest.approx(world.centre + (0.25 + 1 / 16) * half_width)
 
 

@@ -1,4 +1,5 @@
 """The becca command line: every subcommand on a tiny run, its exit status and its output."""
+
 from __future__ import annotations
 
 import subprocess
@@ -51,7 +52,18 @@ def summary_value(out: str, label: str) -> str:
 
 @pytest.mark.parametrize(
     "text, value",
-    [("3", 3), ("-2", -2), ("0.5", 0.5), ("1e-3", 1e-3), ("true", True), ("False", False), ("cell", "cell"), ('"7"', "7"), ("[1, 2]", [1, 2]), ("", "")],
+    [
+        ("3", 3),
+        ("-2", -2),
+        ("0.5", 0.5),
+        ("1e-3", 1e-3),
+        ("true", True),
+        ("False", False),
+        ("cell", "cell"),
+        ('"7"', "7"),
+        ("[1, 2]", [1, 2]),
+        ("", ""),
+    ],
 )
 def test_parse_value(text, value):
     parsed = parse_value(text)
@@ -59,7 +71,11 @@ def test_parse_value(text, value):
 
 
 def test_parse_options():
-    assert parse_options(["energy_cost=0", "sensing=axes", "delay=2"]) == {"energy_cost": 0, "sensing": "axes", "delay": 2}
+    assert parse_options(["energy_cost=0", "sensing=axes", "delay=2"]) == {
+        "energy_cost": 0,
+        "sensing": "axes",
+        "delay": 2,
+    }
 
 
 # becca worlds ----------------------------------------------------------------------------------
@@ -82,7 +98,19 @@ def test_worlds_lists_names_descriptions_and_sources(capsys):
 
 def test_run_prints_summary_matching_the_benchmark_cell(capsys, tmp_path):
     plot = tmp_path / "reward.png"
-    status, out, err = run_cli(capsys, "run", "grid_1D", "--steps", "300", "--seed", "4", "--agent", "random", "--plot", str(plot))
+    status, out, err = run_cli(
+        capsys,
+        "run",
+        "grid_1D",
+        "--steps",
+        "300",
+        "--seed",
+        "4",
+        "--agent",
+        "random",
+        "--plot",
+        str(plot),
+    )
     assert status == 0
     assert summary_value(out, "steps") == "300"
     # the progress bar went to stderr
@@ -90,17 +118,48 @@ def test_run_prints_summary_matching_the_benchmark_cell(capsys, tmp_path):
     # the same world, agent kind and seed give the same run as the benchmark's cell
     cell = bench.run_cell("grid_1D", "random", 4, 300)
     assert float(summary_value(out, "mean reward")) == pytest.approx(cell["mean"], abs=1e-4)
-    assert float(summary_value(out, "last-half mean")) == pytest.approx(cell["last_half_mean"], abs=1e-4)
+    assert float(summary_value(out, "last-half mean")) == pytest.approx(
+        cell["last_half_mean"], abs=1e-4
+    )
     assert float(summary_value(out, "ms/step").split()[0]) > 0
     assert_png(plot)
 
 
 def test_run_passes_world_options(capsys):
     # no energy cost and no rewarded cells reachable by chance cannot both hold, so compare two costs
-    status_free, out_free, _ = run_cli(capsys, "run", "grid_1D", "--steps", "300", "--seed", "1", "--agent", "random", "--quiet", "--option", "energy_cost=0")
-    status_dear, out_dear, _ = run_cli(capsys, "run", "grid_1D", "--steps", "300", "--seed", "1", "--agent", "random", "--quiet", "--option", "energy_cost=0.2")
+    status_free, out_free, _ = run_cli(
+        capsys,
+        "run",
+        "grid_1D",
+        "--steps",
+        "300",
+        "--seed",
+        "1",
+        "--agent",
+        "random",
+        "--quiet",
+        "--option",
+        "energy_cost=0",
+    )
+    status_dear, out_dear, _ = run_cli(
+        capsys,
+        "run",
+        "grid_1D",
+        "--steps",
+        "300",
+        "--seed",
+        "1",
+        "--agent",
+        "random",
+        "--quiet",
+        "--option",
+        "energy_cost=0.2",
+    )
     assert status_free == status_dear == 0
-    assert float(summary_value(out_dear, "mean reward")) < float(summary_value(out_free, "mean reward")) - 0.1
+    assert (
+        float(summary_value(out_dear, "mean reward"))
+        < float(summary_value(out_free, "mean reward")) - 0.1
+    )
 
 
 @pytest.mark.parametrize(
@@ -108,20 +167,29 @@ def test_run_passes_world_options(capsys):
     [
         (["run", "no_such_world"], ["unknown world 'no_such_world'", "grid_1D"]),
         (["run", "grid_1D", "--option", "bogus=1"], ["has no option 'bogus'", "energy_cost"]),
-        (["run", "grid_1D", "--option", "jump_fraction=1.5"], ["jump_fraction", "1.5", "[0.0, 1.0]"]),
+        (
+            ["run", "grid_1D", "--option", "jump_fraction=1.5"],
+            ["jump_fraction", "1.5", "[0.0, 1.0]"],
+        ),
         (["run", "grid_1D", "--option", "noequals"], ["bad --option 'noequals'", "name=value"]),
         (["run", "grid_1D", "--option", "a=1", "--option", "a=2"], ["given twice"]),
         (["run", "grid_1D", "--steps", "0"], ["--steps must be a positive integer"]),
         (["run", "grid_1D", "--steps", "many"], ["--steps", "invalid int value"]),
         (["run", "grid_1D", "--agent", "genius"], ["--agent", "invalid choice"]),
-        (["run", "grid_1D", "--agent", "random", "--save", "a.npz"], ["BECCA agents only", "--agent becca or becca-paper"]),
+        (
+            ["run", "grid_1D", "--agent", "random", "--save", "a.npz"],
+            ["BECCA agents only", "--agent becca or becca-paper"],
+        ),
         (["run", "grid_1D", "--resume", "/nonexistent/agent.npz"], ["--resume", "no such file"]),
         (["run", "grid_1D", "--plot", "/nonexistent/dir/reward.png"], ["--plot", "does not exist"]),
         (["frobnicate"], ["invalid choice", "frobnicate"]),
         ([], ["required"]),
         (["replay", "/nonexistent/run.mcap", "--video", "out.mp4"], ["no such file"]),
         (["report", "/nonexistent/run.mcap"], ["no such file"]),
-        (["bench", "--worlds", "no_such_world", "--steps", "10"], ["unknown world 'no_such_world'"]),
+        (
+            ["bench", "--worlds", "no_such_world", "--steps", "10"],
+            ["unknown world 'no_such_world'"],
+        ),
         (["bench", "--agents", "genius"], ["invalid choice"]),
         (["bench", "--seeds", "0"], ["--seeds must be a positive integer"]),
     ],
@@ -164,9 +232,26 @@ class Interrupting(World):
 
 def test_ctrl_c_keeps_what_was_done(capsys, tmp_path, monkeypatch):
     worlds._load()
-    monkeypatch.setitem(worlds._REGISTRY, "interrupting", worlds.Entry("interrupting", Interrupting, "test world", "tests"))
+    monkeypatch.setitem(
+        worlds._REGISTRY,
+        "interrupting",
+        worlds.Entry("interrupting", Interrupting, "test world", "tests"),
+    )
     plot = tmp_path / "reward.png"
-    status, out, _ = run_cli(capsys, "run", "interrupting", "--steps", "1000", "--agent", "random", "--quiet", "--plot", str(plot), "--option", "at=151")
+    status, out, _ = run_cli(
+        capsys,
+        "run",
+        "interrupting",
+        "--steps",
+        "1000",
+        "--agent",
+        "random",
+        "--quiet",
+        "--plot",
+        str(plot),
+        "--option",
+        "at=151",
+    )
     assert status == 130
     assert summary_value(out, "steps") == "150 of 1000 (interrupted)"
     assert float(summary_value(out, "mean reward")) == pytest.approx(0.25)
@@ -174,7 +259,12 @@ def test_ctrl_c_keeps_what_was_done(capsys, tmp_path, monkeypatch):
 
 
 def test_console_script_errors_without_traceback():
-    done = subprocess.run([str(BECCA), "run", "no_such_world", "--steps", "3"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [str(BECCA), "run", "no_such_world", "--steps", "3"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 2
     assert done.stdout == ""
     assert done.stderr.strip().startswith("becca: error: unknown world 'no_such_world'")
@@ -192,7 +282,9 @@ def test_save_then_resume_continues_the_same_agent(capsys, tmp_path):
     import becca
 
     saved = tmp_path / "agent.npz"
-    status, out, _ = run_cli(capsys, "run", "grid_1D", "--steps", "150", "--seed", "0", "--quiet", "--save", str(saved))
+    status, out, _ = run_cli(
+        capsys, "run", "grid_1D", "--steps", "150", "--seed", "0", "--quiet", "--save", str(saved)
+    )
     assert status == 0 and summary_value(out, "saved agent") == str(saved)
     # becca reports what it has built
     assert summary_value(out, "agent").endswith("model pairs")
@@ -200,7 +292,20 @@ def test_save_then_resume_continues_the_same_agent(capsys, tmp_path):
     assert (first.n_observations, first.n_actions, first.steps) == (9, 8, 150)
 
     # resuming into the same file is allowed without --force; the agent goes on counting
-    status, out, _ = run_cli(capsys, "run", "grid_1D", "--steps", "50", "--seed", "1", "--quiet", "--resume", str(saved), "--save", str(saved))
+    status, out, _ = run_cli(
+        capsys,
+        "run",
+        "grid_1D",
+        "--steps",
+        "50",
+        "--seed",
+        "1",
+        "--quiet",
+        "--resume",
+        str(saved),
+        "--save",
+        str(saved),
+    )
     assert status == 0
     assert becca.Agent.load(saved).steps == 200
 
@@ -218,19 +323,38 @@ def test_record_writes_a_log_and_never_overwrites_without_force(capsys, tmp_path
     from becca.logs import read
 
     log = tmp_path / "run.mcap"
-    status, out, _ = run_cli(capsys, "run", "grid_1D", "--steps", "120", "--seed", "2", "--agent", "expert", "--quiet", "--record", str(log))
+    status, out, _ = run_cli(
+        capsys,
+        "run",
+        "grid_1D",
+        "--steps",
+        "120",
+        "--seed",
+        "2",
+        "--agent",
+        "expert",
+        "--quiet",
+        "--record",
+        str(log),
+    )
     assert status == 0 and summary_value(out, "recording") == str(log)
     episode = read(log)
     assert episode.rewards.shape == (120,) and episode.actions.shape == (120, 8)
-    assert float(summary_value(out, "mean reward")) == pytest.approx(episode.rewards.mean(), abs=1e-4)
+    assert float(summary_value(out, "mean reward")) == pytest.approx(
+        episode.rewards.mean(), abs=1e-4
+    )
     assert episode.metadata["world"] == "grid_1D" and episode.metadata["agent"] == "expert"
     assert episode.end["steps"] == 120
 
     before = log.read_bytes()
-    status, _, err = run_cli(capsys, "run", "grid_1D", "--steps", "10", "--quiet", "--record", str(log))
+    status, _, err = run_cli(
+        capsys, "run", "grid_1D", "--steps", "10", "--quiet", "--record", str(log)
+    )
     assert_usage_error(status, err, "already exists")
     assert log.read_bytes() == before
-    status, _, _ = run_cli(capsys, "run", "grid_1D", "--steps", "10", "--quiet", "--record", str(log), "--force")
+    status, _, _ = run_cli(
+        capsys, "run", "grid_1D", "--steps", "10", "--quiet", "--record", str(log), "--force"
+    )
     assert status == 0 and read(log).rewards.shape == (10,)
 
 
@@ -238,7 +362,20 @@ def test_replay_and_report_a_recorded_run(capsys, tmp_path):
     import cv2
 
     log, video, report = tmp_path / "run.mcap", tmp_path / "run.mp4", tmp_path / "run.png"
-    status, _, _ = run_cli(capsys, "run", "image_1D", "--steps", "60", "--seed", "0", "--agent", "random", "--quiet", "--record", str(log))
+    status, _, _ = run_cli(
+        capsys,
+        "run",
+        "image_1D",
+        "--steps",
+        "60",
+        "--seed",
+        "0",
+        "--agent",
+        "random",
+        "--quiet",
+        "--record",
+        str(log),
+    )
     assert status == 0
 
     status, out, _ = run_cli(capsys, "replay", str(log), "--video", str(video))

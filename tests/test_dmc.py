@@ -1,4 +1,5 @@
 """dm_control suite tasks as BECCA worlds: real suite environments, real MuJoCo."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,7 +13,9 @@ from helpers import rollout
 
 
 def one_hot_actions(n_actions: int, steps: int, seed: int) -> np.ndarray:
-    return np.eye(n_actions + 1, n_actions)[np.random.default_rng(seed).integers(n_actions + 1, size=steps)]
+    return np.eye(n_actions + 1, n_actions)[
+        np.random.default_rng(seed).integers(n_actions + 1, size=steps)
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -24,21 +27,34 @@ def reacher():
 
 def test_reacher_shapes_and_encoding(reacher):
     assert isinstance(reacher, DmcWorld)
-    assert reacher.element_names == ["position[0]", "position[1]", "to_target[0]", "to_target[1]", "velocity[0]", "velocity[1]"]
+    assert reacher.element_names == [
+        "position[0]",
+        "position[1]",
+        "to_target[0]",
+        "to_target[1]",
+        "velocity[0]",
+        "velocity[1]",
+    ]
     assert reacher.n_observations == 6 * 7
     assert reacher.n_actions == 2 * 2 * 2  # two actuators, two magnitudes, both directions
     assert reacher.timestep == pytest.approx(0.02)
     assert not reacher.has_expert
     observation = reacher.reset(seed=0)
     raw = reacher._flatten(reacher._time_step.observation)
-    np.testing.assert_allclose(reacher.code.decode(observation), np.clip(raw, reacher.code.low, reacher.code.high), atol=1e-9)
+    np.testing.assert_allclose(
+        reacher.code.decode(observation),
+        np.clip(raw, reacher.code.low, reacher.code.high),
+        atol=1e-9,
+    )
     # Warm-up ranges contain what the warm-up saw and are finite.
     assert np.isfinite(reacher.code.low).all() and (reacher.code.high > reacher.code.low).all()
 
 
 def test_reacher_short_run_counts_episodes(reacher):
     # time_limit=1 s at 0.02 s per step: an episode every 50 steps.
-    result = becca.run(becca.Agent(reacher.n_observations, reacher.n_actions, seed=0), reacher, 260, seed=1)
+    result = becca.run(
+        becca.Agent(reacher.n_observations, reacher.n_actions, seed=0), reacher, 260, seed=1
+    )
     assert result.steps == 260
     assert result.extra["episodes"] == 5 == reacher.episodes
     assert result.rewards.min() >= 0.0 and result.rewards.max() <= 1.0
@@ -69,7 +85,9 @@ def test_levels_and_increment_commands(reacher):
 
 def test_reward_mapping_is_affine(reacher):
     actions = one_hot_actions(reacher.n_actions, 60, 1)
-    with worlds.make("dmc:reacher-easy", time_limit=1.0, warmup=500, reward_offset=0.5, reward_scale=2.0) as signed:
+    with worlds.make(
+        "dmc:reacher-easy", time_limit=1.0, warmup=500, reward_offset=0.5, reward_scale=2.0
+    ) as signed:
         reacher.reset(seed=2)
         signed.reset(seed=2)
         native = np.array([reacher.step(a)[1] for a in actions])
@@ -86,7 +104,9 @@ def test_render(reacher):
 def test_cartpole_balance_short_run():
     with worlds.make("dmc:cartpole-balance", time_limit=0.5, warmup=200) as world:
         assert world.n_actions == 4 and world.n_observations == 5 * 7
-        result = becca.run(becca.Agent(world.n_observations, world.n_actions, seed=0), world, 120, seed=0)
+        result = becca.run(
+            becca.Agent(world.n_observations, world.n_actions, seed=0), world, 120, seed=0
+        )
         # 0.01 s per step: an episode every 50 steps.
         assert result.extra["episodes"] == 2
         assert 0.0 <= result.rewards.min() and result.rewards.max() <= 1.0

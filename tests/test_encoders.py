@@ -1,4 +1,5 @@
 """The shared encoders: worlds.encoders and worlds.continuous."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,7 +9,9 @@ from worlds.continuous import BoxCode, CommandActions, map_reward
 from worlds.encoders import PopulationCode, StepActions, pixelize, with_complements
 
 
-@pytest.mark.parametrize("low, high, bins", [(0.0, 1.0, 7), (-np.pi, np.pi, 9), (-3.0, 10.0, 2), (0.5, 0.6, 25)])
+@pytest.mark.parametrize(
+    "low, high, bins", [(0.0, 1.0, 7), (-np.pi, np.pi, 9), (-3.0, 10.0, 2), (0.5, 0.6, 25)]
+)
 def test_population_code_round_trips_values_in_range(low, high, bins):
     code = PopulationCode(low, high, bins)
     values = np.random.default_rng(0).uniform(low, high, size=500)
@@ -16,7 +19,9 @@ def test_population_code_round_trips_values_in_range(low, high, bins):
     encoded = code.encode(values)
     assert encoded.shape == (500, bins)
     assert encoded.min() >= 0.0 and encoded.max() <= 1.0
-    np.testing.assert_allclose(encoded.sum(axis=1), 1.0)  # width 1: the two nearest bins share the value
+    np.testing.assert_allclose(
+        encoded.sum(axis=1), 1.0
+    )  # width 1: the two nearest bins share the value
     assert ((encoded > 0).sum(axis=1) <= 2).all()
     np.testing.assert_allclose(code.decode(encoded), values, atol=1e-12)
 
@@ -33,7 +38,14 @@ def test_population_code_bins_and_saturation():
     assert wide.decode(wide.encode(0.5)) == pytest.approx(0.5)
 
 
-@pytest.mark.parametrize("kwargs, message", [({"low": 1.0, "high": 1.0}, "low < high"), ({"low": 0, "high": 1, "n_bins": 1}, "at least 2 bins"), ({"low": 0, "high": 1, "width": 0}, "width")])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"low": 1.0, "high": 1.0}, "low < high"),
+        ({"low": 0, "high": 1, "n_bins": 1}, "at least 2 bins"),
+        ({"low": 0, "high": 1, "width": 0}, "width"),
+    ],
+)
 def test_population_code_rejects_bad_parameters(kwargs, message):
     with pytest.raises(ValueError, match=message):
         PopulationCode(**kwargs)
@@ -68,7 +80,9 @@ def test_box_code_round_trips_and_learns_ranges():
     learned = BoxCode.from_samples(samples, bins=5, margin=0.1)
     span = samples.max(axis=0) - samples.min(axis=0)
     np.testing.assert_allclose(learned.low[:2], samples.min(axis=0)[:2] - 0.1 * span[:2])
-    np.testing.assert_allclose([learned.low[2], learned.high[2]], [1.0, 3.0])  # constant element: value +- 1
+    np.testing.assert_allclose(
+        [learned.low[2], learned.high[2]], [1.0, 3.0]
+    )  # constant element: value +- 1
     with pytest.raises(ValueError, match=r"element 1 .*\[2.0, 2.0\]"):
         BoxCode([0.0, 2.0], [1.0, 2.0], bins=5)
     with pytest.raises(ValueError, match="element 0"):

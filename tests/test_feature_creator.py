@@ -1,4 +1,5 @@
 """Algorithm 1, step by step, on tiny hand-made input streams."""
+
 import numpy as np
 import pytest
 
@@ -77,7 +78,9 @@ def test_features_never_change_once_made():
     before = fc.feature_vectors().copy()
     for x in stream[200:]:
         fc.step(x)
-    np.testing.assert_array_equal(fc.feature_vectors()[: before.shape[0], : before.shape[1]], before)
+    np.testing.assert_array_equal(
+        fc.feature_vectors()[: before.shape[0], : before.shape[1]], before
+    )
 
 
 def test_winner_take_all_leaves_one_winner_per_group():
@@ -113,7 +116,10 @@ def test_higher_level_feature_forms_from_coactive_lower_features():
     for _ in range(1500):  # a and b independent
         a, b = rng.integers(0, 2, 2)
         fc.step(np.array([a, a, b, b], dtype=float))
-    assert [list(g) for g in fc.groups] == [[0, 1], [2, 3]] or [list(g) for g in fc.groups] == [[2, 3], [0, 1]]
+    assert [list(g) for g in fc.groups] == [[0, 1], [2, 3]] or [list(g) for g in fc.groups] == [
+        [2, 3],
+        [0, 1],
+    ]
     assert fc.n_features == 2
     for _ in range(1500):  # now a and b are one signal
         a = rng.integers(0, 2)
@@ -127,7 +133,13 @@ def test_higher_level_feature_forms_from_coactive_lower_features():
 
 
 def test_caps_bound_groups_and_features():
-    config = Config(correlation_rate=0.05, max_groups=2, max_features=3, nucleation_threshold=0.1, growth_threshold=0.05)
+    config = Config(
+        correlation_rate=0.05,
+        max_groups=2,
+        max_features=3,
+        nucleation_threshold=0.1,
+        growth_threshold=0.05,
+    )
     fc = FeatureCreator(12, config)
     rng = np.random.default_rng(8)
     base = rng.random((2000, 3))

@@ -1,4 +1,5 @@
 """Gymnasium both ways: BECCA worlds as real gymnasium.Env, real Gymnasium envs as BECCA worlds."""
+
 from __future__ import annotations
 
 import warnings
@@ -29,10 +30,14 @@ def test_check_env_passes(env_id):
     env = gymnasium.make(env_id)
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("error", UserWarning)  # check_env reports problems as warnings too
+            warnings.simplefilter(
+                "error", UserWarning
+            )  # check_env reports problems as warnings too
             check_env(env.unwrapped)
         world = env.unwrapped.world
-        assert env.observation_space == gymnasium.spaces.Box(0.0, 1.0, (world.n_observations,), np.float32)
+        assert env.observation_space == gymnasium.spaces.Box(
+            0.0, 1.0, (world.n_observations,), np.float32
+        )
         assert env.action_space == gymnasium.spaces.Discrete(world.n_actions + 1)
         assert env.spec.max_episode_steps == 1000
     finally:
@@ -63,7 +68,10 @@ def test_discrete_action_zero_is_no_action_and_k_is_command_k_minus_1():
     with BeccaEnv("grid_1D") as env:
         env.reset(seed=1)
         world_actions = []
-        env.world.step = lambda action: (world_actions.append(action), (np.zeros(env.world.n_observations), 0.0))[1]
+        env.world.step = lambda action: (
+            world_actions.append(action),
+            (np.zeros(env.world.n_observations), 0.0),
+        )[1]
         env.step(0)
         env.step(3)
         np.testing.assert_array_equal(world_actions[0], np.zeros(env.world.n_actions))
@@ -78,7 +86,9 @@ def test_worlds_that_draw_nothing_render_their_observation():
         env.world.render = lambda: None  # as World.render does by default
         frame = env.render()
         assert frame.shape == (8, 8 * env.world.n_observations, 3)
-        np.testing.assert_array_equal(frame[0, ::8, 0], np.round(observation * 255).astype(np.uint8))
+        np.testing.assert_array_equal(
+            frame[0, ::8, 0], np.round(observation * 255).astype(np.uint8)
+        )
 
 
 def test_module_prefixed_id_imports_the_adapter_and_human_mode_is_refused():
@@ -95,9 +105,13 @@ def test_cartpole_driven_by_becca():
     assert isinstance(world, GymWorld)
     assert world.n_observations == 4 * 7 and world.n_actions == 2
     # Bounded elements use the space's bounds; the velocities, unbounded, a warm-up range.
-    assert world.code.low[0] == pytest.approx(-4.8) and world.code.high[2] == pytest.approx(0.41887903)
+    assert world.code.low[0] == pytest.approx(-4.8) and world.code.high[2] == pytest.approx(
+        0.41887903
+    )
     assert 0.5 < world.code.high[1] < 100 and 0.5 < world.code.high[3] < 100
-    result = becca.run(becca.Agent(world.n_observations, world.n_actions, seed=0), world, 400, seed=0)
+    result = becca.run(
+        becca.Agent(world.n_observations, world.n_actions, seed=0), world, 400, seed=0
+    )
     falls = int((result.rewards == -1.0).sum())
     assert falls > 3 and result.extra["episodes"] == falls
     assert set(np.unique(result.rewards)) == {-1.0, 1.0}
@@ -144,7 +158,9 @@ def test_box_actions_are_levels_of_the_torque():
 
 
 def test_unsupported_spaces_and_unknown_envs_are_rejected():
-    with pytest.raises(ValueError, match=r"observation space Tuple.*supported spaces are Box and Discrete"):
+    with pytest.raises(
+        ValueError, match=r"observation space Tuple.*supported spaces are Box and Discrete"
+    ):
         worlds.make("gym:Blackjack-v1")
     with pytest.raises(ValueError, match="cannot make the Gymnasium env 'NoSuchEnv-v0'"):
         worlds.make("gym:NoSuchEnv-v0")

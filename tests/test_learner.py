@@ -1,4 +1,5 @@
 """Algorithm 2, step by step, on tiny hand-made inputs."""
+
 import numpy as np
 import pytest
 
@@ -59,7 +60,9 @@ def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added(cause_actio
 
 
 @pytest.mark.parametrize("cause_action, merged", [("summed", True), ("separate", False)])
-def test_with_a_large_working_memory_a_summed_cause_hardly_tells_actions_apart(cause_action, merged):
+def test_with_a_large_working_memory_a_summed_cause_hardly_tells_actions_apart(
+    cause_action, merged
+):
     """normalize(action + working memory) gives the action a weight of 1/sqrt(1 + |w|^2): with 9
     features active, two causes alike but for the action are 0.9 similar and merge into one pair."""
     rl = learner(Config(cause_action=cause_action), n_features=12)
@@ -151,7 +154,9 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(ca
     n = rl.n_pairs
     assert 10 < n < 300
     causes = np.column_stack([rl.cause_action_weight[:n], rl.cause_working_memory[:, :n].T])
-    sparse = np.where(contexts[1] >= np.sort(contexts[1])[-2], contexts[1], 0.0)  # its two largest entries
+    sparse = np.where(
+        contexts[1] >= np.sort(contexts[1])[-2], contexts[1], 0.0
+    )  # its two largest entries
     known = 0
     for w in (contexts[0], sparse, np.full(40, 0.5)):  # typical, sparse, dense
         rl.working_memory = w.copy()
@@ -160,9 +165,13 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(ca
             acting = 0.0 if action == IDLE or cause_action == "separate" else 1.0
             query = np.concatenate([[acting], w])
             cosine = causes @ query / np.linalg.norm(query)
-            predicting = (rl.cause_action[:n] == action) & (cosine >= Config().similarity_threshold - 1e-6)
+            predicting = (rl.cause_action[:n] == action) & (
+                cosine >= Config().similarity_threshold - 1e-6
+            )
             if predicting.any():
-                expected[action + 1] = np.average(rl.value[:n][predicting], weights=rl.count[:n][predicting])
+                expected[action + 1] = np.average(
+                    rl.value[:n][predicting], weights=rl.count[:n][predicting]
+                )
         np.testing.assert_allclose(rl.predict_values(), expected, rtol=1e-5)
         known += int((expected != Config().unknown_value).sum())
     assert known >= 2  # some predictions came from pairs, not only from optimism

@@ -1,4 +1,5 @@
 """becca.logs: a recorded run reads back bit for bit; schemas; crash safety; bad files; no overwrite."""
+
 from __future__ import annotations
 
 import os
@@ -73,7 +74,9 @@ class Slider(World):
         return self._observe()
 
     def step(self, action):
-        self.data.qpos[0] = np.clip(self.data.qpos[0] + 0.1 * (action[0] - action[1]) + self.rng.normal(0, 0.02), -0.8, 0.8)
+        self.data.qpos[0] = np.clip(
+            self.data.qpos[0] + 0.1 * (action[0] - action[1]) + self.rng.normal(0, 0.02), -0.8, 0.8
+        )
         self._mujoco.mj_step(self.model, self.data, nstep=5)
         return self._observe(), float(abs(self.data.qpos[0]) < 0.2)
 
@@ -168,7 +171,15 @@ def slider_log(tmp_path_factory):
     store = Store()
     with Slider() as world:
         agent = becca.Agent(world.n_observations, world.n_actions, seed=3)
-        result = becca.run(agent, world, 300, seed=4, callbacks=[store], record=str(path), record_options={"snapshot_every": 100, "metadata": {"purpose": "test"}})
+        result = becca.run(
+            agent,
+            world,
+            300,
+            seed=4,
+            callbacks=[store],
+            record=str(path),
+            record_options={"snapshot_every": 100, "metadata": {"purpose": "test"}},
+        )
     return path, result, store, agent
 
 
@@ -183,13 +194,21 @@ def test_recorded_run_reads_back_bit_for_bit(slider_log):
     assert np.array_equal(episode.steps, np.arange(300))
     assert np.allclose(episode.times, 0.05 * np.arange(1, 301))
     assert np.array_equal(episode.states["x"], [s["x"] for s in store.states])
-    assert episode.states["in_band"].dtype == bool and np.array_equal(episode.states["in_band"], [s["in_band"] for s in store.states])
+    assert episode.states["in_band"].dtype == bool and np.array_equal(
+        episode.states["in_band"], [s["in_band"] for s in store.states]
+    )
     # The view is the observation's first 25 elements at 8 bits; the camera frame is what pixelize averaged.
     assert episode.views.shape == (300, 5, 5) and episode.frames.shape == (300, 32, 32, 3)
-    assert np.abs(episode.views.reshape(300, 25) / 255 - episode.observations[:, :25]).max() <= 0.5 / 255 + 1e-12
+    assert (
+        np.abs(episode.views.reshape(300, 25) / 255 - episode.observations[:, :25]).max()
+        <= 0.5 / 255 + 1e-12
+    )
     assert np.allclose(pixelize(episode.frames[-1], 5).ravel(), episode.observations[-1, :25])
     # Agent fields are the agent's own at the last step.
-    assert episode.agent["n_features"][-1] == agent.n_features and episode.agent["n_pairs"][-1] == agent.n_pairs
+    assert (
+        episode.agent["n_features"][-1] == agent.n_features
+        and episode.agent["n_pairs"][-1] == agent.n_pairs
+    )
     last_active = np.flatnonzero(agent.feature_activity)
     assert np.array_equal(episode.agent["active_features"][-1], last_active)
     assert np.array_equal(episode.agent["activity"][-1], agent.feature_activity[last_active])
@@ -200,9 +219,15 @@ def test_recorded_run_reads_back_bit_for_bit(slider_log):
     assert meta["world"] == "slider" and meta["seed"] == 4 and meta["steps_requested"] == 300
     assert meta["agent_config"] == agent.config.to_dict()
     assert meta["reward_band"] == [-0.2, 0.2] and meta["time_base"] == "simulation"
-    assert meta["argv"] == sys.argv and {"numpy", "mcap", "protobuf", "python"} <= set(meta["versions"])
+    assert meta["argv"] == sys.argv and {"numpy", "mcap", "protobuf", "python"} <= set(
+        meta["versions"]
+    )
     assert meta["purpose"] == "test"
-    assert episode.end["steps"] == 300 and episode.end["interrupted"] is False and episode.end["error"] is None
+    assert (
+        episode.end["steps"] == 300
+        and episode.end["interrupted"] is False
+        and episode.end["error"] is None
+    )
 
 
 def test_iter_steps_matches_read(slider_log):
@@ -222,7 +247,15 @@ def test_schemas_are_valid_and_images_have_foxglove_fields(slider_log):
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
-        assert set(topics) == {"/observation", "/action", "/reward", "/agent", "/world/state", "/camera", "/view"}
+        assert set(topics) == {
+            "/observation",
+            "/action",
+            "/reward",
+            "/agent",
+            "/world/state",
+            "/camera",
+            "/view",
+        }
         for channel in topics.values():
             schema = summary.schemas[channel.schema_id]
             assert channel.message_encoding == "protobuf" and schema.encoding == "protobuf"
@@ -235,27 +268,52 @@ def test_schemas_are_valid_and_images_have_foxglove_fields(slider_log):
         counts = {}
         for _, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
-            assert decoded.timestamp.ToNanoseconds() == message.log_time == (message.sequence + 1) * 50_000_000
+            assert (
+                decoded.timestamp.ToNanoseconds()
+                == message.log_time
+                == (message.sequence + 1) * 50_000_000
+            )
             if channel.topic in ("/camera", "/view"):
                 fields = [f.name for f in decoded.DESCRIPTOR.fields]
-                assert fields == ["timestamp", "frame_id", "width", "height", "encoding", "step", "data"]
+                assert fields == [
+                    "timestamp",
+                    "frame_id",
+                    "width",
+                    "height",
+                    "encoding",
+                    "step",
+                    "data",
+                ]
                 channels = {"rgb8": 3, "mono8": 1}[decoded.encoding]
                 assert decoded.frame_id == channel.topic[1:]
-                assert decoded.step == decoded.width * channels and len(decoded.data) == decoded.height * decoded.step
+                assert (
+                    decoded.step == decoded.width * channels
+                    and len(decoded.data) == decoded.height * decoded.step
+                )
             else:
                 assert decoded.step == message.sequence
         assert set(counts.values()) == {300}
         attachments = list(reader.iter_attachments())
-    assert [a.name for a in attachments] == ["snapshot/100/agent", "snapshot/200/agent", "snapshot/300/agent"]
+    assert [a.name for a in attachments] == [
+        "snapshot/100/agent",
+        "snapshot/200/agent",
+        "snapshot/300/agent",
+    ]
 
 
 def test_snapshots_resume_the_agent(slider_log, tmp_path):
     path, _, _, agent = slider_log
     episode = logs.read(path)
-    assert [(s.steps, s.name) for s in episode.snapshots] == [(100, "snapshot/100/agent"), (200, "snapshot/200/agent"), (300, "snapshot/300/agent")]
+    assert [(s.steps, s.name) for s in episode.snapshots] == [
+        (100, "snapshot/100/agent"),
+        (200, "snapshot/200/agent"),
+        (300, "snapshot/300/agent"),
+    ]
     final = becca.Agent.load(logs.load_snapshot(path, out=tmp_path / "final.npz"))
     assert final.steps == 300 and final.n_features == agent.n_features
-    assert all(np.array_equal(a, b) for a, b in zip(final.feature_vectors(), agent.feature_vectors()))
+    assert all(
+        np.array_equal(a, b) for a, b in zip(final.feature_vectors(), agent.feature_vectors())
+    )
     middle = becca.Agent.load(logs.load_snapshot(path, 1))
     assert middle.steps == 200
     with pytest.raises(ValueError, match="index 3 is out of range.*3 snapshots"):
@@ -266,18 +324,30 @@ def test_world_without_clock_or_camera_and_every_state_kind(tmp_path):
     path = tmp_path / "walk.mcap"
     store = Store()
     world = Walk()
-    becca.run(becca.Agent(10, 2, seed=0), world, 120, seed=1, callbacks=[store], record=str(path), record_options={"snapshot_every": 0})
+    becca.run(
+        becca.Agent(10, 2, seed=0),
+        world,
+        120,
+        seed=1,
+        callbacks=[store],
+        record=str(path),
+        record_options={"snapshot_every": 0},
+    )
     episode = logs.read(path, images=True)
     assert np.allclose(episode.times, np.arange(1, 121) / STEP_RATE_HZ)
     assert episode.metadata["time_base"] == "step index at 100 Hz"
     assert episode.frames is None and episode.views is None and episode.snapshots == []
     assert np.array_equal(episode.observations, np.array(store.observations))
     s = episode.states
-    assert s["cell"].dtype == np.int64 and np.array_equal(s["cell"], [x["cell"] for x in store.states])
+    assert s["cell"].dtype == np.int64 and np.array_equal(
+        s["cell"], [x["cell"] for x in store.states]
+    )
     assert np.array_equal(s["position"], [x["position"] for x in store.states])
     assert np.array_equal(s["goal"], [x["goal"] for x in store.states])
     assert list(s["zone"]) == [x["zone"] for x in store.states]
-    assert s["grid"].shape == (120, 2, 2) and np.array_equal(s["grid"], [x["grid"] for x in store.states])
+    assert s["grid"].shape == (120, 2, 2) and np.array_equal(
+        s["grid"], [x["grid"] for x in store.states]
+    )
     assert s["tags"] == [x["tags"] for x in store.states]
     assert np.array_equal(s["step"], np.arange(1, 121))
     assert np.array_equal(s["joint.angle"], [x["joint"]["angle"] for x in store.states])
@@ -289,8 +359,22 @@ def test_world_without_clock_or_camera_and_every_state_kind(tmp_path):
 
 def test_camera_every_k_steps_and_off(tmp_path):
     with Slider() as world:
-        becca.run(becca.Agent(50, 2, seed=0), world, 20, seed=0, record=str(tmp_path / "k.mcap"), record_options={"camera": 3})
-        becca.run(becca.Agent(50, 2, seed=0), world, 20, seed=0, record=str(tmp_path / "off.mcap"), record_options={"camera": False})
+        becca.run(
+            becca.Agent(50, 2, seed=0),
+            world,
+            20,
+            seed=0,
+            record=str(tmp_path / "k.mcap"),
+            record_options={"camera": 3},
+        )
+        becca.run(
+            becca.Agent(50, 2, seed=0),
+            world,
+            20,
+            seed=0,
+            record=str(tmp_path / "off.mcap"),
+            record_options={"camera": False},
+        )
     every = logs.read(tmp_path / "k.mcap", images=True)
     assert np.array_equal(every.frame_steps, np.arange(0, 20, 3)) and len(every.views) == 20
     off = logs.read(tmp_path / "off.mcap", images=True)
@@ -298,18 +382,36 @@ def test_camera_every_k_steps_and_off(tmp_path):
 
 
 def test_ctrl_c_and_exceptions_close_the_file(tmp_path):
-    result = becca.run(becca.Agent(10, 2, seed=0), Walk("interrupt", at=51), 200, seed=0, record=str(tmp_path / "int.mcap"))
+    result = becca.run(
+        becca.Agent(10, 2, seed=0),
+        Walk("interrupt", at=51),
+        200,
+        seed=0,
+        record=str(tmp_path / "int.mcap"),
+    )
     episode = logs.read(tmp_path / "int.mcap")
     assert result.interrupted and len(episode) == 50 and episode.end["interrupted"] is True
     assert np.array_equal(episode.rewards, result.rewards)
 
     with pytest.raises(RuntimeError, match="planted crash"):
-        becca.run(becca.Agent(10, 2, seed=0), Walk("crash", at=31), 200, seed=0, record=str(tmp_path / "crash.mcap"))
+        becca.run(
+            becca.Agent(10, 2, seed=0),
+            Walk("crash", at=31),
+            200,
+            seed=0,
+            record=str(tmp_path / "crash.mcap"),
+        )
     episode = logs.read(tmp_path / "crash.mcap")
     assert len(episode) == 30 and episode.complete and "planted crash" in episode.end["error"]
 
 
-@pytest.mark.parametrize("fault,match", [("new_key", "key 'surprise' at step 9 that was not in the first state"), ("lost_key", "lacks key 'zone' at step 9")])
+@pytest.mark.parametrize(
+    "fault,match",
+    [
+        ("new_key", "key 'surprise' at step 9 that was not in the first state"),
+        ("lost_key", "lacks key 'zone' at step 9"),
+    ],
+)
 def test_state_keys_must_not_change(tmp_path, fault, match):
     path = tmp_path / "changed.mcap"
     with pytest.raises(ValueError, match=match):
@@ -324,7 +426,9 @@ def test_existing_file_is_not_overwritten_without_force(tmp_path):
     with pytest.raises(FileExistsError, match="already exists; not overwriting.*force=True"):
         becca.run(becca.Agent(10, 2, seed=0), Walk(), 10, record=str(path))
     assert path.read_bytes() == b"precious"
-    becca.run(becca.Agent(10, 2, seed=0), Walk(), 10, record=str(path), record_options={"force": True})
+    becca.run(
+        becca.Agent(10, 2, seed=0), Walk(), 10, record=str(path), record_options={"force": True}
+    )
     assert len(logs.read(path)) == 10
 
 
@@ -352,7 +456,9 @@ def test_truncated_file_reads_its_complete_chunks_with_a_warning(tmp_path):
         chunks = make_reader(f).get_summary().chunk_indexes
     assert len(chunks) == 5
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[: chunks[2].chunk_start_offset + chunks[2].chunk_length // 2])  # in the middle of the third chunk
+    cut.write_bytes(
+        data[: chunks[2].chunk_start_offset + chunks[2].chunk_length // 2]
+    )  # in the middle of the third chunk
     with pytest.warns(RuntimeWarning, match="ends early.*read 400 complete steps"):
         part = logs.read(cut)
     assert len(part) == 400 and part.end is None and not part.complete
@@ -380,7 +486,9 @@ def test_files_that_are_not_becca_logs(tmp_path):
     with open(foreign, "wb") as f:
         writer = Writer(f)
         writer.start()
-        channel = writer.register_channel("/chatter", "json", writer.register_schema("s", "jsonschema", b"{}"))
+        channel = writer.register_channel(
+            "/chatter", "json", writer.register_schema("s", "jsonschema", b"{}")
+        )
         writer.add_message(channel, 1, b"{}", 1)
         writer.finish()
     with pytest.raises(ValueError, match="foreign.mcap' is an MCAP file but not a BECCA log"):
@@ -422,15 +530,27 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path):
     assert child.returncode == -signal.SIGKILL
     with pytest.warns(RuntimeWarning, match="ends early"):
         episode = logs.read(path)
-    assert episode.end is None and len(episode) % STEPS_PER_CHUNK == 0 and len(episode) >= 4 * STEPS_PER_CHUNK
+    assert (
+        episode.end is None
+        and len(episode) % STEPS_PER_CHUNK == 0
+        and len(episode) >= 4 * STEPS_PER_CHUNK
+    )
     # Every step that was kept is the step the run made: rerun it with the same seeds.
     rerun = becca.run(becca.Agent(10, 2, seed=5), Walk(), len(episode), seed=6)
-    assert np.array_equal(episode.rewards, rerun.rewards) and np.array_equal(episode.actions, rerun.actions)
+    assert np.array_equal(episode.rewards, rerun.rewards) and np.array_equal(
+        episode.actions, rerun.actions
+    )
 
 
 def test_import_becca_does_not_import_mcap():
     code = "import sys, becca; bad = [m for m in ('mcap', 'mcap_protobuf', 'google.protobuf', 'becca.logs') if m in sys.modules]; print(bad)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=dict(os.environ))
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=dict(os.environ),
+    )
     assert out.stdout.strip() == "[]"
 
 
@@ -439,7 +559,14 @@ def test_baselines_record_without_introspection_or_snapshots(tmp_path):
 
     world = Walk()
     agent = make_agent("qlearning", world, seed=0)
-    result = becca.run(agent, world, 50, seed=0, record=str(tmp_path / "q.mcap"), record_options={"snapshot_every": 10})
+    result = becca.run(
+        agent,
+        world,
+        50,
+        seed=0,
+        record=str(tmp_path / "q.mcap"),
+        record_options={"snapshot_every": 10},
+    )
     episode = logs.read(tmp_path / "q.mcap")
     assert np.array_equal(episode.actions, result.actions) and episode.snapshots == []
     assert episode.metadata["agent_class"] == "becca.baselines.QLearningAgent"
@@ -452,7 +579,9 @@ class FailingSave(becca.Agent):
 
 
 def test_a_failed_final_snapshot_still_finishes_the_log(tmp_path):
-    with pytest.warns(RuntimeWarning, match="no final agent snapshot, agent.save failed.*disk full"):
+    with pytest.warns(
+        RuntimeWarning, match="no final agent snapshot, agent.save failed.*disk full"
+    ):
         becca.run(FailingSave(10, 2, seed=0), Walk(), 30, seed=0, record=str(tmp_path / "f.mcap"))
     episode = logs.read(tmp_path / "f.mcap")
     assert episode.complete and len(episode) == 30 and episode.snapshots == []

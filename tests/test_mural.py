@@ -1,4 +1,5 @@
 """The mural worlds: real MuJoCo physics and offscreen rendering, pixelized to 5x5."""
+
 from __future__ import annotations
 
 import ctypes.util
@@ -60,7 +61,9 @@ def test_view_shows_the_bar_where_the_gaze_puts_it(mural):
         mural.step(mural.expert_action())
     assert abs(mural.state()["gaze_x"] - 0.5) < 0.04
     row = mural.pixel_view().mean(axis=0)
-    assert row[2] < 0.2 and row[0] > 0.9 and row[4] > 0.9, f"expected a dark centre column, got {row.round(2)}"
+    assert row[2] < 0.2 and row[0] > 0.9 and row[4] > 0.9, (
+        f"expected a dark centre column, got {row.round(2)}"
+    )
 
 
 def test_look_at_places_the_head(mural):
@@ -110,7 +113,10 @@ def test_gaze_matches_mujocos_camera_pose():
         for action in (np.eye(16)[0], np.eye(16)[9], np.eye(16)[10]):
             world.step(action)
             camera = world._camera_id
-            position, axis = world.data.cam_xpos[camera], -world.data.cam_xmat[camera].reshape(3, 3)[:, 2]
+            position, axis = (
+                world.data.cam_xpos[camera],
+                -world.data.cam_xmat[camera].reshape(3, 3)[:, 2],
+            )
             hit = position + axis * (world.distance - position[0]) / axis[0]
             expected = 0.5 + np.array([-hit[1], hit[2]]) / world.wall_size
             state = world.state()
@@ -157,7 +163,11 @@ def test_expert_earns_far_more_than_random(name):
             world.reset(seed=11)
             total = 0.0
             for _ in range(150):
-                action = world.expert_action() if who == "expert" else np.eye(world.n_actions)[rng.integers(world.n_actions)]
+                action = (
+                    world.expert_action()
+                    if who == "expert"
+                    else np.eye(world.n_actions)[rng.integers(world.n_actions)]
+                )
                 total += world.step(action)[1]
             scores[who] = total / 150
         assert scores["expert"] > 0.8 and scores["expert"] > scores["random"] + 0.5, scores
@@ -168,7 +178,9 @@ def test_expert_earns_far_more_than_random(name):
 def test_reward_function_band_and_step_cost():
     world = worlds.make("mural", step_cost=0.1, step_noise=0.0)
     try:
-        np.testing.assert_array_equal(world.reward_function([0.2, 0.44, 0.5, 0.56, 0.7]), [0, 1, 1, 1, 0])
+        np.testing.assert_array_equal(
+            world.reward_function([0.2, 0.44, 0.5, 0.56, 0.7]), [0, 1, 1, 1, 0]
+        )
         world.reset(seed=0)
         _, reward = world.step(np.eye(8)[0])  # the largest step costs the full 0.1
         assert reward == pytest.approx(float(world.reward_function(world.state()["gaze_x"])) - 0.1)
@@ -178,7 +190,9 @@ def test_reward_function_band_and_step_cost():
         world.close()
     world = worlds.make("mural_2d")
     try:
-        np.testing.assert_array_equal(world.reward_function([0.5, 0.5, 0.3], [0.5, 0.3, 0.5]), [1, 0, 0])
+        np.testing.assert_array_equal(
+            world.reward_function([0.5, 0.5, 0.3], [0.5, 0.3, 0.5]), [1, 0, 0]
+        )
         with pytest.raises(ValueError, match="gaze_y"):
             world.reward_function(0.5)
     finally:
@@ -258,8 +272,13 @@ def test_malformed_mjcf_names_the_file_and_the_problem(tmp_path):
     path.write_text("<mujoco><worldbody><geom type='bx'/></worldbody></mujoco>")
     with pytest.raises(ValueError, match=r"bad.xml' is malformed: .*invalid keyword: 'bx'"):
         worlds.make("mural", model=str(path))
-    path.write_text("<mujoco><worldbody><geom name='wall' type='plane' size='1 1 1'/></worldbody></mujoco>")
-    with pytest.raises(ValueError, match=r"bad.xml' lacks what the mural world needs: texture 'mural'.*camera 'eye'"):
+    path.write_text(
+        "<mujoco><worldbody><geom name='wall' type='plane' size='1 1 1'/></worldbody></mujoco>"
+    )
+    with pytest.raises(
+        ValueError,
+        match=r"bad.xml' lacks what the mural world needs: texture 'mural'.*camera 'eye'",
+    ):
         worlds.make("mural", model=str(path))
     with pytest.raises(ValueError, match="no such file"):
         worlds.make("mural", model=str(tmp_path / "missing.xml"))
@@ -322,7 +341,9 @@ def run_mural(seed: int) -> np.ndarray:
 
 
 def test_world_works_in_a_spawned_process_pool():
-    with ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(
+        max_workers=2, mp_context=multiprocessing.get_context("spawn")
+    ) as pool:
         results = list(pool.map(run_mural, [0, 1]))
     np.testing.assert_array_equal(results[0], run_mural(0))
     assert not np.array_equal(results[0], results[1])
@@ -342,7 +363,13 @@ def _run_backend(backend: str) -> dict:
         pytest.skip(f"the {backend} library is not installed (scripts/setup.sh installs it)")
     env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}
     env["MUJOCO_GL"] = backend
-    done = subprocess.run([sys.executable, "-c", textwrap.dedent(BACKEND_SCRIPT)], env=env, capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(BACKEND_SCRIPT)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert done.stderr == "", f"{backend} left output on stderr at exit: {done.stderr}"
     return json.loads(done.stdout)
@@ -363,8 +390,20 @@ SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 def test_reproduce_paper_runs_end_to_end(tmp_path):
     done = subprocess.run(
-        [sys.executable, str(SCRIPTS / "reproduce_paper.py"), "--steps", "150", "--seeds", "1", "--no-doc", "--figures", str(tmp_path)],
-        capture_output=True, text=True, timeout=300,
+        [
+            sys.executable,
+            str(SCRIPTS / "reproduce_paper.py"),
+            "--steps",
+            "150",
+            "--seeds",
+            "1",
+            "--no-doc",
+            "--figures",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert done.returncode == 0, done.stderr
     for name in ("fig4_mural.png", "fig5_features.png"):
@@ -389,6 +428,11 @@ def test_feature_images_expand_lower_features():
 
 
 def test_bench_worlds_times_the_named_worlds():
-    done = subprocess.run([sys.executable, str(SCRIPTS / "bench_worlds.py"), "mural_2d", "--steps", "10", "--no-doc"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bench_worlds.py"), "mural_2d", "--steps", "10", "--no-doc"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert "mural_2d" in done.stdout and "ms median" in done.stdout

@@ -1,4 +1,5 @@
 """worlds.parts: scene pieces built with PyMJCF, compiled by real MuJoCo and rendered offscreen."""
+
 from __future__ import annotations
 
 import math
@@ -57,15 +58,26 @@ def test_pan_tilt_head_names_gains_and_settling():
 
 def test_planar_arm_geometry_and_eye():
     root = parts.scene("arm", gravity=False, contact=False)
-    arm = parts.planar_arm(root, height=0.3, lengths=(0.1, 0.2), shoulder_range=(-1, 1), elbow_range=(-2, 2), eye_fovy=50)
+    arm = parts.planar_arm(
+        root,
+        height=0.3,
+        lengths=(0.1, 0.2),
+        shoulder_range=(-1, 1),
+        elbow_range=(-2, 2),
+        eye_fovy=50,
+    )
     assert arm.eye is not None and arm.fingertip.name == "fingertip"
     model = parts.compile_model(root)
     data = mujoco.MjData(model)
     data.qpos[:] = [math.pi / 2, 0.0]
     mujoco.mj_forward(model, data)
-    np.testing.assert_allclose(data.site_xpos[name_id(model, "site", "fingertip")], [0, 0.3, 0.3], atol=1e-12)
+    np.testing.assert_allclose(
+        data.site_xpos[name_id(model, "site", "fingertip")], [0, 0.3, 0.3], atol=1e-12
+    )
     eye = name_id(model, "camera", "eye")
-    np.testing.assert_allclose(-data.cam_xmat[eye].reshape(3, 3)[:, 2], [0, 1, 0], atol=1e-12)  # along the forearm
+    np.testing.assert_allclose(
+        -data.cam_xmat[eye].reshape(3, 3)[:, 2], [0, 1, 0], atol=1e-12
+    )  # along the forearm
     np.testing.assert_allclose(model.jnt_range, [[-1, 1], [-2, 2]])
     np.testing.assert_allclose(model.actuator_ctrlrange, [[-1, 1], [-2, 2]])
     assert model.cam_fovy[eye] == 50
@@ -74,8 +86,12 @@ def test_planar_arm_geometry_and_eye():
 @pytest.mark.parametrize("thickness", [0.0, 0.1])
 def test_textured_wall_face_is_where_asked_and_renders_its_texture(thickness):
     root = wall_scene()
-    checker = parts.material(root, "wall", checker=((1, 1, 1), (0, 0, 0)), texrepeat=(4, 4), matte=True)
-    parts.textured_wall(root, distance=2.0, width=4.0, height=3.0, material=checker, thickness=thickness)
+    checker = parts.material(
+        root, "wall", checker=((1, 1, 1), (0, 0, 0)), texrepeat=(4, 4), matte=True
+    )
+    parts.textured_wall(
+        root, distance=2.0, width=4.0, height=3.0, material=checker, thickness=thickness
+    )
     model = parts.compile_model(root)
     wall = name_id(model, "geom", "wall")
     face = model.geom_pos[wall, 0] - (model.geom_size[wall, 0] if thickness else 0.0)
@@ -94,7 +110,13 @@ def test_material_from_a_png_file(tmp_path):
     path = tmp_path / "grey.png"
     cv2.imwrite(str(path), np.full((8, 8, 3), 100, np.uint8))
     root = wall_scene()
-    parts.textured_wall(root, distance=2.0, width=4.0, height=3.0, material=parts.material(root, "wall", file=path, matte=True))
+    parts.textured_wall(
+        root,
+        distance=2.0,
+        width=4.0,
+        height=3.0,
+        material=parts.material(root, "wall", file=path, matte=True),
+    )
     model = parts.compile_model(root)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -105,7 +127,9 @@ def test_material_from_a_png_file(tmp_path):
 
 def test_target_marker_moves_with_its_mocap_position():
     root = parts.scene("marker")
-    body = parts.target_marker(root, pos=(1, 0, 0), type="cylinder", size=(0.05, 0.01), rgba=(1, 0, 0, 1), geom="disc")
+    body = parts.target_marker(
+        root, pos=(1, 0, 0), type="cylinder", size=(0.05, 0.01), rgba=(1, 0, 0, 1), geom="disc"
+    )
     assert body.name == "target"
     model = parts.compile_model(root)
     data = mujoco.MjData(model)
@@ -125,8 +149,18 @@ def test_to_xml_is_clean_and_export_round_trips(tmp_path):
     assert [p.suffix for p in sorted(path.parent.iterdir())] == [".png", ".xml"]
     assert 'kp="80"' in path.read_text(), "exported numbers are short"
     exported, built = mujoco.MjModel.from_xml_path(str(path)), parts.compile_model(root)
-    for field in ("geom_pos", "geom_size", "body_pos", "cam_fovy", "jnt_range", "actuator_gainprm", "tex_data"):
-        np.testing.assert_allclose(getattr(exported, field), getattr(built, field), rtol=1e-11, err_msg=field)
+    for field in (
+        "geom_pos",
+        "geom_size",
+        "body_pos",
+        "cam_fovy",
+        "jnt_range",
+        "actuator_gainprm",
+        "tex_data",
+    ):
+        np.testing.assert_allclose(
+            getattr(exported, field), getattr(built, field), rtol=1e-11, err_msg=field
+        )
     assert parts.compile_model(path).ngeom == built.ngeom
     spec = parts.to_spec(root)
     assert spec.camera("eye") is not None and spec.texture("mural") is not None
@@ -144,7 +178,13 @@ def test_bad_part_arguments_are_refused_with_what_was_expected(tmp_path):
     with pytest.raises(ValueError, match=r"texture file '.*missing.png' does not exist"):
         parts.material(root, "m", file=tmp_path / "missing.png")
     with pytest.raises(ValueError, match=r"textured_wall 'wall': need distance, width, height > 0"):
-        parts.textured_wall(root, distance=1.0, width=-1.0, height=1.0, material=parts.material(root, "w", rgba=(1, 1, 1, 1)))
+        parts.textured_wall(
+            root,
+            distance=1.0,
+            width=-1.0,
+            height=1.0,
+            material=parts.material(root, "w", rgba=(1, 1, 1, 1)),
+        )
     with pytest.raises(ValueError, match=r"must end with .xml, got 'scene.txt'"):
         parts.export(root, tmp_path, "scene.txt")
 
@@ -166,7 +206,9 @@ def test_eye_turns_a_camera_into_a_pixel_observation():
     from worlds.encoders import pixelize
 
     root = wall_scene()
-    checker = parts.material(root, "wall", checker=((1, 1, 1), (0, 0, 0)), texrepeat=(2, 2), matte=True)
+    checker = parts.material(
+        root, "wall", checker=((1, 1, 1), (0, 0, 0)), texrepeat=(2, 2), matte=True
+    )
     parts.textured_wall(root, distance=2.0, width=4.0, height=3.0, material=checker)
     model = parts.compile_model(root)
     data = mujoco.MjData(model)
@@ -176,7 +218,9 @@ def test_eye_turns_a_camera_into_a_pixel_observation():
         observation = eye.look()
         assert observation.shape == (32,) and eye.frame.shape == (40, 40, 3)
         np.testing.assert_array_equal(eye.pixels, pixelize(eye.frame, 4))
-        np.testing.assert_allclose(observation, np.concatenate([eye.pixels.ravel(), 1 - eye.pixels.ravel()]))
+        np.testing.assert_allclose(
+            observation, np.concatenate([eye.pixels.ravel(), 1 - eye.pixels.ravel()])
+        )
         assert eye.pixels.std() > 0.1, "the checker shows in the view"
     finally:
         eye.close()

@@ -1,4 +1,5 @@
 """World plugins: entry points of installed distributions, BECCA_WORLD_MODULES, world directories; broken ones are skipped."""
+
 from __future__ import annotations
 
 import logging
@@ -69,9 +70,18 @@ def site(tmp_path, monkeypatch):
     site = tmp_path / "site"
     site.mkdir()
     (site / "coin_worlds.py").write_text(DEMO.format(name="coin"))
-    (site / "raising_worlds.py").write_text("raise ImportError(\"needs the package 'nothing', which is not installed\")\n")
-    (site / "greedy_worlds.py").write_text("import worlds\nworlds.register('coin_spare', 'registered before the clash')(lambda: None)\nworlds.register('mural', 'a second mural')(lambda: None)\n")
-    distribution(site, "becca-coin-worlds", "0.1", {"coin": "coin_worlds", "coin_too": "coin_worlds:register_more"})
+    (site / "raising_worlds.py").write_text(
+        "raise ImportError(\"needs the package 'nothing', which is not installed\")\n"
+    )
+    (site / "greedy_worlds.py").write_text(
+        "import worlds\nworlds.register('coin_spare', 'registered before the clash')(lambda: None)\nworlds.register('mural', 'a second mural')(lambda: None)\n"
+    )
+    distribution(
+        site,
+        "becca-coin-worlds",
+        "0.1",
+        {"coin": "coin_worlds", "coin_too": "coin_worlds:register_more"},
+    )
     distribution(site, "becca-missing-worlds", "0.2", {"missing": "no_such_module"})
     distribution(site, "becca-raising-worlds", "0.3", {"raising": "raising_worlds"})
     distribution(site, "becca-greedy-worlds", "0.4", {"greedy": "greedy_worlds"})
@@ -93,37 +103,74 @@ def registry(monkeypatch):
             del sys.modules[name]
 
 
-def test_plugins_are_found_and_broken_ones_skipped_with_a_message(site, registry, monkeypatch, caplog):
+def test_plugins_are_found_and_broken_ones_skipped_with_a_message(
+    site, registry, monkeypatch, caplog
+):
     monkeypatch.syspath_prepend(str(site))
     with caplog.at_level(logging.WARNING, logger="worlds"):
         problems = worlds.refresh()
     sources = {entry.name: entry.source for entry in worlds.entries()}
     assert sources["coin"] == "plugin 'coin' (coin_worlds, from becca-coin-worlds 0.1)"
-    assert sources["coin_too"] == "plugin 'coin_too' (coin_worlds:register_more, from becca-coin-worlds 0.1)"
+    assert (
+        sources["coin_too"]
+        == "plugin 'coin_too' (coin_worlds:register_more, from becca-coin-worlds 0.1)"
+    )
     with worlds.make("coin") as world:
         assert worlds.check(world, steps=30, bar_ms=50).ok
     messages = [str(problem) for problem in problems]
-    assert any(m.startswith("skipped plugin 'missing' (no_such_module, from becca-missing-worlds 0.2): ModuleNotFoundError") for m in messages), messages
-    assert any("plugin 'raising'" in m and "ImportError: needs the package 'nothing'" in m for m in messages), messages
-    assert any("plugin 'greedy'" in m and "world 'mural' is already registered by worlds.mural.mural" in m for m in messages), messages
+    assert any(
+        m.startswith(
+            "skipped plugin 'missing' (no_such_module, from becca-missing-worlds 0.2): ModuleNotFoundError"
+        )
+        for m in messages
+    ), messages
+    assert any(
+        "plugin 'raising'" in m and "ImportError: needs the package 'nothing'" in m
+        for m in messages
+    ), messages
+    assert any(
+        "plugin 'greedy'" in m and "world 'mural' is already registered by worlds.mural.mural" in m
+        for m in messages
+    ), messages
     # What the clashing plugin registered before failing is withdrawn; the built-in mural is untouched.
     assert "coin_spare" not in sources and sources["mural"] == "worlds"
     assert len(problems) == 3 and worlds.load_problems() == problems
-    assert sum("becca worlds: skipped plugin" in record.getMessage() for record in caplog.records) == 3
+    assert (
+        sum("becca worlds: skipped plugin" in record.getMessage() for record in caplog.records) == 3
+    )
     with pytest.raises(ValueError, match=r"unknown world 'coins'; .*skipped plugin 'missing'"):
         worlds.make("coins")
 
 
 def test_becca_worlds_lists_plugins_with_their_source_and_the_skipped_ones(site):
-    env = {k: v for k, v in os.environ.items() if k not in (worlds.WORLDS_DIR_VARIABLE, worlds.WORLD_MODULES_VARIABLE)}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in (worlds.WORLDS_DIR_VARIABLE, worlds.WORLD_MODULES_VARIABLE)
+    }
     env["PYTHONPATH"] = os.pathsep.join([str(site), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    done = subprocess.run([sys.executable, "-m", "testbed.cli", "worlds"], capture_output=True, text=True, timeout=300, env=env, cwd=site)
+    done = subprocess.run(
+        [sys.executable, "-m", "testbed.cli", "worlds"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=site,
+    )
     assert done.returncode == 0, done.stderr
     (line,) = [line for line in done.stdout.splitlines() if line.startswith("coin ")]
-    assert "plugin 'coin' (coin_worlds, from becca-coin-worlds 0.1)" in line and "guess the coin" in line
-    assert "(skipped plugin 'raising' (raising_worlds, from becca-raising-worlds 0.3): ImportError" in done.stdout
+    assert (
+        "plugin 'coin' (coin_worlds, from becca-coin-worlds 0.1)" in line
+        and "guess the coin" in line
+    )
+    assert (
+        "(skipped plugin 'raising' (raising_worlds, from becca-raising-worlds 0.3): ImportError"
+        in done.stdout
+    )
     assert "becca worlds: skipped plugin 'missing'" in done.stderr  # the logged warning
-    assert any(line.startswith("mural ") and "worlds.mural" in line for line in done.stdout.splitlines())
+    assert any(
+        line.startswith("mural ") and "worlds.mural" in line for line in done.stdout.splitlines()
+    )
 
 
 def test_world_modules_variable_and_world_directories(tmp_path, registry, monkeypatch):
@@ -138,13 +185,17 @@ def test_world_modules_variable_and_world_directories(tmp_path, registry, monkey
     (shelf / "typo.py").write_text("def broken(:\n")
     (shelf / "test_shelf_coin.py").write_text("raise RuntimeError('a test file is not a world')\n")
     (shelf / "_helpers.py").write_text("raise RuntimeError('a private file is not a world')\n")
-    monkeypatch.setenv(worlds.WORLDS_DIR_VARIABLE, os.pathsep.join([str(shelf), str(tmp_path / "nowhere")]))
+    monkeypatch.setenv(
+        worlds.WORLDS_DIR_VARIABLE, os.pathsep.join([str(shelf), str(tmp_path / "nowhere")])
+    )
     problems = [str(problem) for problem in worlds.refresh()]
     sources = {entry.name: entry.source for entry in worlds.entries()}
     assert sources["extra"] == f"module 'extra_worlds' (from {worlds.WORLD_MODULES_VARIABLE})"
     assert sources["shelf_coin"] == f"file {str(shelf / 'shelf_coin.py')!r}"
     assert worlds.make("shelf_coin").reset(seed=0).shape == (2,)
-    assert any("module 'absent_worlds'" in p and "ModuleNotFoundError" in p for p in problems), problems
+    assert any("module 'absent_worlds'" in p and "ModuleNotFoundError" in p for p in problems), (
+        problems
+    )
     assert any(f"file {str(shelf / 'typo.py')!r}: SyntaxError" in p for p in problems), problems
     assert any("nowhere" in p and "no such directory" in p for p in problems), problems
     assert len(problems) == 3, problems  # test_ and _ files are not loaded
@@ -157,16 +208,22 @@ def test_load_file_is_idempotent_and_refuses_a_second_file_of_the_same_name(tmp_
         path.write_text(DEMO.format(name="samename"))
     module = worlds.load_file(first)
     assert worlds.load_file(first) is module and "samename" in worlds.available()
-    with pytest.raises(ValueError, match=r"samename.py': a world module named 'samename' was already loaded from"):
+    with pytest.raises(
+        ValueError, match=r"samename.py': a world module named 'samename' was already loaded from"
+    ):
         worlds.load_file(second)
     with pytest.raises(ValueError, match=r"missing.py': no such Python file"):
         worlds.load_file(tmp_path / "missing.py")
     broken = tmp_path / "halfway.py"
-    broken.write_text(textwrap.dedent("""
+    broken.write_text(
+        textwrap.dedent("""
         import worlds
         worlds.register("halfway", "registered, then the module fails")(lambda: None)
         raise RuntimeError("late failure")
-    """))
+    """)
+    )
     with pytest.raises(RuntimeError, match="late failure"):
         worlds.load_file(broken)
-    assert "halfway" not in worlds.available() and f"{worlds.FILE_PACKAGE}.halfway" not in sys.modules
+    assert (
+        "halfway" not in worlds.available() and f"{worlds.FILE_PACKAGE}.halfway" not in sys.modules
+    )

@@ -1,4 +1,5 @@
 """The reach world: real MuJoCo physics, rendering offscreen."""
+
 from __future__ import annotations
 
 import math
@@ -58,7 +59,9 @@ def test_observation_decodes_to_the_true_state(reach):
     codes = observation.reshape(5, reach.bins)
     fractions = reach.code.decode(codes)
     low, high = reach.physics.ranges.T
-    np.testing.assert_allclose(low + fractions[:2] * (high - low), reach.physics.joint_angles(), atol=1e-9)
+    np.testing.assert_allclose(
+        low + fractions[:2] * (high - low), reach.physics.joint_angles(), atol=1e-9
+    )
     offset = reach.physics.finger_to_target()
     distance = np.hypot(*offset)
     np.testing.assert_allclose(fractions[2:4] * 2 - 1, offset / distance, atol=1e-9)
@@ -97,7 +100,9 @@ def test_effort_costs_the_size_of_the_step():
         assert world.step(np.zeros(world.n_actions))[1] == 0.0
         assert world.step(small)[1] == pytest.approx(-0.8 * 0.05 / 0.2)
         assert world.step(large)[1] == pytest.approx(-0.8)
-        assert world.step(small + large + np.eye(world.n_actions)[5])[1] == -1.0  # clipped to [-1, 1]
+        assert (
+            world.step(small + large + np.eye(world.n_actions)[5])[1] == -1.0
+        )  # clipped to [-1, 1]
 
 
 def test_target_moves_on_schedule():
@@ -126,13 +131,17 @@ def test_render_and_state(reach):
     assert np.abs(reach.render().astype(int) - frame).sum() > 0
     state = reach.state()
     assert set(state) >= {"joint_angles", "fingertip", "target", "distance"}
-    assert state["distance"] == pytest.approx(np.hypot(*(np.subtract(state["target"], state["fingertip"]))), abs=1e-4)
+    assert state["distance"] == pytest.approx(
+        np.hypot(*(np.subtract(state["target"], state["fingertip"]))), abs=1e-4
+    )
 
 
 def test_target_size_option_changes_the_model():
     with worlds.make("reach", target_size=0.02, bins=5, magnitudes=(0.1,)) as world:
         model = world.physics.model
-        assert model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "target"), 0] == 0.02
+        assert (
+            model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "target"), 0] == 0.02
+        )
         assert world.n_observations == 25 and world.n_actions == 4
 
 

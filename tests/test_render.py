@@ -1,4 +1,5 @@
 """worlds.render: backend selection and the offscreen camera, with real MuJoCo rendering."""
+
 from __future__ import annotations
 
 import ctypes.util
@@ -43,7 +44,13 @@ def _run(code: str, backend: str | None) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
     if backend:
         env["MUJOCO_GL"] = backend
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 def _need(backend: str) -> None:
@@ -57,7 +64,9 @@ def test_frame_shows_the_scene_and_follows_the_state():
         frame = camera.frame()
         assert frame.shape == (32, 48, 3) and frame.dtype == np.uint8
         centre = frame[16, 24].astype(int)
-        assert centre[0] > 100 and centre[1] < 80 and centre[2] < 80, f"expected the red box at the centre, got {centre}"
+        assert centre[0] > 100 and centre[1] < 80 and centre[2] < 80, (
+            f"expected the red box at the centre, got {centre}"
+        )
         assert frame[0, 0].max() < 60, "background should be dark"
         assert np.array_equal(camera.frame(), frame), "same state, same picture"
         data.qpos[0] = 0.3  # slide the box to the right

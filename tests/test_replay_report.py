@@ -1,4 +1,5 @@
 """testbed.replay and testbed.report on real recorded runs of the MuJoCo mural and a classic world."""
+
 from __future__ import annotations
 
 import cv2
@@ -26,7 +27,13 @@ def mural_log(tmp_path_factory):
 
 def record(name: str, steps: int, path):
     world = worlds.make(name)
-    becca.run(becca.Agent(world.n_observations, world.n_actions, seed=0), world, steps, seed=0, record=str(path))
+    becca.run(
+        becca.Agent(world.n_observations, world.n_actions, seed=0),
+        world,
+        steps,
+        seed=0,
+        record=str(path),
+    )
     return path
 
 
@@ -43,7 +50,9 @@ def test_replay_writes_a_playable_video_with_one_frame_per_step(mural_log, tmp_p
     capture = cv2.VideoCapture(str(video))
     try:
         assert capture.isOpened()
-        assert capture.get(cv2.CAP_PROP_FPS) == pytest.approx(10.0)  # real time: 0.1 s of simulation per step
+        assert capture.get(cv2.CAP_PROP_FPS) == pytest.approx(
+            10.0
+        )  # real time: 0.1 s of simulation per step
         frames = []
         while True:
             ok, frame = capture.read()
@@ -59,9 +68,21 @@ def test_replay_writes_a_playable_video_with_one_frame_per_step(mural_log, tmp_p
     episode = logs.read(path, images=True)
     for k in (0, STEPS // 2, STEPS - 1):
         left = cv2.cvtColor(frames[k][CAPTION:, :128], cv2.COLOR_BGR2RGB)
-        assert np.abs(cv2.resize(left, (64, 64), interpolation=cv2.INTER_AREA).astype(float) - episode.frames[k]).mean() < 12
+        assert (
+            np.abs(
+                cv2.resize(left, (64, 64), interpolation=cv2.INTER_AREA).astype(float)
+                - episode.frames[k]
+            ).mean()
+            < 12
+        )
         right = cv2.cvtColor(frames[k][CAPTION:, 134:], cv2.COLOR_BGR2GRAY)
-        assert np.abs(cv2.resize(right, (5, 5), interpolation=cv2.INTER_AREA).astype(float) - episode.views[k]).mean() < 12
+        assert (
+            np.abs(
+                cv2.resize(right, (5, 5), interpolation=cv2.INTER_AREA).astype(float)
+                - episode.views[k]
+            ).mean()
+            < 12
+        )
 
 
 def test_replay_of_a_camera_without_a_view(tmp_path):
@@ -120,6 +141,9 @@ def test_moving_average_and_reward_bands():
     assert np.allclose(moving_average(values, 7), expected)
     assert moving_average(values[:3], 7).size == 0
     assert _bands((0.4, 0.6), ["pan", "gaze_x"]) == {"gaze_x": (0.4, 0.6)}
-    assert _bands(((0.4, 0.6), (0.3, 0.7)), ["pan", "gaze_x", "tilt", "gaze_y"]) == {"gaze_x": (0.4, 0.6), "gaze_y": (0.3, 0.7)}
+    assert _bands(((0.4, 0.6), (0.3, 0.7)), ["pan", "gaze_x", "tilt", "gaze_y"]) == {
+        "gaze_x": (0.4, 0.6),
+        "gaze_y": (0.3, 0.7),
+    }
     assert _bands({"x": [1, 2]}, ["x", "y"]) == {"x": (1.0, 2.0)}
     assert _bands(None, ["x"]) == {}

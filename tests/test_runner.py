@@ -1,4 +1,5 @@
 """becca.run: every agent kind on every classic world, clear errors for bad worlds, Ctrl-C."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -72,13 +73,19 @@ class Counter(World):
     def step(self, action):
         self.t += 1
         self.seen_actions.append(np.array(action))
-        reward = float(self.rewards[self.t - 1]) if self.rewards is not None else float(self.rng.uniform(-1, 1))
+        reward = (
+            float(self.rewards[self.t - 1])
+            if self.rewards is not None
+            else float(self.rng.uniform(-1, 1))
+        )
         if self.t == self.at:
             if self.fault == "interrupt":
                 raise KeyboardInterrupt
             if self.fault == "crash":
                 raise RuntimeError("the simulator fell over")
-            reward = {"reward_high": 1.5, "reward_nan": float("nan"), "reward_str": "0.5"}.get(self.fault, reward)
+            reward = {"reward_high": 1.5, "reward_nan": float("nan"), "reward_str": "0.5"}.get(
+                self.fault, reward
+            )
         return self._observation(), reward
 
 
@@ -145,7 +152,9 @@ def test_result_scores():
     result = becca.run(FirstAction(), Counter(rewards=rewards), 6)
     assert result.mean_reward == pytest.approx(2.5 / 6)
     assert result.last_half_mean == pytest.approx(2.5 / 3)
-    assert result.ms_per_step == pytest.approx(np.median(result.agent_seconds + result.world_seconds) * 1e3)
+    assert result.ms_per_step == pytest.approx(
+        np.median(result.agent_seconds + result.world_seconds) * 1e3
+    )
     empty = becca.run(FirstAction(), Counter(), 0)
     assert empty.steps == 0 and np.isnan(empty.mean_reward) and np.isnan(empty.last_half_mean)
 
@@ -177,13 +186,33 @@ def test_progress_bar_writes_to_stderr(capsys):
 @pytest.mark.parametrize(
     "fault, at, message",
     [
-        ("short", 0, r"observation from world 'counter': expected a vector of length 4, got shape \(3,\)"),
-        ("short", 3, r"observation from world 'counter': expected a vector of length 4, got shape \(3,\)"),
+        (
+            "short",
+            0,
+            r"observation from world 'counter': expected a vector of length 4, got shape \(3,\)",
+        ),
+        (
+            "short",
+            3,
+            r"observation from world 'counter': expected a vector of length 4, got shape \(3,\)",
+        ),
         ("nan", 2, r"observation from world 'counter': element 2 is nan"),
-        ("high", 5, r"observation from world 'counter': element 1 is 1.5, outside the expected range \[0.0, 1.0\]"),
-        ("reward_high", 4, r"reward from world 'counter': got 1.5, outside the expected range \[-1.0, 1.0\]"),
+        (
+            "high",
+            5,
+            r"observation from world 'counter': element 1 is 1.5, outside the expected range \[0.0, 1.0\]",
+        ),
+        (
+            "reward_high",
+            4,
+            r"reward from world 'counter': got 1.5, outside the expected range \[-1.0, 1.0\]",
+        ),
         ("reward_nan", 1, r"reward from world 'counter': got nan, expected a finite number"),
-        ("reward_str", 2, r"reward from world 'counter': expected a number in \[-1.0, 1.0\], got str '0.5'"),
+        (
+            "reward_str",
+            2,
+            r"reward from world 'counter': expected a number in \[-1.0, 1.0\], got str '0.5'",
+        ),
     ],
 )
 def test_bad_world_output_names_world_and_element(fault, at, message):
@@ -200,7 +229,9 @@ def test_bad_action_names_the_agent():
         def step(self, observation, reward):
             return np.array([0.5, 2.0])
 
-    with pytest.raises(ValueError, match=r"action from Wrong: element 1 is 2.0, outside the expected range"):
+    with pytest.raises(
+        ValueError, match=r"action from Wrong: element 1 is 2.0, outside the expected range"
+    ):
         becca.run(Wrong(), Counter(), 5)
 
 

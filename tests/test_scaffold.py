@@ -1,4 +1,5 @@
 """becca new-world: the generated world passes its own test and the checker, and runs with becca run."""
+
 from __future__ import annotations
 
 import os
@@ -29,7 +30,11 @@ def registry(monkeypatch):
 
 
 def environment(**variables: str) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k not in (worlds.WORLDS_DIR_VARIABLE, worlds.WORLD_MODULES_VARIABLE)}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in (worlds.WORLDS_DIR_VARIABLE, worlds.WORLD_MODULES_VARIABLE)
+    }
     return {**env, **variables}
 
 
@@ -38,10 +43,19 @@ def test_generated_worlds_pass_their_own_tests_and_the_checker(tmp_path, registr
     for name, template in zip(names, TEMPLATES):
         assert cli.main(["new-world", name, "--from", template, "--dir", str(tmp_path)]) == 0
         out = capsys.readouterr().out
-        assert f"wrote {tmp_path / (name + '.py')}" in out and f"BECCA_WORLDS_DIR={tmp_path} becca run {name}" in out
+        assert (
+            f"wrote {tmp_path / (name + '.py')}" in out
+            and f"BECCA_WORLDS_DIR={tmp_path} becca run {name}" in out
+        )
         assert (tmp_path / f"{name}.xml").is_file() and (tmp_path / f"test_{name}.py").is_file()
     # Their own tests, in a fresh interpreter, as an author would run them.
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)], capture_output=True, text=True, timeout=300, env=environment())
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=environment(),
+    )
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"{3 * len(TEMPLATES)} passed" in done.stdout
     # The checker, through the command line (a loose step-cost bar: timings are not a test's business).
@@ -55,12 +69,36 @@ def test_becca_run_finds_the_world_through_the_variable_and_the_default_director
     # BECCA_WORLDS_DIR names the directory...
     assert cli.main(["new-world", "railway", "--dir", str(tmp_path / "mine")]) == 0
     record = tmp_path / "run.mcap"
-    done = subprocess.run([*BECCA, "run", "railway", "--steps", "30", "--agent", "expert", "--quiet", "--record", str(record)], capture_output=True, text=True, timeout=300, env=environment(BECCA_WORLDS_DIR=str(tmp_path / "mine")))
+    done = subprocess.run(
+        [
+            *BECCA,
+            "run",
+            "railway",
+            "--steps",
+            "30",
+            "--agent",
+            "expert",
+            "--quiet",
+            "--record",
+            str(record),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=environment(BECCA_WORLDS_DIR=str(tmp_path / "mine")),
+    )
     assert done.returncode == 0, done.stderr
     assert "railway: agent expert" in done.stdout and record.stat().st_size > 1000
     # ... and ./becca_worlds is found without it; 'becca worlds' says where the world comes from.
     (tmp_path / "mine").rename(tmp_path / "becca_worlds")
-    done = subprocess.run([*BECCA, "worlds"], capture_output=True, text=True, timeout=300, cwd=tmp_path, env=environment())
+    done = subprocess.run(
+        [*BECCA, "worlds"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+        env=environment(),
+    )
     assert done.returncode == 0, done.stderr
     (line,) = [line for line in done.stdout.splitlines() if line.startswith("railway ")]
     assert str(tmp_path / "becca_worlds" / "railway.py") in line
@@ -70,9 +108,17 @@ def test_the_generated_files_read_as_the_world_they_are(tmp_path, registry):
     cli.main(["new-world", "my_tracker", "--from", "mural", "--dir", str(tmp_path)])
     worlds.load_file(tmp_path / "my_tracker.py")
     module = (tmp_path / "my_tracker.py").read_text()
-    assert "class MyTrackerWorld(Mural):" in module and '@worlds.register("my_tracker"' in module and "$" not in module
+    assert (
+        "class MyTrackerWorld(Mural):" in module
+        and '@worlds.register("my_tracker"' in module
+        and "$" not in module
+    )
     scene = (tmp_path / "my_tracker.xml").read_text()
-    assert '<mujoco model="my_tracker">' in scene and 'shadowsize="0"' in scene and "//unnamed" not in scene
+    assert (
+        '<mujoco model="my_tracker">' in scene
+        and 'shadowsize="0"' in scene
+        and "//unnamed" not in scene
+    )
     world = worlds.make("my_tracker", resolution=40)
     try:
         assert world.name == "my_tracker" and (world.n_observations, world.n_actions) == (50, 8)
@@ -104,8 +150,12 @@ def test_existing_files_are_kept_unless_forced(tmp_path, registry, capsys):
     assert cli.main(["new-world", "twice", "--dir", str(tmp_path)]) == cli.EXIT_USAGE
     assert "already exist; pass --force to overwrite" in capsys.readouterr().err
     assert module.read_text().endswith("# edited\n")
-    worlds.load_file(module)  # the world is registered from these very files: rewriting them is allowed
-    assert cli.main(["new-world", "twice", "--dir", str(tmp_path), "--from", "reach", "--force"]) == 0
+    worlds.load_file(
+        module
+    )  # the world is registered from these very files: rewriting them is allowed
+    assert (
+        cli.main(["new-world", "twice", "--dir", str(tmp_path), "--from", "reach", "--force"]) == 0
+    )
     assert "(Reach)" in module.read_text()
 
 

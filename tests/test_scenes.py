@@ -1,4 +1,5 @@
 """assets/scenes/*.xml: the worlds' scenes as plain MJCF, kept equal to the code that composes them."""
+
 import importlib.util
 from pathlib import Path
 
@@ -11,7 +12,9 @@ from helpers import random_one_hot_actions, rollout
 from worlds import parts
 
 REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location("export_scenes", REPO / "scripts" / "export_scenes.py")
+spec = importlib.util.spec_from_file_location(
+    "export_scenes", REPO / "scripts" / "export_scenes.py"
+)
 export_scenes = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(export_scenes)
 
@@ -19,7 +22,9 @@ spec.loader.exec_module(export_scenes)
 @pytest.mark.parametrize("world", sorted(export_scenes.WORLDS))
 def test_committed_scene_matches_the_code_and_compiles(world):
     path = export_scenes.SCENES / f"{world}.xml"
-    assert path.read_text() == export_scenes.scene_xml(world), f"{path} is stale: run python scripts/export_scenes.py"
+    assert path.read_text() == export_scenes.scene_xml(world), (
+        f"{path} is stale: run python scripts/export_scenes.py"
+    )
     from_file = mujoco.MjModel.from_xml_path(str(path))
     from_code = parts.compile_model(export_scenes.WORLDS[world].scene())
     for count in ("nbody", "njnt", "ngeom", "ncam", "nu", "ntex"):

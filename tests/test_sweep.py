@@ -1,4 +1,5 @@
 """Sweeps: file validation, cells and keys, the local pool and Ray giving one table, resume, failures."""
+
 from __future__ import annotations
 
 import math
@@ -40,7 +41,10 @@ def write(tmp_path: Path, text: str, name: str = "sweep.toml") -> Path:
 def reproducible(rows):
     """The rows without what differs between two runs of the same cells: timings, revision, log directory."""
     drop = (*sweep.TIMING_COLUMNS, "revision")
-    return [{k: (Path(v).name if k == "log" and v else v) for k, v in row.items() if k not in drop} for row in rows]
+    return [
+        {k: (Path(v).name if k == "log" and v else v) for k, v in row.items() if k not in drop}
+        for row in rows
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +66,15 @@ def test_file_expands_into_cells_with_reference_runs():
             "steps": [200, 400],
             "seeds": {"start": 3, "stop": 5},
             "agents": ["becca", "random"],
-            "worlds": [{"name": "grid_1D", "options": {"jump_fraction": {"start": 0.0, "stop": 0.2, "num": 3}, "energy_cost": 0.02}}],
+            "worlds": [
+                {
+                    "name": "grid_1D",
+                    "options": {
+                        "jump_fraction": {"start": 0.0, "stop": 0.2, "num": 3},
+                        "energy_cost": 0.02,
+                    },
+                }
+            ],
             "config": {"exploration": [0.1, 0.2], "planner": "pair"},
         }
     )
@@ -70,19 +82,30 @@ def test_file_expands_into_cells_with_reference_runs():
     # 3 jump fractions x 2 step counts x (2 configs of becca + random + expert reference) x 2 seeds
     assert len(cells) == 3 * 2 * 4 * 2 == len({c.key for c in cells})
     assert {c.seed for c in cells} == {3, 4} and {c.steps for c in cells} == {200, 400}
-    assert {c.options["jump_fraction"] for c in cells} == {0.0, 0.1, 0.2} and {c.options["energy_cost"] for c in cells} == {0.02}
+    assert {c.options["jump_fraction"] for c in cells} == {0.0, 0.1, 0.2} and {
+        c.options["energy_cost"] for c in cells
+    } == {0.02}
     becca = [c for c in cells if c.agent == "becca"]
-    assert {c.config["exploration"] for c in becca} == {0.1, 0.2} and all(c.config["planner"] == "pair" for c in becca)
+    assert {c.config["exploration"] for c in becca} == {0.1, 0.2} and all(
+        c.config["planner"] == "pair" for c in becca
+    )
     assert all(c.config is None for c in cells if c.agent != "becca")
     # random was asked for, so it is not a reference; expert was not, so it is one
-    assert {(c.agent, c.reference) for c in cells} == {("becca", False), ("random", False), ("expert", True)}
+    assert {(c.agent, c.reference) for c in cells} == {
+        ("becca", False),
+        ("random", False),
+        ("expert", True),
+    }
 
 
 def test_cell_key_is_a_stable_hash_of_the_settings():
     cell = sweep.Cell("grid_1D", "becca", 0, 500, {}, {"exploration": 0.1})
     # a change here would make every existing sweep table rerun from scratch
     assert cell.key == "e17d031640d10b34"
-    assert sweep.Cell("grid_1D", "becca", 0, 500, {}, {"exploration": 0.1}, reference=True).key == cell.key
+    assert (
+        sweep.Cell("grid_1D", "becca", 0, 500, {}, {"exploration": 0.1}, reference=True).key
+        == cell.key
+    )
     others = [
         sweep.Cell("grid_1D", "becca", 1, 500, {}, {"exploration": 0.1}),
         sweep.Cell("grid_1D", "becca", 0, 501, {}, {"exploration": 0.1}),
@@ -105,30 +128,64 @@ def test_cell_key_is_a_stable_hash_of_the_settings():
     ],
 )
 def test_config_values_lists_and_ranges(value, expected):
-    spec = sweep.parse({"steps": 10, "worlds": ["fruit"], "config": {"nucleation_threshold": value}}, check_worlds=False)
+    spec = sweep.parse(
+        {"steps": 10, "worlds": ["fruit"], "config": {"nucleation_threshold": value}},
+        check_worlds=False,
+    )
     values = [c.config["nucleation_threshold"] for c in spec.cells if c.agent == "becca"]
     assert values == pytest.approx(expected) and all(type(v) is float for v in values)
 
 
 def test_integer_ranges_stay_integers_and_list_options_are_wrapped():
     spec = sweep.parse(
-        {"steps": {"start": 100, "stop": 300, "num": 3}, "seeds": [7], "worlds": [{"name": "grid_1D", "options": {"n_distractors": {"start": 0, "stop": 6, "step": 3}}}]},
+        {
+            "steps": {"start": 100, "stop": 300, "num": 3},
+            "seeds": [7],
+            "worlds": [
+                {
+                    "name": "grid_1D",
+                    "options": {"n_distractors": {"start": 0, "stop": 6, "step": 3}},
+                }
+            ],
+        },
     )
     assert sorted({c.steps for c in spec.cells}) == [100, 200, 300]
     assert sorted({c.options["n_distractors"] for c in spec.cells}) == [0, 3]
     assert {c.seed for c in spec.cells} == {7}
-    literal = sweep.parse({"steps": 10, "worlds": [{"name": "x", "options": {"sizes": [[1, 2]]}}]}, check_worlds=False)
+    literal = sweep.parse(
+        {"steps": 10, "worlds": [{"name": "x", "options": {"sizes": [[1, 2]]}}]}, check_worlds=False
+    )
     assert {str(c.options["sizes"]) for c in literal.cells} == {"[1, 2]"}
 
 
 BAD = [
     ("colour = 1", "colour", "unknown key"),
     ("[config]\nexplore = [0.1]", "config.explore", "unknown Config field"),
-    ("[config]\nexploration = [0.1, 2.0]", "config.exploration", "Config.exploration must be a number in [0.0, 1.0], got 2.0"),
-    ("[config]\nexploration = {start = 0.5, stop = 0.1, step = 0.1}", "config.exploration", "is empty"),
-    ("[config]\nexploration = {start = 0.1, stop = 0.3}", "config.exploration", "needs one of 'step' and 'num'"),
-    ("[config]\nexploration = {start = 0.1, stop = 0.3, num = 3, by = 1}", "config.exploration.by", "unknown range key"),
-    ("[config]\nexploration = {start = 0.1, stop = 0.3, num = 1}", "config.exploration.num", "integer >= 2"),
+    (
+        "[config]\nexploration = [0.1, 2.0]",
+        "config.exploration",
+        "Config.exploration must be a number in [0.0, 1.0], got 2.0",
+    ),
+    (
+        "[config]\nexploration = {start = 0.5, stop = 0.1, step = 0.1}",
+        "config.exploration",
+        "is empty",
+    ),
+    (
+        "[config]\nexploration = {start = 0.1, stop = 0.3}",
+        "config.exploration",
+        "needs one of 'step' and 'num'",
+    ),
+    (
+        "[config]\nexploration = {start = 0.1, stop = 0.3, num = 3, by = 1}",
+        "config.exploration.by",
+        "unknown range key",
+    ),
+    (
+        "[config]\nexploration = {start = 0.1, stop = 0.3, num = 1}",
+        "config.exploration.num",
+        "integer >= 2",
+    ),
     ("[config]\nexploration = [0.1, 0.1]", "config.exploration", "appears twice"),
     ("[config]\nexploration = []", "config.exploration", "empty list"),
     ("agents = ['random']\n[config]\nexploration = 0.1", "config", "has no 'becca'"),
@@ -154,8 +211,16 @@ def test_bad_file_exits_2_naming_the_file_and_key(tmp_path, capsys, extra, key, 
     "text, key, message",
     [
         ("steps = 10\nworlds = ['grid_9D']", "worlds[0].name", "unknown world 'grid_9D'"),
-        ("steps = 10\n[[worlds]]\nname = 'grid_1D'\noptions = {jump_fraction = [0.1, 1.2]}", "worlds[0].options.jump_fraction", "outside the expected range [0.0, 1.0]"),
-        ("steps = 10\n[[worlds]]\nname = 'grid_1D'\noptions = {jump = 0.1}", "worlds[0].options.jump", "has no option 'jump'"),
+        (
+            "steps = 10\n[[worlds]]\nname = 'grid_1D'\noptions = {jump_fraction = [0.1, 1.2]}",
+            "worlds[0].options.jump_fraction",
+            "outside the expected range [0.0, 1.0]",
+        ),
+        (
+            "steps = 10\n[[worlds]]\nname = 'grid_1D'\noptions = {jump = 0.1}",
+            "worlds[0].options.jump",
+            "has no option 'jump'",
+        ),
         ("steps = 10\nworlds = [{name = 'fruit', seed = 3}]", "worlds[0].seed", "unknown key"),
         ("worlds = ['fruit']", "steps", "missing"),
         ("steps = [1, 10]\nworlds = ['fruit']", "steps", "integers >= 2"),
@@ -185,7 +250,16 @@ def test_example_sweeps_load():
         assert len(sweep.load(file)) > 0
     docs = sweep.load(EXAMPLES / "exploration.toml")
     assert len(docs) == 100  # the 100-cell sweep of docs/benchmarks.md
-    assert {c.config["exploration"] for c in docs.cells if c.config} == {0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35}
+    assert {c.config["exploration"] for c in docs.cells if c.config} == {
+        0.0,
+        0.05,
+        0.1,
+        0.15,
+        0.2,
+        0.25,
+        0.3,
+        0.35,
+    }
 
 
 # Running it ----------------------------------------------------------------------------------
@@ -201,15 +275,24 @@ def test_local_sweep_table_scores_logs_and_plot(small):
     assert header[:7] == ["key", "world", "agent", "seed", "steps", "reference", "cfg.exploration"]
     for row in rows:
         assert row["error"] is None and row["steps"] == 300
-        assert -1 <= row["final"] <= 1 and -1 <= row["last_half_mean"] <= 1 and row["ms_per_step"] > 0
-    by = {(r["world"], r["agent"], r["seed"], (r["config"] or {}).get("exploration")): r for r in rows}
+        assert (
+            -1 <= row["final"] <= 1 and -1 <= row["last_half_mean"] <= 1 and row["ms_per_step"] > 0
+        )
+    by = {
+        (r["world"], r["agent"], r["seed"], (r["config"] or {}).get("exploration")): r for r in rows
+    }
     for world in ("grid_1D", "fruit"):
         for seed in (0, 1):
             low, high = by[(world, "random", seed, None)], by[(world, "expert", seed, None)]
-            assert low["reference"] and high["reference"] and low["log"] is None  # references are not recorded
+            assert (
+                low["reference"] and high["reference"] and low["log"] is None
+            )  # references are not recorded
             assert (low["normalized"], high["normalized"]) == (0.0, 1.0)
             run = by[(world, "becca", seed, 0.3)]
-            assert run["normalized"] == pytest.approx((run["last_half_mean"] - low["last_half_mean"]) / (high["last_half_mean"] - low["last_half_mean"]))
+            assert run["normalized"] == pytest.approx(
+                (run["last_half_mean"] - low["last_half_mean"])
+                / (high["last_half_mean"] - low["last_half_mean"])
+            )
             assert run["stats"]["pairs"] > 0
 
     # a row is what the cell gives when run here, and its log holds the run
@@ -239,9 +322,27 @@ def test_rerun_skips_finished_cells(small, capsys):
 
 
 def test_ray_backend_gives_the_same_table(small, tmp_path):
-    pytest.importorskip("ray", reason="Ray is not installed; it is in the dev extra: .venv/bin/pip install -e '.[dev]'")
+    pytest.importorskip(
+        "ray",
+        reason="Ray is not installed; it is in the dev extra: .venv/bin/pip install -e '.[dev]'",
+    )
     file, out, _ = small
-    assert main(["sweep", str(file), "--out", str(tmp_path), "--backend", "ray", "--jobs", "2", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                str(file),
+                "--out",
+                str(tmp_path),
+                "--backend",
+                "ray",
+                "--jobs",
+                "2",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     local, ray = sweep.read_table(out / "results.csv"), sweep.read_table(tmp_path / "results.csv")
     assert reproducible(ray) == reproducible(local)
     assert all(Path(r["log"]).is_file() for r in ray if not r["reference"])
@@ -270,13 +371,22 @@ def test_interrupted_sweep_keeps_its_rows_and_resumes(small, tmp_path, monkeypat
     with open(tmp_path / "results.csv", "a") as f:
         f.write("0123456789abcdef,grid_1D,becca,0,30")
     second = sweep.run(spec, tmp_path, jobs=2)
-    assert not second.interrupted and second.skipped == first.ran and second.ran == len(spec) - first.ran
-    assert reproducible(sweep.read_table(tmp_path / "results.csv")) == reproducible(sweep.read_table(full / "results.csv"))
+    assert (
+        not second.interrupted
+        and second.skipped == first.ran
+        and second.ran == len(spec) - first.ran
+    )
+    assert reproducible(sweep.read_table(tmp_path / "results.csv")) == reproducible(
+        sweep.read_table(full / "results.csv")
+    )
 
 
 def test_failing_cell_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     # CartPole has no expert: that cell fails, the three others run
-    file = write(tmp_path, "steps = 200\nagents = ['random', 'expert']\nworlds = ['fruit', 'gym:CartPole-v1']\n")
+    file = write(
+        tmp_path,
+        "steps = 200\nagents = ['random', 'expert']\nworlds = ['fruit', 'gym:CartPole-v1']\n",
+    )
     out = tmp_path / "out"
     assert main(["sweep", str(file), "--out", str(out), "--jobs", "1", "--quiet"]) == 1
     captured = capsys.readouterr()
@@ -284,9 +394,17 @@ def test_failing_cell_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     assert "Failed runs:" in captured.out and "gym:CartPole-v1/expert seed 0" in captured.out
     rows = {(r["world"], r["agent"]): r for r in sweep.read_table(out / "results.csv")}
     failed = rows[("gym:CartPole-v1", "expert")]
-    assert failed["error"].startswith("ValueError: world 'gym:CartPole-v1' has no expert") and math.isnan(failed["last_half_mean"])
-    assert all(r["error"] is None and r["steps"] == 200 for k, r in rows.items() if k != ("gym:CartPole-v1", "expert"))
-    assert math.isnan(rows[("gym:CartPole-v1", "random")]["normalized"])  # no expert to normalize against
+    assert failed["error"].startswith(
+        "ValueError: world 'gym:CartPole-v1' has no expert"
+    ) and math.isnan(failed["last_half_mean"])
+    assert all(
+        r["error"] is None and r["steps"] == 200
+        for k, r in rows.items()
+        if k != ("gym:CartPole-v1", "expert")
+    )
+    assert math.isnan(
+        rows[("gym:CartPole-v1", "random")]["normalized"]
+    )  # no expert to normalize against
     assert rows[("fruit", "expert")]["normalized"] == 1.0
 
     # a rerun tries the failed cell again, and only it; the table keeps one row per cell

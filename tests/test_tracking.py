@@ -1,4 +1,5 @@
 """The tracking world (the guide's worked example): real MuJoCo physics and offscreen rendering."""
+
 from __future__ import annotations
 
 import math
@@ -30,8 +31,13 @@ def look_at_disc(world: Tracking) -> np.ndarray:
 
 def test_registered_and_keeps_the_rules(tracking):
     assert isinstance(tracking, Tracking) and "tracking" in worlds.available()
-    assert (tracking.n_observations, tracking.n_actions) == (50, 8) and tracking.timestep == pytest.approx(0.05)
-    report = worlds.check("tracking", steps=60, bar_ms=1000.0)  # the bar is the checker's business, not a test's
+    assert (tracking.n_observations, tracking.n_actions) == (
+        50,
+        8,
+    ) and tracking.timestep == pytest.approx(0.05)
+    report = worlds.check(
+        "tracking", steps=60, bar_ms=1000.0
+    )  # the bar is the checker's business, not a test's
     assert report.ok, report.format()
 
 
@@ -66,9 +72,14 @@ def test_the_disc_wanders_at_its_speed_inside_its_area():
             world.step(np.zeros(8))
             places.append(world.state())
         path = np.array([[p["target_y"], p["target_z"]] for p in places])
-        assert np.abs(path[:, 0]).max() <= AREA[0] + 1e-12 and np.abs(path[:, 1]).max() <= AREA[1] + 1e-12
+        assert (
+            np.abs(path[:, 0]).max() <= AREA[0] + 1e-12
+            and np.abs(path[:, 1]).max() <= AREA[1] + 1e-12
+        )
         steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
-        assert np.median(steps) == pytest.approx(0.05) and steps.max() <= 0.05 + 1e-12  # a bounce only shortens a step
+        assert (
+            np.median(steps) == pytest.approx(0.05) and steps.max() <= 0.05 + 1e-12
+        )  # a bounce only shortens a step
         assert np.ptp(path[:, 0]) > 0.5, "the disc should roam"
 
 
@@ -77,7 +88,12 @@ def test_the_expert_tracks_and_random_does_not(tracking):
     scores = {}
     for who in ("expert", "random"):
         tracking.reset(seed=5)
-        rewards = [tracking.step(tracking.expert_action() if who == "expert" else np.eye(8)[rng.integers(8)])[1] for _ in range(150)]
+        rewards = [
+            tracking.step(
+                tracking.expert_action() if who == "expert" else np.eye(8)[rng.integers(8)]
+            )[1]
+            for _ in range(150)
+        ]
         scores[who] = float(np.mean(rewards[30:]))
     assert scores["expert"] > 0.8 and scores["expert"] > scores["random"] + 0.5, scores
 
@@ -93,13 +109,23 @@ def test_pan_turns_the_view_right(tracking):
 
 
 def test_options_change_the_world():
-    with worlds.make("tracking", target_size=0.05, n_pixels=4, resolution=32, magnitudes=(0.05,)) as world:
+    with worlds.make(
+        "tracking", target_size=0.05, n_pixels=4, resolution=32, magnitudes=(0.05,)
+    ) as world:
         world.reset(seed=0)
-        assert (world.n_observations, world.n_actions) == (32, 4) and world.pixel_view().shape == (4, 4)
+        assert (world.n_observations, world.n_actions) == (32, 4) and world.pixel_view().shape == (
+            4,
+            4,
+        )
         assert world.render().shape == (32, 32, 3)
         import mujoco
 
-        assert world.model.geom_size[mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, "target"), 0] == 0.05
+        assert (
+            world.model.geom_size[
+                mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_GEOM, "target"), 0
+            ]
+            == 0.05
+        )
 
 
 @pytest.mark.parametrize(
@@ -120,7 +146,9 @@ def test_bad_options_are_refused_with_the_allowed_range(options, message):
 def test_bad_action_is_refused_and_changes_nothing(tracking):
     tracking.reset(seed=0)
     state = tracking.state()
-    with pytest.raises(ValueError, match=r"action for world 'tracking': expected a vector of length 8"):
+    with pytest.raises(
+        ValueError, match=r"action for world 'tracking': expected a vector of length 8"
+    ):
         tracking.step(np.zeros(3))
     assert tracking.state() == state
     assert math.isfinite(tracking.target_angle())

@@ -23,6 +23,7 @@ A source that fails to load (an import error, a name already taken) is skipped:
 the failure is logged as a warning, listed by :func:`load_problems` and by
 ``becca worlds``, and named when :func:`make` cannot find a world.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -40,8 +41,20 @@ from typing import Any, Callable, Iterator
 from becca.world import World
 
 __all__ = [
-    "World", "make", "available", "register", "register_prefix", "entries", "load_file", "load_problems", "refresh", "check",
-    "ENTRY_POINT_GROUP", "WORLDS_DIR_VARIABLE", "WORLD_MODULES_VARIABLE", "DEFAULT_WORLDS_DIR",
+    "World",
+    "make",
+    "available",
+    "register",
+    "register_prefix",
+    "entries",
+    "load_file",
+    "load_problems",
+    "refresh",
+    "check",
+    "ENTRY_POINT_GROUP",
+    "WORLDS_DIR_VARIABLE",
+    "WORLD_MODULES_VARIABLE",
+    "DEFAULT_WORLDS_DIR",
 ]
 
 ENTRY_POINT_GROUP = "becca.worlds"
@@ -78,7 +91,15 @@ _REGISTRY: dict[str, Entry] = {}
 _PREFIXES: dict[str, Entry] = {}
 _PROBLEMS: list[LoadProblem] = []
 # Modules that register worlds when imported; loaded on first use of the registry.
-_MODULES = ["worlds.classic", "worlds.reach", "worlds.arm_camera", "worlds.mural", "worlds.tracking", "worlds.dmc", "worlds.gym_adapter"]
+_MODULES = [
+    "worlds.classic",
+    "worlds.reach",
+    "worlds.arm_camera",
+    "worlds.mural",
+    "worlds.tracking",
+    "worlds.dmc",
+    "worlds.gym_adapter",
+]
 _loaded = False
 # Where the worlds being registered now come from, while a plugin or file loads.
 _loading: str | None = None
@@ -96,7 +117,9 @@ def register(name: str, description: str, *, source: str | None = None) -> Calla
     def decorate(factory: Callable[..., World]) -> Callable[..., World]:
         taken = _REGISTRY.get(name)
         if taken is not None and _origin(taken.factory) != _origin(factory):
-            raise ValueError(f"world {name!r} is already registered by {_origin(taken.factory)}; register this one under another name")
+            raise ValueError(
+                f"world {name!r} is already registered by {_origin(taken.factory)}; register this one under another name"
+            )
         _REGISTRY[name] = Entry(name, factory, description, source)
         return factory
 
@@ -145,12 +168,16 @@ def _load_external() -> None:
     """Import the worlds of plugins (entry points), of BECCA_WORLD_MODULES and of the world directories, skipping failures."""
     for entry_point in metadata.entry_points(group=ENTRY_POINT_GROUP):
         dist = getattr(entry_point, "dist", None)
-        where = f"plugin {entry_point.name!r} ({entry_point.value}" + (f", from {dist.name} {dist.version})" if dist else ")")
+        where = f"plugin {entry_point.name!r} ({entry_point.value}" + (
+            f", from {dist.name} {dist.version})" if dist else ")"
+        )
         with _skipping(where):
             loaded = entry_point.load()
             if callable(loaded) and not inspect.isclass(loaded):
                 loaded()
-    for module in filter(None, (m.strip() for m in os.environ.get(WORLD_MODULES_VARIABLE, "").split(","))):
+    for module in filter(
+        None, (m.strip() for m in os.environ.get(WORLD_MODULES_VARIABLE, "").split(","))
+    ):
         with _skipping(f"module {module!r} (from {WORLD_MODULES_VARIABLE})"):
             importlib.import_module(module)
     for directory in _world_dirs():
@@ -226,7 +253,9 @@ def load_file(path: str | os.PathLike):
     if loaded is not None:
         if Path(getattr(loaded, "__file__", "")).resolve() == path:
             return loaded
-        raise ValueError(f"world file {str(path)!r}: a world module named {path.stem!r} was already loaded from {loaded.__file__!r}; rename one of them")
+        raise ValueError(
+            f"world file {str(path)!r}: a world module named {path.stem!r} was already loaded from {loaded.__file__!r}; rename one of them"
+        )
     if not (path.is_file() and path.suffix == ".py"):
         raise ValueError(f"world file {str(path)!r}: no such Python file")
     spec = importlib.util.spec_from_file_location(name, path)
@@ -271,21 +300,32 @@ def make(name: str, **options: Any) -> World:
     if ":" in name:
         prefix, rest = name.split(":", 1)
         if prefix not in _PREFIXES:
-            raise ValueError(f"unknown world prefix {prefix + ':'!r}; known prefixes: {', '.join(p + ':' for p in sorted(_PREFIXES))}")
+            raise ValueError(
+                f"unknown world prefix {prefix + ':'!r}; known prefixes: {', '.join(p + ':' for p in sorted(_PREFIXES))}"
+            )
         return _call(_PREFIXES[prefix].factory, name, options, rest)
     if name not in _REGISTRY:
         skipped = "".join(f"; {problem}" for problem in _PROBLEMS)
-        raise ValueError(f"unknown world {name!r}; available worlds: {', '.join(available())}{skipped}")
+        raise ValueError(
+            f"unknown world {name!r}; available worlds: {', '.join(available())}{skipped}"
+        )
     return _call(_REGISTRY[name].factory, name, options)
 
 
 def _call(factory: Callable[..., World], name: str, options: dict[str, Any], *args: Any) -> World:
     parameters = inspect.signature(factory).parameters
     takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
-    accepted = [p for p, v in parameters.items() if v.kind is inspect.Parameter.KEYWORD_ONLY or (v.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD and p not in ("name", "task"))]
+    accepted = [
+        p
+        for p, v in parameters.items()
+        if v.kind is inspect.Parameter.KEYWORD_ONLY
+        or (v.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD and p not in ("name", "task"))
+    ]
     unknown = [key for key in options if key not in parameters]
     if unknown and not takes_any:
-        raise ValueError(f"world {name!r} has no option {unknown[0]!r}; its options are: {', '.join(accepted) or '(none)'}")
+        raise ValueError(
+            f"world {name!r} has no option {unknown[0]!r}; its options are: {', '.join(accepted) or '(none)'}"
+        )
     return factory(*args, **options)
 
 

@@ -29,6 +29,7 @@ optical axis (horizontally), else ``shaping * max(0, 1 - (|angle| - tolerance) /
 The expert points the whole arm at the patch: shoulder at the patch's bearing from the
 shoulder, elbow straight, so the optical axis passes through the patch centre.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,22 +59,59 @@ def scene():
     ``target`` with a black box geom ``patch`` (0.2 m square, which :class:`ArmCamera`
     sets to its ``patch_size``) the world slides along the wall at the camera's height.
     """
-    root = parts.scene("arm_camera", timestep=0.01, gravity=False, contact=False, headlight=(0.5, 0.4))
+    root = parts.scene(
+        "arm_camera", timestep=0.01, gravity=False, contact=False, headlight=(0.5, 0.4)
+    )
     parts.light(root, "top", pos=(0, 0, 2), direction=(0, 0, -1), diffuse=0.4)
-    root.worldbody.add("camera", name="overview", pos=(-0.55, 0, 1.15), xyaxes=(0, -1, 0, 0.7, 0, 0.95), fovy=60)
+    root.worldbody.add(
+        "camera", name="overview", pos=(-0.55, 0, 1.15), xyaxes=(0, -1, 0, 0.7, 0, 0.95), fovy=60
+    )
     grey = parts.material(root, "grey", rgba=(0.45, 0.45, 0.45, 1), matte=True)
     parts.floor(root, half_size=1, grid=0.25, material=grey)
-    checker = parts.material(root, "wall", checker=((0.95, 0.95, 0.92), (0.8, 0.82, 0.85)), texrepeat=(12, 10), matte=True)
-    parts.textured_wall(root, distance=WALL_X, width=1.6, height=1.0, z=0.5, thickness=0.04, material=checker)
-    for name, pos, size in (("wall_left", (0, 0.82, 0.5), (0.6, 0.02, 0.5)), ("wall_right", (0, -0.82, 0.5), (0.6, 0.02, 0.5)), ("wall_back", (-0.62, 0, 0.5), (0.02, 0.8, 0.5))):
-        root.worldbody.add("geom", name=name, type="box", pos=pos, size=size, material=grey, **parts.VISUAL_ONLY)
+    checker = parts.material(
+        root,
+        "wall",
+        checker=((0.95, 0.95, 0.92), (0.8, 0.82, 0.85)),
+        texrepeat=(12, 10),
+        matte=True,
+    )
+    parts.textured_wall(
+        root, distance=WALL_X, width=1.6, height=1.0, z=0.5, thickness=0.04, material=checker
+    )
+    for name, pos, size in (
+        ("wall_left", (0, 0.82, 0.5), (0.6, 0.02, 0.5)),
+        ("wall_right", (0, -0.82, 0.5), (0.6, 0.02, 0.5)),
+        ("wall_back", (-0.62, 0, 0.5), (0.02, 0.8, 0.5)),
+    ):
+        root.worldbody.add(
+            "geom", name=name, type="box", pos=pos, size=size, material=grey, **parts.VISUAL_ONLY
+        )
     limits = (-JOINT_LIMIT, JOINT_LIMIT)
-    parts.planar_arm(root, height=0.5, base_top=0.49, shoulder_range=limits, elbow_range=limits, tip_rgba=(0.1, 0.1, 0.3, 1), eye_fovy=60)
-    parts.target_marker(root, pos=(WALL_X - 0.005, 0, 0.5), type="box", size=(0.005, 0.1, 0.1), rgba=(0.02, 0.02, 0.02, 1), geom="patch", matte=True)
+    parts.planar_arm(
+        root,
+        height=0.5,
+        base_top=0.49,
+        shoulder_range=limits,
+        elbow_range=limits,
+        tip_rgba=(0.1, 0.1, 0.3, 1),
+        eye_fovy=60,
+    )
+    parts.target_marker(
+        root,
+        pos=(WALL_X - 0.005, 0, 0.5),
+        type="box",
+        size=(0.005, 0.1, 0.1),
+        rgba=(0.02, 0.02, 0.02, 1),
+        geom="patch",
+        matte=True,
+    )
     return root
 
 
-@register("arm_camera", "arm with a fingertip camera centres a marked patch of a textured wall in its 5x5 view")
+@register(
+    "arm_camera",
+    "arm with a fingertip camera centres a marked patch of a textured wall in its 5x5 view",
+)
 class ArmCamera(ArmWorld):
     """The arm_camera world; see the module docstring for observations, actions and reward.
 
@@ -110,17 +148,32 @@ class ArmCamera(ArmWorld):
         pixels = check_option(name, "pixels", pixels, 2, 16, integer=True)
         view_size = check_option(name, "view_size", view_size, pixels, 128, integer=True)
         super().__init__(
-            patch_size=patch_size, tolerance=tolerance, pixels=pixels, view_size=view_size,
-            target_period=target_period, shaping=shaping, effort=effort, magnitudes=magnitudes,
-            bins=bins, substeps=substeps, render_size=render_size,
+            patch_size=patch_size,
+            tolerance=tolerance,
+            pixels=pixels,
+            view_size=view_size,
+            target_period=target_period,
+            shaping=shaping,
+            effort=effort,
+            magnitudes=magnitudes,
+            bins=bins,
+            substeps=substeps,
+            render_size=render_size,
         )
         import mujoco
 
         model = self.physics.model
-        model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "patch"), 1:] = patch_size / 2
+        model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "patch"), 1:] = (
+            patch_size / 2
+        )
         self.tolerance = math.radians(tolerance)
         self.pixels = pixels
-        self.half_fov = math.radians(float(model.cam_fovy[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")])) / 2
+        self.half_fov = (
+            math.radians(
+                float(model.cam_fovy[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")])
+            )
+            / 2
+        )
         self._eye_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
         self._eye = parts.Eye(model, self.physics.data, self._eye_id, view_size, pixels)
         self.n_observations = 2 * pixels * pixels + 2 * self.bins
@@ -141,7 +194,9 @@ class ArmCamera(ArmWorld):
     def patch_angle(self) -> float:
         """Horizontal angle from the eye's optical axis to the patch centre, radians (positive: to the left)."""
         data = self.physics.data
-        axes = data.cam_xmat[self._eye_id].reshape(3, 3)  # columns: camera x (right), y (up), z (backward)
+        axes = data.cam_xmat[self._eye_id].reshape(
+            3, 3
+        )  # columns: camera x (right), y (up), z (backward)
         offset = self.physics.target_position() - data.cam_xpos[self._eye_id]
         return math.atan2(-float(offset @ axes[:, 0]), -float(offset @ axes[:, 2]))
 

@@ -31,6 +31,7 @@ prints the report and exits non-zero when there is a problem.
 The package binds ``worlds.check`` to the function :func:`check`; take the other
 names from the module: ``from worlds.check import CheckReport, Problem``.
 """
+
 from __future__ import annotations
 
 import re
@@ -88,14 +89,22 @@ class CheckReport:
         lines = [f"world {self.world!r}: {self.steps} steps of random actions, seed {self.seed}"]
         m = self.measured
         if "median_ms" in m:
-            lines.append(f"  step cost      {m['median_ms']:.3f} ms median wall-clock, {m['cpu_ms']:.3f} ms CPU (bar {m['bar_ms']:g} ms)")
+            lines.append(
+                f"  step cost      {m['median_ms']:.3f} ms median wall-clock, {m['cpu_ms']:.3f} ms CPU (bar {m['bar_ms']:g} ms)"
+            )
         if "reward_min" in m:
-            lines.append(f"  reward         {m['reward_min']:+.3f} to {m['reward_max']:+.3f}, random actions {m['random_mean']:+.4f} per step")
+            lines.append(
+                f"  reward         {m['reward_min']:+.3f} to {m['reward_max']:+.3f}, random actions {m['random_mean']:+.4f} per step"
+            )
         if "expert_mean" in m:
             lines.append(f"  expert         {m['expert_mean']:+.4f} per step")
         lines += [f"  note: {note}" for note in self.notes]
         lines += [f"  PROBLEM ({problem.check}): {problem.message}" for problem in self.problems]
-        lines.append("  OK: no problems found" if self.ok else f"  {len(self.problems)} problem{'s' * (len(self.problems) != 1)} found")
+        lines.append(
+            "  OK: no problems found"
+            if self.ok
+            else f"  {len(self.problems)} problem{'s' * (len(self.problems) != 1)} found"
+        )
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -136,7 +145,9 @@ class _Rules:
         for key, index in self._first.items():
             if self._count[key] > 1:
                 problem = self.report.problems[index]
-                self.report.problems[index] = Problem(problem.check, f"{problem.message} (and {self._count[key] - 1} more like it)")
+                self.report.problems[index] = Problem(
+                    problem.check, f"{problem.message} (and {self._count[key] - 1} more like it)"
+                )
 
 
 def _vector(rules: _Rules, check: str, values, length: int, what: str) -> np.ndarray | None:
@@ -158,7 +169,11 @@ def _state_keys(rules: _Rules, world: World, where: str, first: set[str] | None)
         rules.add("state", f"state() {where} raised {type(error).__name__}: {error}", group=True)
         return first
     if not isinstance(state, dict):
-        rules.add("state", f"state() {where} returned a {type(state).__name__}; expected a dict of numbers, bools, strings or arrays", group=True)
+        rules.add(
+            "state",
+            f"state() {where} returned a {type(state).__name__}; expected a dict of numbers, bools, strings or arrays",
+            group=True,
+        )
         return first
     if first is None:
         try:
@@ -169,11 +184,17 @@ def _state_keys(rules: _Rules, world: World, where: str, first: set[str] | None)
     keys = set(schemas.flatten_state(state))
     if keys != first:
         change = sorted(keys ^ first)
-        rules.add("state", f"state() {where} has keys that differ from the first state's ({', '.join(map(repr, change))}); the recorder needs the same keys every step", group=True)
+        rules.add(
+            "state",
+            f"state() {where} has keys that differ from the first state's ({', '.join(map(repr, change))}); the recorder needs the same keys every step",
+            group=True,
+        )
     return first
 
 
-def _rollout(rules: _Rules, world: World, actions: np.ndarray, seed: int, *, first: bool, label: str) -> dict[str, Any] | None:
+def _rollout(
+    rules: _Rules, world: World, actions: np.ndarray, seed: int, *, first: bool, label: str
+) -> dict[str, Any] | None:
     """Reset with ``seed`` and apply ``actions``; the observations and rewards, with timings. None if the world raised.
 
     The ``first`` run also checks every observation, reward and state (the repeat is compared with it instead).
@@ -202,14 +223,20 @@ def _rollout(rules: _Rules, world: World, actions: np.ndarray, seed: int, *, fir
             returned = world.step(action.copy())
             t1, c1 = time.perf_counter(), time.process_time()
         except Exception as error:
-            rules.add("step", f"step {index} ({label}) raised {type(error).__name__}: {error} (action {np.round(action, 3).tolist()})")
+            rules.add(
+                "step",
+                f"step {index} ({label}) raised {type(error).__name__}: {error} (action {np.round(action, 3).tolist()})",
+            )
             return None
         wall.append(t1 - t0)
         cpu.append(c1 - c0)
         try:
             observation, reward = returned
         except (TypeError, ValueError):
-            rules.add("step", f"step {index} returned {type(returned).__name__} {returned!r:.80}; expected a pair (observation, reward)")
+            rules.add(
+                "step",
+                f"step {index} returned {type(returned).__name__} {returned!r:.80}; expected a pair (observation, reward)",
+            )
             return None
         keep(observation, f"observation after step {index}")
         try:
@@ -220,7 +247,12 @@ def _rollout(rules: _Rules, world: World, actions: np.ndarray, seed: int, *, fir
             rewards.append(None)
         if first:
             keys = _state_keys(rules, world, f"after step {index}", keys)
-    return {"observations": observations, "rewards": rewards, "wall": np.array(wall), "cpu": np.array(cpu)}
+    return {
+        "observations": observations,
+        "rewards": rewards,
+        "wall": np.array(wall),
+        "cpu": np.array(cpu),
+    }
 
 
 def _interface(rules: _Rules, world: World) -> bool:
@@ -228,7 +260,11 @@ def _interface(rules: _Rules, world: World) -> bool:
     usable = True
     for attribute in ("n_observations", "n_actions"):
         value = getattr(world, attribute, None)
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 1:
+        if (
+            isinstance(value, (bool, np.bool_))
+            or not isinstance(value, (int, np.integer))
+            or value < 1
+        ):
             rules.add("interface", f"{attribute} is {value!r}; expected a positive integer")
             usable = False
     timestep = getattr(world, "timestep", None)
@@ -236,7 +272,9 @@ def _interface(rules: _Rules, world: World) -> bool:
         try:
             check_scalar(timestep, what="timestep", low=1e-9, high=np.inf)
         except ValueError as error:
-            rules.add("interface", f"{error} (seconds per step, or None for a world without a clock)")
+            rules.add(
+                "interface", f"{error} (seconds per step, or None for a world without a clock)"
+            )
     return usable
 
 
@@ -289,11 +327,16 @@ def _render(rules: _Rules, report: CheckReport, world: World) -> None:
         frame = None
     else:
         if frame is None:
-            report.notes.append("render() returns None: recordings of this world have no /camera images")
+            report.notes.append(
+                "render() returns None: recordings of this world have no /camera images"
+            )
         else:
             frame = np.asarray(frame)
             if frame.dtype != np.uint8 or frame.ndim != 3 or frame.shape[2] != 3 or frame.size == 0:
-                rules.add("render", f"render() returned a {frame.dtype} array of shape {frame.shape}; expected uint8 RGB of shape (height, width, 3)")
+                rules.add(
+                    "render",
+                    f"render() returned a {frame.dtype} array of shape {frame.shape}; expected uint8 RGB of shape (height, width, 3)",
+                )
     pixel_view = getattr(world, "pixel_view", None)
     if callable(pixel_view):
         try:
@@ -302,7 +345,10 @@ def _render(rules: _Rules, report: CheckReport, world: World) -> None:
             rules.add("render", f"pixel_view() raised {type(error).__name__}: {error}")
             return
         if view.ndim != 2 or not np.isfinite(view).all() or view.min() < 0 or view.max() > 1:
-            rules.add("render", f"pixel_view() returned shape {view.shape} with values in [{np.nanmin(view):.3g}, {np.nanmax(view):.3g}]; expected a 2-D array in [0, 1]")
+            rules.add(
+                "render",
+                f"pixel_view() returned shape {view.shape} with values in [{np.nanmin(view):.3g}, {np.nanmax(view):.3g}]; expected a 2-D array in [0, 1]",
+            )
 
 
 def _expert(rules: _Rules, report: CheckReport, world: World, steps: int, seed: int) -> None:
@@ -310,7 +356,13 @@ def _expert(rules: _Rules, report: CheckReport, world: World, steps: int, seed: 
         world.reset(seed=seed)
         total = 0.0
         for index in range(steps):
-            action = _vector(rules, "expert", world.expert_action(), world.n_actions, f"expert_action() at step {index}")
+            action = _vector(
+                rules,
+                "expert",
+                world.expert_action(),
+                world.n_actions,
+                f"expert_action() at step {index}",
+            )
             if action is None:
                 return
             _, reward = world.step(action)
@@ -336,12 +388,25 @@ def _refuses_bad_action(rules: _Rules, world: World, seed: int) -> None:
     except ValueError:
         return
     except Exception as error:
-        rules.add("action", f"step() with an action of length {wrong.size} raised {type(error).__name__} ({error}); expected a ValueError saying the length should be {world.n_actions} (becca.checks.check_vector)")
+        rules.add(
+            "action",
+            f"step() with an action of length {wrong.size} raised {type(error).__name__} ({error}); expected a ValueError saying the length should be {world.n_actions} (becca.checks.check_vector)",
+        )
         return
-    rules.add("action", f"step() accepted an action of length {wrong.size}; expected a ValueError saying the length should be {world.n_actions} (becca.checks.check_vector)")
+    rules.add(
+        "action",
+        f"step() accepted an action of length {wrong.size}; expected a ValueError saying the length should be {world.n_actions} (becca.checks.check_vector)",
+    )
 
 
-def check(world: World | str, *, options: dict[str, Any] | None = None, steps: int = 300, seed: int = 0, bar_ms: float = SPEED_BAR_MS) -> CheckReport:
+def check(
+    world: World | str,
+    *,
+    options: dict[str, Any] | None = None,
+    steps: int = 300,
+    seed: int = 0,
+    bar_ms: float = SPEED_BAR_MS,
+) -> CheckReport:
     """Check ``world`` (a world, or a registry name made with ``options`` and closed at the end) and return the report.
 
     ``steps``: random steps per run, at least 20 (three runs: timed, repeated for
@@ -360,7 +425,9 @@ def check(world: World | str, *, options: dict[str, Any] | None = None, steps: i
         world = worlds.make(world, **(options or {}))
     elif options:
         raise ValueError("check: options are for a world given by name; this one is already made")
-    report = CheckReport(world=str(getattr(world, "name", type(world).__name__)), steps=int(steps), seed=int(seed))
+    report = CheckReport(
+        world=str(getattr(world, "name", type(world).__name__)), steps=int(steps), seed=int(seed)
+    )
     rules = _Rules(report)
     try:
         if _interface(rules, world):
@@ -377,7 +444,9 @@ def check(world: World | str, *, options: dict[str, Any] | None = None, steps: i
     return report
 
 
-def _run_checks(rules: _Rules, report: CheckReport, world: World, steps: int, seed: int, bar_ms: float) -> None:
+def _run_checks(
+    rules: _Rules, report: CheckReport, world: World, steps: int, seed: int, bar_ms: float
+) -> None:
     actions = random_actions(world.n_actions, steps, seed)
     first = _rollout(rules, world, actions, seed, first=True, label="random actions")
     if first is None:
@@ -385,7 +454,9 @@ def _run_checks(rules: _Rules, report: CheckReport, world: World, steps: int, se
     measured = report.measured
     timed = first["wall"][WARMUP_STEPS:] if steps > 2 * WARMUP_STEPS else first["wall"]
     cpu = first["cpu"][WARMUP_STEPS:] if steps > 2 * WARMUP_STEPS else first["cpu"]
-    measured.update(median_ms=float(np.median(timed) * 1e3), cpu_ms=float(np.median(cpu) * 1e3), bar_ms=bar_ms)
+    measured.update(
+        median_ms=float(np.median(timed) * 1e3), cpu_ms=float(np.median(cpu) * 1e3), bar_ms=bar_ms
+    )
     if measured["median_ms"] > bar_ms:
         rules.add(
             "speed",
@@ -394,11 +465,19 @@ def _run_checks(rules: _Rules, report: CheckReport, world: World, steps: int, se
         )
     rewards = np.array([r for r in first["rewards"] if r is not None])
     if rewards.size:
-        measured.update(reward_min=float(rewards.min()), reward_max=float(rewards.max()), random_mean=float(rewards.mean()))
+        measured.update(
+            reward_min=float(rewards.min()),
+            reward_max=float(rewards.max()),
+            random_mean=float(rewards.mean()),
+        )
         if rewards.min() == rewards.max():
-            report.notes.append(f"the reward was {rewards[0]:g} on every random step: random actions never change it")
+            report.notes.append(
+                f"the reward was {rewards[0]:g} on every random step: random actions never change it"
+            )
     valid = [o for o in first["observations"] if o is not None]
-    if len(valid) > 1 and all(np.shape(o) == np.shape(valid[0]) and np.array_equal(valid[0], o) for o in valid[1:]):
+    if len(valid) > 1 and all(
+        np.shape(o) == np.shape(valid[0]) and np.array_equal(valid[0], o) for o in valid[1:]
+    ):
         report.notes.append("the observation never changed over the random steps")
 
     _render(rules, report, world)
@@ -408,8 +487,12 @@ def _run_checks(rules: _Rules, report: CheckReport, world: World, steps: int, se
         if first["observations"][0] is not None:
             try:
                 other = np.asarray(world.reset(seed=seed + 1), dtype=np.float64)
-                if other.shape == first["observations"][0].shape and np.array_equal(other, first["observations"][0]):
-                    report.notes.append(f"reset(seed={seed + 1}) gave the same first observation as seed {seed}: does the seed reach the start state?")
+                if other.shape == first["observations"][0].shape and np.array_equal(
+                    other, first["observations"][0]
+                ):
+                    report.notes.append(
+                        f"reset(seed={seed + 1}) gave the same first observation as seed {seed}: does the seed reach the start state?"
+                    )
             except Exception:
                 pass  # reported by the rollouts already if reset is broken
     if getattr(world, "has_expert", callable(getattr(world, "expert_action", None))):

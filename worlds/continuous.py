@@ -10,6 +10,7 @@ Built on :mod:`worlds.encoders`; shared by :mod:`worlds.dmc` and :mod:`worlds.gy
   either as increments of a held command or as command levels about the centre.
 - :func:`map_reward`: a native reward mapped into [-1, 1] by a documented affine scaling.
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -35,11 +36,15 @@ class BoxCode:
         self.low = np.asarray(low, dtype=np.float64).ravel()
         self.high = np.asarray(high, dtype=np.float64).ravel()
         if self.low.shape != self.high.shape:
-            raise ValueError(f"BoxCode: low and high differ in length ({self.low.size} and {self.high.size})")
+            raise ValueError(
+                f"BoxCode: low and high differ in length ({self.low.size} and {self.high.size})"
+            )
         bad = ~(np.isfinite(self.low) & np.isfinite(self.high) & (self.high > self.low))
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"BoxCode: element {i} needs a finite range with low < high, got [{self.low[i]}, {self.high[i]}]")
+            raise ValueError(
+                f"BoxCode: element {i} needs a finite range with low < high, got [{self.low[i]}, {self.high[i]}]"
+            )
         self.code = PopulationCode(0.0, 1.0, int(bins))
         self.n_outputs = self.low.size * self.code.n_bins
 
@@ -58,14 +63,20 @@ class BoxCode:
 
     def fractions(self, values: np.ndarray) -> np.ndarray:
         """``values`` scaled from their ranges to [0, 1] (clipped)."""
-        return np.clip((np.asarray(values, dtype=np.float64).ravel() - self.low) / (self.high - self.low), 0.0, 1.0)
+        return np.clip(
+            (np.asarray(values, dtype=np.float64).ravel() - self.low) / (self.high - self.low),
+            0.0,
+            1.0,
+        )
 
     def encode(self, values: np.ndarray) -> np.ndarray:
         return self.code.encode(self.fractions(values)).ravel()
 
     def decode(self, code: np.ndarray) -> np.ndarray:
         """The values a code stands for (within the ranges)."""
-        fractions = self.code.decode(np.asarray(code, dtype=np.float64).reshape(self.low.size, self.code.n_bins))
+        fractions = self.code.decode(
+            np.asarray(code, dtype=np.float64).reshape(self.low.size, self.code.n_bins)
+        )
         return self.low + fractions * (self.high - self.low)
 
 
@@ -84,11 +95,15 @@ class CommandActions:
     Commands are clipped to [low, high].
     """
 
-    def __init__(self, low: Sequence[float], high: Sequence[float], magnitudes: Sequence[float], mode: str) -> None:
+    def __init__(
+        self, low: Sequence[float], high: Sequence[float], magnitudes: Sequence[float], mode: str
+    ) -> None:
         self.low = np.asarray(low, dtype=np.float64).ravel()
         self.high = np.asarray(high, dtype=np.float64).ravel()
         if mode not in MODES:
-            raise ValueError(f"CommandActions: mode must be one of {', '.join(MODES)}, got {mode!r}")
+            raise ValueError(
+                f"CommandActions: mode must be one of {', '.join(MODES)}, got {mode!r}"
+            )
         self.mode = mode
         self.steps = StepActions(tuple(magnitudes), n_axes=self.low.size)
         self.n_actions = self.steps.n_actions
@@ -113,23 +128,37 @@ def check_box_bounds(what: str, low: np.ndarray, high: np.ndarray) -> None:
     bad = ~(np.isfinite(low) & np.isfinite(high) & (high > low))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{what}: action dimension {i} has bounds [{low[i]}, {high[i]}]; step actions need finite bounds with low < high")
+        raise ValueError(
+            f"{what}: action dimension {i} has bounds [{low[i]}, {high[i]}]; step actions need finite bounds with low < high"
+        )
 
 
-def check_magnitudes(world: str, magnitudes: Sequence[float], low: float = 0.01, high: float = 1.0, unit: str = "fractions of the half-range") -> tuple[float, ...]:
+def check_magnitudes(
+    world: str,
+    magnitudes: Sequence[float],
+    low: float = 0.01,
+    high: float = 1.0,
+    unit: str = "fractions of the half-range",
+) -> tuple[float, ...]:
     """Validate a step-sizes option: 1 to 6 numbers in [low, high] (``unit`` names them in the error)."""
     try:
         values = tuple(magnitudes)
     except TypeError:
         values = None
     if values is None or not 1 <= len(values) <= 6:
-        raise ValueError(f"{world} option 'magnitudes': expected 1 to 6 step sizes in [{low}, {high}] ({unit}), got {magnitudes!r}")
-    return tuple(check_option(world, f"magnitudes[{i}]", m, low, high) for i, m in enumerate(values))
+        raise ValueError(
+            f"{world} option 'magnitudes': expected 1 to 6 step sizes in [{low}, {high}] ({unit}), got {magnitudes!r}"
+        )
+    return tuple(
+        check_option(world, f"magnitudes[{i}]", m, low, high) for i, m in enumerate(values)
+    )
 
 
 def check_mode(world: str, mode: str) -> str:
     if mode not in MODES:
-        raise ValueError(f"{world} option 'mode': expected one of {', '.join(repr(m) for m in MODES)}, got {mode!r}")
+        raise ValueError(
+            f"{world} option 'mode': expected one of {', '.join(repr(m) for m in MODES)}, got {mode!r}"
+        )
     return mode
 
 

@@ -28,6 +28,7 @@ Any ``domain-task`` of ``dm_control.suite.ALL_TASKS`` (``dmc:cartpole-balance``,
 There is no expert (``has_expert`` is False). :meth:`DmcWorld.render` draws the
 suite's camera 0 with MuJoCo's default shadows, about 30 ms a frame here: for logs only.
 """
+
 from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
@@ -60,11 +61,15 @@ def parse_task(name: str) -> tuple[str, str]:
     domain, _, task = name.partition("-")
     if (domain, task) not in suite.ALL_TASKS:
         known = ", ".join(f"{d}-{t}" for d, t in suite.ALL_TASKS)
-        raise ValueError(f"unknown dm_control suite task {name!r} (expected 'domain-task'); the suite's tasks are: {known}")
+        raise ValueError(
+            f"unknown dm_control suite task {name!r} (expected 'domain-task'); the suite's tasks are: {known}"
+        )
     return domain, task
 
 
-@register_prefix("dmc", "a dm_control suite task 'domain-task', e.g. dmc:reacher-easy, dmc:cartpole-balance")
+@register_prefix(
+    "dmc", "a dm_control suite task 'domain-task', e.g. dmc:reacher-easy, dmc:cartpole-balance"
+)
 class DmcWorld(World):
     """A dm_control suite task as a BECCA world; see the module docstring.
 
@@ -107,7 +112,9 @@ class DmcWorld(World):
             warmup_seed=check_option(name, "warmup_seed", warmup_seed, 0, 2**31 - 1, integer=True),
             reward_scale=check_option(name, "reward_scale", reward_scale, 0.001, 1000.0),
             reward_offset=check_option(name, "reward_offset", reward_offset, -1000.0, 1000.0),
-            time_limit=None if time_limit is None else check_option(name, "time_limit", time_limit, 0.1, 1e5),
+            time_limit=None
+            if time_limit is None
+            else check_option(name, "time_limit", time_limit, 0.1, 1e5),
             render_size=check_option(name, "render_size", render_size, 16, 480, integer=True),
         )
         super().__init__(**options)
@@ -116,30 +123,46 @@ class DmcWorld(World):
         self.env = self._load(options["warmup_seed"])
         self.timestep = float(self.env.control_timestep())
         spec = self.env.action_spec()
-        self.actions = CommandActions(spec.minimum, spec.maximum, options["magnitudes"], options["mode"])
+        self.actions = CommandActions(
+            spec.minimum, spec.maximum, options["magnitudes"], options["mode"]
+        )
         self.n_actions = self.actions.n_actions
         self.keys = list(self.env.observation_spec())
         self.sizes = [int(np.prod(s.shape)) for s in self.env.observation_spec().values()]
         #: Names of the encoded elements, e.g. ``["position[0]", "position[1]", "to_target[0]", ...]``.
-        self.element_names = [key if size == 1 else f"{key}[{i}]" for key, size in zip(self.keys, self.sizes) for i in range(size)]
-        self.code = self._make_code(options["ranges"], options["warmup"], options["warmup_seed"], options["bins"])
+        self.element_names = [
+            key if size == 1 else f"{key}[{i}]"
+            for key, size in zip(self.keys, self.sizes)
+            for i in range(size)
+        ]
+        self.code = self._make_code(
+            options["ranges"], options["warmup"], options["warmup_seed"], options["bins"]
+        )
         self.n_observations = self.code.n_outputs
         self.episodes = 0
         self._time_step = None
         self._renderer = None
 
     def _load(self, seed: int):
-        kwargs = {} if self.options["time_limit"] is None else {"time_limit": self.options["time_limit"]}
-        return _suite().load(self.domain, self.task_name, task_kwargs={"random": int(seed), **kwargs})
+        kwargs = (
+            {} if self.options["time_limit"] is None else {"time_limit": self.options["time_limit"]}
+        )
+        return _suite().load(
+            self.domain, self.task_name, task_kwargs={"random": int(seed), **kwargs}
+        )
 
     def _flatten(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
-        return np.concatenate([np.asarray(observation[key], dtype=np.float64).ravel() for key in self.keys])
+        return np.concatenate(
+            [np.asarray(observation[key], dtype=np.float64).ravel() for key in self.keys]
+        )
 
     def _make_code(self, ranges, warmup: int, seed: int, bins: int) -> BoxCode:
         ranges = ranges or {}
         unknown = [key for key in ranges if key not in self.keys]
         if unknown:
-            raise ValueError(f"{self.name} option 'ranges': no observation {unknown[0]!r}; the observations are: {', '.join(self.keys)}")
+            raise ValueError(
+                f"{self.name} option 'ranges': no observation {unknown[0]!r}; the observations are: {', '.join(self.keys)}"
+            )
         low, high = np.zeros(sum(self.sizes)), np.zeros(sum(self.sizes))
         missing = np.ones(low.size, dtype=bool)
         start = 0
@@ -148,16 +171,24 @@ class DmcWorld(World):
                 try:
                     lo, hi = (float(v) for v in ranges[key])
                 except (TypeError, ValueError):
-                    raise ValueError(f"{self.name} option 'ranges'[{key!r}]: expected (low, high) with low < high, got {ranges[key]!r}") from None
+                    raise ValueError(
+                        f"{self.name} option 'ranges'[{key!r}]: expected (low, high) with low < high, got {ranges[key]!r}"
+                    ) from None
                 if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-                    raise ValueError(f"{self.name} option 'ranges'[{key!r}]: expected finite (low, high) with low < high, got {ranges[key]!r}")
+                    raise ValueError(
+                        f"{self.name} option 'ranges'[{key!r}]: expected finite (low, high) with low < high, got {ranges[key]!r}"
+                    )
                 low[start : start + size], high[start : start + size] = lo, hi
                 missing[start : start + size] = False
             start += size
         if missing.any():
             if warmup < 1:
-                names = sorted({self.element_names[i].split("[")[0] for i in np.flatnonzero(missing)})
-                raise ValueError(f"{self.name}: option 'warmup' is 0 but no range is given for {', '.join(names)}; give them in 'ranges' or set warmup >= 1")
+                names = sorted(
+                    {self.element_names[i].split("[")[0] for i in np.flatnonzero(missing)}
+                )
+                raise ValueError(
+                    f"{self.name}: option 'warmup' is 0 but no range is given for {', '.join(names)}; give them in 'ranges' or set warmup >= 1"
+                )
             learned = BoxCode.from_samples(self._warmup_samples(warmup, seed), bins)
             low[missing], high[missing] = learned.low[missing], learned.high[missing]
         return BoxCode(low, high, bins)
@@ -208,11 +239,17 @@ class DmcWorld(World):
     def render(self) -> np.ndarray:
         """The suite's camera 0, uint8 (render_size, render_size, 3)."""
         physics = self.env.physics
-        if self._renderer is None or self._renderer.model is not physics.model.ptr or self._renderer.data is not physics.data.ptr:
+        if (
+            self._renderer is None
+            or self._renderer.model is not physics.model.ptr
+            or self._renderer.data is not physics.data.ptr
+        ):
             from worlds.render import OffscreenCamera
 
             self.close_renderer()
-            self._renderer = OffscreenCamera(physics.model.ptr, physics.data.ptr, 0, self.render_size, self.render_size)
+            self._renderer = OffscreenCamera(
+                physics.model.ptr, physics.data.ptr, 0, self.render_size, self.render_size
+            )
         return self._renderer.frame()
 
     def close_renderer(self) -> None:

@@ -5,6 +5,7 @@
 - :class:`PopulationCode`: a scalar in a range encoded as overlapping bins in [0, 1].
 - :class:`StepActions`: an action vector decoded as signed steps of several sizes per axis.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,7 +25,9 @@ def pixelize(image: np.ndarray, n: int) -> np.ndarray:
     if image.ndim == 3:
         image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
     if image.ndim != 2:
-        raise ValueError(f"pixelize: expected an (H, W) or (H, W, 3) image, got shape {image.shape}")
+        raise ValueError(
+            f"pixelize: expected an (H, W) or (H, W, 3) image, got shape {image.shape}"
+        )
     scale = 255.0 if image.dtype == np.uint8 else 1.0
     small = cv2.resize(image.astype(np.float32), (n, n), interpolation=cv2.INTER_AREA)
     return np.clip(small.astype(np.float64) / scale, 0.0, 1.0)
@@ -55,7 +58,9 @@ class PopulationCode:
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.low) and np.isfinite(self.high) and self.high > self.low):
-            raise ValueError(f"PopulationCode: need finite low < high, got low={self.low}, high={self.high}")
+            raise ValueError(
+                f"PopulationCode: need finite low < high, got low={self.low}, high={self.high}"
+            )
         if self.n_bins < 2:
             raise ValueError(f"PopulationCode: need at least 2 bins, got {self.n_bins}")
         if self.width <= 0:
@@ -99,7 +104,9 @@ class StepActions:
     @property
     def table(self) -> np.ndarray:
         """(n_actions, n_axes) displacement of each command."""
-        per_axis = np.concatenate([np.asarray(self.magnitudes, float), -np.asarray(self.magnitudes, float)])
+        per_axis = np.concatenate(
+            [np.asarray(self.magnitudes, float), -np.asarray(self.magnitudes, float)]
+        )
         table = np.zeros((self.n_actions, self.n_axes))
         for axis in range(self.n_axes):
             table[axis * per_axis.size : (axis + 1) * per_axis.size, axis] = per_axis
@@ -111,7 +118,9 @@ class StepActions:
         if action.shape != (self.n_actions,):
             raise ValueError(f"expected an action of shape ({self.n_actions},), got {action.shape}")
         if not np.isfinite(action).all():
-            raise ValueError(f"action element {int(np.flatnonzero(~np.isfinite(action))[0])} is not finite")
+            raise ValueError(
+                f"action element {int(np.flatnonzero(~np.isfinite(action))[0])} is not finite"
+            )
         return action @ self.table
 
     def encode(self, displacement: np.ndarray) -> np.ndarray:

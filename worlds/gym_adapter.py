@@ -38,6 +38,7 @@ registered env whose spaces are Box or Discrete (:class:`GymWorld`):
 - episodes: when the env terminates or truncates it is reset (continuing its seeded
   generator) and :attr:`GymWorld.episodes` counts it.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -51,7 +52,14 @@ import worlds
 from becca.world import World
 from worlds import register_prefix
 from worlds.classic.options import check_option
-from worlds.continuous import BoxCode, CommandActions, check_box_bounds, check_magnitudes, check_mode, map_reward
+from worlds.continuous import (
+    BoxCode,
+    CommandActions,
+    check_box_bounds,
+    check_magnitudes,
+    check_mode,
+    map_reward,
+)
 
 NAMESPACE = "becca"
 MAX_EPISODE_STEPS = 1000
@@ -72,19 +80,34 @@ class BeccaEnv(gymnasium.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, world: str, render_mode: str | None = None, action_type: str = "discrete", world_options: Mapping[str, Any] | None = None) -> None:
+    def __init__(
+        self,
+        world: str,
+        render_mode: str | None = None,
+        action_type: str = "discrete",
+        world_options: Mapping[str, Any] | None = None,
+    ) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"BeccaEnv: render_mode must be None or 'rgb_array' (offscreen only), got {render_mode!r}")
+            raise ValueError(
+                f"BeccaEnv: render_mode must be None or 'rgb_array' (offscreen only), got {render_mode!r}"
+            )
         if action_type not in ACTION_TYPES:
-            raise ValueError(f"BeccaEnv: action_type must be one of {', '.join(ACTION_TYPES)}, got {action_type!r}")
+            raise ValueError(
+                f"BeccaEnv: action_type must be one of {', '.join(ACTION_TYPES)}, got {action_type!r}"
+            )
         self.world = worlds.make(world, **dict(world_options or {}))
         self.render_mode = render_mode
         self.action_type = action_type
         n = self.world.n_actions
         self.observation_space = spaces.Box(0.0, 1.0, (self.world.n_observations,), np.float32)
-        self.action_space = spaces.Discrete(n + 1) if action_type == "discrete" else spaces.MultiBinary(n)
+        self.action_space = (
+            spaces.Discrete(n + 1) if action_type == "discrete" else spaces.MultiBinary(n)
+        )
         if self.world.timestep:
-            self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.world.timestep))}
+            self.metadata = {
+                **self.metadata,
+                "render_fps": max(1, round(1.0 / self.world.timestep)),
+            }
         self._commands = np.eye(n + 1, n, k=-1)  # row 0: no action; row k: command k - 1
         self._observation = np.zeros(self.world.n_observations)
 
@@ -96,12 +119,16 @@ class BeccaEnv(gymnasium.Env):
     def step(self, action):
         if self.action_type == "discrete":
             if not self.action_space.contains(action):
-                raise ValueError(f"BeccaEnv({self.world.name!r}): action must be an integer in [0, {self.action_space.n}), got {action!r}")
+                raise ValueError(
+                    f"BeccaEnv({self.world.name!r}): action must be an integer in [0, {self.action_space.n}), got {action!r}"
+                )
             vector = self._commands[int(action)]
         else:
             vector = np.asarray(action, dtype=np.float64)
             if vector.shape != (self.world.n_actions,) or not np.isin(vector, (0.0, 1.0)).all():
-                raise ValueError(f"BeccaEnv({self.world.name!r}): action must be {self.world.n_actions} zeros and ones, got {action!r}")
+                raise ValueError(
+                    f"BeccaEnv({self.world.name!r}): action must be {self.world.n_actions} zeros and ones, got {action!r}"
+                )
         self._observation, reward = self.world.step(vector)
         return self._observation.astype(np.float32), float(reward), False, False, self.world.state()
 
@@ -119,7 +146,9 @@ class BeccaEnv(gymnasium.Env):
 
 def observation_strip(observation: np.ndarray, cell: int = 8) -> np.ndarray:
     """An observation vector (values in [0, 1]) drawn as a row of grey cells, uint8 (cell, cell * n, 3)."""
-    grey = np.round(np.clip(np.asarray(observation, dtype=np.float64), 0.0, 1.0) * 255).astype(np.uint8)
+    grey = np.round(np.clip(np.asarray(observation, dtype=np.float64), 0.0, 1.0) * 255).astype(
+        np.uint8
+    )
     return np.repeat(np.repeat(grey[None, :, None], cell, axis=0), cell, axis=1).repeat(3, axis=2)
 
 
@@ -143,12 +172,17 @@ def register_envs() -> list[str]:
         ids.append(env_id(entry.name))
         if ids[-1] not in gymnasium.registry:
             gymnasium.register(
-                id=ids[-1], entry_point="worlds.gym_adapter:BeccaEnv", kwargs={"world": entry.name}, max_episode_steps=MAX_EPISODE_STEPS,
+                id=ids[-1],
+                entry_point="worlds.gym_adapter:BeccaEnv",
+                kwargs={"world": entry.name},
+                max_episode_steps=MAX_EPISODE_STEPS,
             )
     return ids
 
 
-@register_prefix("gym", "a Gymnasium env with Box or Discrete spaces, e.g. gym:CartPole-v1, gym:Pendulum-v1")
+@register_prefix(
+    "gym", "a Gymnasium env with Box or Discrete spaces, e.g. gym:CartPole-v1, gym:Pendulum-v1"
+)
 class GymWorld(World):
     """A Gymnasium env as a BECCA world; see the module docstring.
 
@@ -191,7 +225,9 @@ class GymWorld(World):
             default_action=default_action,
             reward_scale=check_option(name, "reward_scale", reward_scale, 0.001, 1000.0),
             reward_offset=check_option(name, "reward_offset", reward_offset, -1e6, 1e6),
-            terminal_reward=None if terminal_reward is None else check_option(name, "terminal_reward", terminal_reward, -1.0, 1.0),
+            terminal_reward=None
+            if terminal_reward is None
+            else check_option(name, "terminal_reward", terminal_reward, -1.0, 1.0),
             render=bool(render),
             env_options=dict(env_options or {}),
         )
@@ -201,18 +237,24 @@ class GymWorld(World):
         self._check_spaces()
         act = self.env.action_space
         if isinstance(act, spaces.Discrete):
-            self.default_action = check_option(name, "default_action", default_action, 0, act.n - 1, integer=True)
+            self.default_action = check_option(
+                name, "default_action", default_action, 0, act.n - 1, integer=True
+            )
             self.n_actions = int(act.n)
             self.commands = None
         else:
-            self.commands = CommandActions(act.low, act.high, options["magnitudes"], options["mode"])
+            self.commands = CommandActions(
+                act.low, act.high, options["magnitudes"], options["mode"]
+            )
             self.n_actions = self.commands.n_actions
         obs = self.env.observation_space
         if isinstance(obs, spaces.Discrete):
             self.code = None
             self.n_observations = int(obs.n)
         else:
-            self.code = self._box_code(obs, options["bins"], options["warmup"], options["warmup_seed"])
+            self.code = self._box_code(
+                obs, options["bins"], options["warmup"], options["warmup_seed"]
+            )
             self.n_observations = self.code.n_outputs
         self.reward_scale, self.reward_offset = options["reward_scale"], options["reward_offset"]
         self.terminal_reward = options["terminal_reward"]
@@ -226,20 +268,37 @@ class GymWorld(World):
         try:
             return gymnasium.make(env, **options["env_options"])
         except gymnasium.error.Error as error:  # unknown or deprecated id, missing module
-            raise ValueError(f"{self.name}: cannot make the Gymnasium env {env!r}: {error}") from None
+            raise ValueError(
+                f"{self.name}: cannot make the Gymnasium env {env!r}: {error}"
+            ) from None
 
     def _check_spaces(self) -> None:
-        for role, space in (("observation", self.env.observation_space), ("action", self.env.action_space)):
+        for role, space in (
+            ("observation", self.env.observation_space),
+            ("action", self.env.action_space),
+        ):
             if not isinstance(space, (spaces.Box, spaces.Discrete)):
-                raise ValueError(f"{self.name}: {role} space {space} is not supported; supported spaces are Box and Discrete")
+                raise ValueError(
+                    f"{self.name}: {role} space {space} is not supported; supported spaces are Box and Discrete"
+                )
         act = self.env.action_space
         if isinstance(act, spaces.Box):
-            check_box_bounds(self.name, np.asarray(act.low, np.float64).ravel(), np.asarray(act.high, np.float64).ravel())
+            check_box_bounds(
+                self.name,
+                np.asarray(act.low, np.float64).ravel(),
+                np.asarray(act.high, np.float64).ravel(),
+            )
 
     def _box_code(self, space: spaces.Box, bins: int, warmup: int, seed: int) -> BoxCode:
         low = np.asarray(space.low, dtype=np.float64).ravel()
         high = np.asarray(space.high, dtype=np.float64).ravel()
-        unbounded = ~(np.isfinite(low) & np.isfinite(high) & (np.abs(low) < UNBOUNDED) & (np.abs(high) < UNBOUNDED) & (high > low))
+        unbounded = ~(
+            np.isfinite(low)
+            & np.isfinite(high)
+            & (np.abs(low) < UNBOUNDED)
+            & (np.abs(high) < UNBOUNDED)
+            & (high > low)
+        )
         if unbounded.any():
             learned = BoxCode.from_samples(self._warmup_samples(warmup, seed), bins)
             low[unbounded], high[unbounded] = learned.low[unbounded], learned.high[unbounded]
@@ -260,15 +319,23 @@ class GymWorld(World):
     def _encode(self, observation) -> np.ndarray:
         self._raw = observation
         if self.code is None:
-            return np.eye(self.n_observations)[int(observation) - int(self.env.observation_space.start)]
+            return np.eye(self.n_observations)[
+                int(observation) - int(self.env.observation_space.start)
+            ]
         return self.code.encode(observation)
 
     def _env_action(self, action: np.ndarray):
         if self.commands is not None:
-            return self.commands.apply(action).astype(self.env.action_space.dtype).reshape(self.env.action_space.shape)
+            return (
+                self.commands.apply(action)
+                .astype(self.env.action_space.dtype)
+                .reshape(self.env.action_space.shape)
+            )
         action = np.asarray(action, dtype=np.float64)
         if action.shape != (self.n_actions,):
-            raise ValueError(f"{self.name}: expected an action of shape ({self.n_actions},), got {action.shape}")
+            raise ValueError(
+                f"{self.name}: expected an action of shape ({self.n_actions},), got {action.shape}"
+            )
         best = int(np.argmax(action))
         choice = best if action[best] > 0.5 else self.default_action
         return int(self.env.action_space.start) + choice
@@ -285,7 +352,11 @@ class GymWorld(World):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         observation, reward, terminated, truncated, _ = self.env.step(self._env_action(action))
-        reward = self.terminal_reward if terminated and self.terminal_reward is not None else map_reward(reward, self.reward_scale, self.reward_offset)
+        reward = (
+            self.terminal_reward
+            if terminated and self.terminal_reward is not None
+            else map_reward(reward, self.reward_scale, self.reward_offset)
+        )
         self.episode_steps += 1
         if terminated or truncated:
             self.episodes += 1
@@ -303,7 +374,11 @@ class GymWorld(World):
 
     def state(self) -> dict[str, Any]:
         raw = np.asarray(self._raw if self._raw is not None else [], dtype=np.float64).ravel()
-        return {"episodes": self.episodes, "episode_step": self.episode_steps, "observation": np.round(raw[:16], 5).tolist()}
+        return {
+            "episodes": self.episodes,
+            "episode_step": self.episode_steps,
+            "observation": np.round(raw[:16], 5).tolist(),
+        }
 
     def close(self) -> None:
         self.env.close()

@@ -18,6 +18,7 @@ Units: the *gaze* is where the camera's optical axis meets the wall, in wall uni
 ``gaze_y`` the fraction of the wall height from its bottom edge. Steps are
 fractions of the view's half-width (the paper's "half field of view").
 """
+
 from __future__ import annotations
 
 import inspect
@@ -39,7 +40,13 @@ STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
 # Side of the (square) view on the wall at zero pan and tilt, metres; the wall is sized around it.
 VIEW_SIDE = 1.0
 # What the world needs to find in an MJCF scene.
-REQUIRED = {"texture": ["mural"], "geom": ["wall"], "camera": ["eye"], "joint": ["pan", "tilt"], "actuator": ["pan", "tilt"]}
+REQUIRED = {
+    "texture": ["mural"],
+    "geom": ["wall"],
+    "camera": ["eye"],
+    "joint": ["pan", "tilt"],
+    "actuator": ["pan", "tilt"],
+}
 
 
 def scene():
@@ -56,8 +63,19 @@ def scene():
     light, no headlight, matte wall, so a white texel renders as 255 and a black one
     as 0. The clipping planes (0.1 m to 30 m) follow from the extent of 10 m.
     """
-    root = parts.scene("mural", timestep=0.002, headlight=None, znear=0.01, zfar=3, extent=10, center=(5, 0, 0), offscreen=200)
-    parts.light(root, "sun", pos=(0, 0, 5), direction=(1, 0, 0), ambient=0.2, diffuse=0.8, specular=0)
+    root = parts.scene(
+        "mural",
+        timestep=0.002,
+        headlight=None,
+        znear=0.01,
+        zfar=3,
+        extent=10,
+        center=(5, 0, 0),
+        offscreen=200,
+    )
+    parts.light(
+        root, "sun", pos=(0, 0, 5), direction=(1, 0, 0), ambient=0.2, diffuse=0.8, specular=0
+    )
     wall = parts.material(root, "mural", file=TEXTURE_DIR / "bar.png", texrepeat=(1, 1), matte=True)
     parts.textured_wall(root, distance=10, width=2, height=1, material=wall)
     parts.pan_tilt_head(root, fovy=5.72)
@@ -76,10 +94,14 @@ def resolve_texture(texture: str | Path) -> Path:
     named = textures()
     path = named.get(str(texture), Path(texture))
     if not path.is_file():
-        raise ValueError(f"texture {str(texture)!r}: no such file {str(path)!r}; give a path to a PNG or one of the named textures: {', '.join(named)}")
+        raise ValueError(
+            f"texture {str(texture)!r}: no such file {str(path)!r}; give a path to a PNG or one of the named textures: {', '.join(named)}"
+        )
     image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if image is None or image.ndim not in (2, 3) or min(image.shape[:2]) < 2:
-        raise ValueError(f"texture {str(path)!r}: not a readable image (expected a PNG of at least 2x2 pixels)")
+        raise ValueError(
+            f"texture {str(path)!r}: not a readable image (expected a PNG of at least 2x2 pixels)"
+        )
     return path.resolve()
 
 
@@ -160,8 +182,12 @@ class Mural(World):
     ) -> None:
         name = name or ("mural" if axes == 1 else "mural_2d")
         if axes not in (1, 2):
-            raise ValueError(f"mural option 'axes': got {axes!r}, expected 1 (pan) or 2 (pan and tilt)")
-        texture = "bar" if texture is None and axes == 1 else "cross" if texture is None else texture
+            raise ValueError(
+                f"mural option 'axes': got {axes!r}, expected 1 (pan) or 2 (pan and tilt)"
+            )
+        texture = (
+            "bar" if texture is None and axes == 1 else "cross" if texture is None else texture
+        )
         options = dict(
             texture=str(texture),
             resolution=check_option(name, "resolution", resolution, 40, 200, integer=True),
@@ -211,7 +237,9 @@ class Mural(World):
         self._mujoco = mujoco
         self.data = mujoco.MjData(self.model)
         self.timestep = self.substeps * float(self.model.opt.timestep)
-        self._camera = parts.Eye(self.model, self.data, self._camera_id, self.resolution, self.n_pixels)
+        self._camera = parts.Eye(
+            self.model, self.data, self._camera_id, self.resolution, self.n_pixels
+        )
         self._target = np.full(axes, 0.5)
 
     # Building ------------------------------------------------------------------------------------
@@ -230,14 +258,21 @@ class Mural(World):
                 spec = mujoco.MjSpec.from_file(path)
             except ValueError as error:
                 raise ValueError(f"{what} is malformed: {str(error).strip()}") from None
-        missing = [f"{kind} {name!r}" for kind, names in REQUIRED.items() for name in names if getattr(spec, kind)(name) is None]
+        missing = [
+            f"{kind} {name!r}"
+            for kind, names in REQUIRED.items()
+            for name in names
+            if getattr(spec, kind)(name) is None
+        ]
         if missing:
             raise ValueError(f"{what} lacks what the mural world needs: {', '.join(missing)}")
         spec.texture("mural").file = str(self.texture)
         wall = spec.geom("wall")
         wall.size = [self.wall_size[0] / 2, self.wall_size[1] / 2, wall.size[2]]
         for key in ("offwidth", "offheight"):
-            setattr(spec.visual.global_, key, max(getattr(spec.visual.global_, key), self.resolution))
+            setattr(
+                spec.visual.global_, key, max(getattr(spec.visual.global_, key), self.resolution)
+            )
         if self.axes == 1:
             spec.delete(spec.actuator("tilt"))
             spec.delete(spec.joint("tilt"))
@@ -247,12 +282,28 @@ class Mural(World):
             raise ValueError(f"{what} does not compile: {str(error).strip()}") from None
         self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
         joints = ["pan"] if self.axes == 1 else ["pan", "tilt"]
-        self._qpos = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints])
-        self._dof = np.array([model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints])
-        self._ctrl = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in joints])
-        distance = float(model.geom_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall")][0])
+        self._qpos = np.array(
+            [
+                model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                for j in joints
+            ]
+        )
+        self._dof = np.array(
+            [
+                model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                for j in joints
+            ]
+        )
+        self._ctrl = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in joints]
+        )
+        distance = float(
+            model.geom_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall")][0]
+        )
         if distance <= 0:
-            raise ValueError(f"{what}: the wall must be in front of the head (x > 0), got x = {distance}")
+            raise ValueError(
+                f"{what}: the wall must be in front of the head (x > 0), got x = {distance}"
+            )
         return model, distance
 
     def _corners(self, pan: float, tilt: float, tan_half_fov: float) -> np.ndarray:
@@ -307,7 +358,11 @@ class Mural(World):
 
     def _gaze(self, pan: float, tilt: float = 0.0) -> np.ndarray:
         """Where the optical axis meets the wall, wall units, shape (axes,)."""
-        gaze = 0.5 + np.array([self.distance * np.tan(pan), self.distance * np.tan(tilt) / np.cos(pan)]) / self.wall_size
+        gaze = (
+            0.5
+            + np.array([self.distance * np.tan(pan), self.distance * np.tan(tilt) / np.cos(pan)])
+            / self.wall_size
+        )
         return gaze[: self.axes]
 
     @property
@@ -371,12 +426,17 @@ class Mural(World):
         if self.rng.random() < self.jump_fraction:
             self._target = self.rng.uniform(self.gaze_low, self.gaze_high)
         else:
-            self._target = np.clip(self._target + moved * self.half_view, self.gaze_low, self.gaze_high)
+            self._target = np.clip(
+                self._target + moved * self.half_view, self.gaze_low, self.gaze_high
+            )
         self.data.ctrl[self._ctrl] = np.array(self._angles(self._target))[: self.axes]
         self._mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         observation = self._observe()
         gaze = self.gaze
-        reward = float(self.reward_function(*gaze)) - self.step_cost * float(np.abs(step).sum()) / STEP_FRACTIONS[0]
+        reward = (
+            float(self.reward_function(*gaze))
+            - self.step_cost * float(np.abs(step).sum()) / STEP_FRACTIONS[0]
+        )
         return observation, float(np.clip(reward, -1.0, 1.0))
 
     def _observe(self) -> np.ndarray:
@@ -423,16 +483,23 @@ def _factory(name: str, axes: int, texture: str, summary: str):
     def factory(**options: Any) -> Mural:
         return Mural(axes=axes, **{"texture": texture, **options}, name=name)
 
-    keep = [p for p in inspect.signature(Mural).parameters.values() if p.name not in ("axes", "name")]
-    factory.__signature__ = inspect.Signature([p.replace(default=texture) if p.name == "texture" else p for p in keep], return_annotation=Mural)
+    keep = [
+        p for p in inspect.signature(Mural).parameters.values() if p.name not in ("axes", "name")
+    ]
+    factory.__signature__ = inspect.Signature(
+        [p.replace(default=texture) if p.name == "texture" else p for p in keep],
+        return_annotation=Mural,
+    )
     factory.__name__ = factory.__qualname__ = name
     factory.__doc__ = f"{summary}: see :class:`Mural` with ``axes={axes}``."
     return factory
 
 
-mural = register("mural", "the paper's mural task in MuJoCo: pan a camera head to centre a black bar (50 sensors, 8 actions)")(
-    _factory("mural", 1, "bar", "The paper's visual-tracking task (Fig. 4)")
-)
-mural_2d = register("mural_2d", "the mural task with pan and tilt: centre a black cross in both axes (50 sensors, 16 actions)")(
-    _factory("mural_2d", 2, "cross", "Pan and tilt over a square wall")
-)
+mural = register(
+    "mural",
+    "the paper's mural task in MuJoCo: pan a camera head to centre a black bar (50 sensors, 8 actions)",
+)(_factory("mural", 1, "bar", "The paper's visual-tracking task (Fig. 4)"))
+mural_2d = register(
+    "mural_2d",
+    "the mural task with pan and tilt: centre a black cross in both axes (50 sensors, 16 actions)",
+)(_factory("mural_2d", 2, "cross", "Pan and tilt over a square wall"))

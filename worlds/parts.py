@@ -34,6 +34,7 @@ bodies with ``mujoco.mj_name2id``. PyMJCF runs only while a world is built;
 what it would with a hand-written MJCF file. :func:`to_xml` and :func:`export`
 write the scene as a clean MJCF file (what ``becca new-world`` starts a world from).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -45,8 +46,21 @@ import numpy as np
 from worlds.encoders import pixelize, with_complements
 
 __all__ = [
-    "scene", "light", "floor", "material", "textured_wall", "target_marker", "pan_tilt_head", "planar_arm",
-    "Head", "Arm", "Eye", "to_xml", "compile_model", "to_spec", "export",
+    "scene",
+    "light",
+    "floor",
+    "material",
+    "textured_wall",
+    "target_marker",
+    "pan_tilt_head",
+    "planar_arm",
+    "Head",
+    "Arm",
+    "Eye",
+    "to_xml",
+    "compile_model",
+    "to_spec",
+    "export",
 ]
 
 # Digits of the floats in an exported MJCF file: short enough that computed values such
@@ -110,28 +124,48 @@ def scene(
     root.option.timestep = timestep
     root.option.integrator = "implicitfast"
     if not (gravity and contact):
-        root.option.flag.set_attributes(**_given(gravity=None if gravity else "disable", contact=None if contact else "disable"))
+        root.option.flag.set_attributes(
+            **_given(gravity=None if gravity else "disable", contact=None if contact else "disable")
+        )
     if extent is not None or center is not None:
         root.statistic.set_attributes(**_given(extent=extent, center=center))
     root.visual.quality.set_attributes(shadowsize=0, offsamples=0)
     if offscreen is not None:
         getattr(root.visual, "global").set_attributes(offwidth=offscreen, offheight=offscreen)
     if headlight is None:
-        root.visual.headlight.set_attributes(active=0, ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(0, 0, 0))
+        root.visual.headlight.set_attributes(
+            active=0, ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(0, 0, 0)
+        )
     else:
         ambient, diffuse = headlight
-        root.visual.headlight.set_attributes(ambient=(ambient,) * 3, diffuse=(diffuse,) * 3, specular=(0, 0, 0))
+        root.visual.headlight.set_attributes(
+            ambient=(ambient,) * 3, diffuse=(diffuse,) * 3, specular=(0, 0, 0)
+        )
     root.visual.map.set_attributes(**_given(znear=znear, zfar=zfar))
     return root
 
 
-def light(root, name: str = "light", *, pos: Sequence[float], direction: Sequence[float], diffuse: float | None = None, ambient: float | None = None, specular: float | None = None):
+def light(
+    root,
+    name: str = "light",
+    *,
+    pos: Sequence[float],
+    direction: Sequence[float],
+    diffuse: float | None = None,
+    ambient: float | None = None,
+    specular: float | None = None,
+):
     """A directional light at ``pos`` shining along ``direction``, casting no shadow (a shadow map costs ~30 ms a frame).
 
     ``diffuse``, ``ambient``, ``specular``: grey intensities in [0, 1]; None keeps MuJoCo's default.
     """
-    colours = {key: (value,) * 3 for key, value in _given(diffuse=diffuse, ambient=ambient, specular=specular).items()}
-    return root.worldbody.add("light", name=name, directional=True, pos=pos, dir=direction, castshadow=False, **colours)
+    colours = {
+        key: (value,) * 3
+        for key, value in _given(diffuse=diffuse, ambient=ambient, specular=specular).items()
+    }
+    return root.worldbody.add(
+        "light", name=name, directional=True, pos=pos, dir=direction, castshadow=False, **colours
+    )
 
 
 def material(
@@ -154,14 +188,25 @@ def material(
         raise ValueError(f"parts.material {name!r}: give a checker or a file, not both")
     texture = None
     if checker is not None:
-        texture = root.asset.add("texture", name=name, type="2d", builtin="checker", rgb1=checker[0], rgb2=checker[1], width=64, height=64)
+        texture = root.asset.add(
+            "texture",
+            name=name,
+            type="2d",
+            builtin="checker",
+            rgb1=checker[0],
+            rgb2=checker[1],
+            width=64,
+            height=64,
+        )
     elif file is not None:
         path = Path(file)
         if not path.is_file():
             raise ValueError(f"parts.material {name!r}: texture file {str(path)!r} does not exist")
         texture = root.asset.add("texture", name=name, type="2d", file=str(path))
     finish = {"specular": 0, "shininess": 0, "reflectance": 0} if matte else {}
-    return root.asset.add("material", name=name, **_given(texture=texture, texrepeat=texrepeat, rgba=rgba), **finish)
+    return root.asset.add(
+        "material", name=name, **_given(texture=texture, texrepeat=texrepeat, rgba=rgba), **finish
+    )
 
 
 def floor(root, name: str = "floor", *, half_size: float, material, grid: float | None = None):
@@ -171,7 +216,14 @@ def floor(root, name: str = "floor", *, half_size: float, material, grid: float 
     0.3 ms a frame, so keep it at a tenth of the plane or coarser (default: a quarter of ``half_size``).
     """
     grid = half_size / 4 if grid is None else grid
-    return root.worldbody.add("geom", name=name, type="plane", size=(half_size, half_size, grid), material=material, **VISUAL_ONLY)
+    return root.worldbody.add(
+        "geom",
+        name=name,
+        type="plane",
+        size=(half_size, half_size, grid),
+        material=material,
+        **VISUAL_ONLY,
+    )
 
 
 def textured_wall(
@@ -200,12 +252,23 @@ def textured_wall(
         )
     if thickness == 0:
         return root.worldbody.add(
-            "geom", name=name, type="plane", pos=(distance, 0, z), xyaxes=(0, -1, 0, 0, 0, 1),
-            size=(width / 2, height / 2, grid), material=material, **VISUAL_ONLY,
+            "geom",
+            name=name,
+            type="plane",
+            pos=(distance, 0, z),
+            xyaxes=(0, -1, 0, 0, 0, 1),
+            size=(width / 2, height / 2, grid),
+            material=material,
+            **VISUAL_ONLY,
         )
     return root.worldbody.add(
-        "geom", name=name, type="box", pos=(distance + thickness / 2, 0, z),
-        size=(thickness / 2, width / 2, height / 2), material=material, **VISUAL_ONLY,
+        "geom",
+        name=name,
+        type="box",
+        pos=(distance + thickness / 2, 0, z),
+        size=(thickness / 2, width / 2, height / 2),
+        material=material,
+        **VISUAL_ONLY,
     )
 
 
@@ -230,7 +293,14 @@ def target_marker(
     ``mujoco.mj_kinematics`` (or a physics step).
     """
     body = root.worldbody.add("body", name=name, mocap=True, pos=pos, **orientation)
-    body.add("geom", name=geom or name, type=type, size=size, material=material(root, name, rgba=rgba, matte=matte), **VISUAL_ONLY)
+    body.add(
+        "geom",
+        name=geom or name,
+        type=type,
+        size=size,
+        material=material(root, name, rgba=rgba, matte=matte),
+        **VISUAL_ONLY,
+    )
     return body
 
 
@@ -267,15 +337,46 @@ def pan_tilt_head(
     """
     inertia = {"pos": (0, 0, 0), "mass": link_mass, "diaginertia": (link_inertia,) * 3}
     pan_link = root.worldbody.add("body", name="pan_link")
-    pan = pan_link.add("joint", name="pan", type="hinge", axis=(0, 0, -1), range=(-pan_range, pan_range), limited=True)
+    pan = pan_link.add(
+        "joint",
+        name="pan",
+        type="hinge",
+        axis=(0, 0, -1),
+        range=(-pan_range, pan_range),
+        limited=True,
+    )
     pan_link.add("inertial", **inertia)
     tilt_link = pan_link.add("body", name="tilt_link")
-    tilt = tilt_link.add("joint", name="tilt", type="hinge", axis=(0, -1, 0), range=(-tilt_range, tilt_range), limited=True)
+    tilt = tilt_link.add(
+        "joint",
+        name="tilt",
+        type="hinge",
+        axis=(0, -1, 0),
+        range=(-tilt_range, tilt_range),
+        limited=True,
+    )
     tilt_link.add("inertial", **inertia)
-    tilt_link.add("geom", name="head", type="box", size=(0.04, 0.05, 0.04), pos=(-0.06, 0, 0), rgba=(0.3, 0.3, 0.35, 1), mass=0, **VISUAL_ONLY)
-    camera = tilt_link.add("camera", name="eye", pos=(0, 0, 0), xyaxes=(0, -1, 0, 0, 0, 1), fovy=fovy)
+    tilt_link.add(
+        "geom",
+        name="head",
+        type="box",
+        size=(0.04, 0.05, 0.04),
+        pos=(-0.06, 0, 0),
+        rgba=(0.3, 0.3, 0.35, 1),
+        mass=0,
+        **VISUAL_ONLY,
+    )
+    camera = tilt_link.add(
+        "camera", name="eye", pos=(0, 0, 0), xyaxes=(0, -1, 0, 0, 0, 1), fovy=fovy
+    )
     for joint, turned in ((pan, 2 * link_inertia), (tilt, link_inertia)):
-        root.actuator.add("position", name=joint.name, joint=joint, kp=turned * frequency**2, kv=2 * turned * frequency)
+        root.actuator.add(
+            "position",
+            name=joint.name,
+            joint=joint,
+            kp=turned * frequency**2,
+            kv=2 * turned * frequency,
+        )
     return Head(pan=pan, tilt=tilt, camera=camera)
 
 
@@ -315,24 +416,72 @@ def planar_arm(
     ``dampratio`` 1); the hinges have 0.002 N m s/rad damping and 0.001 kg m^2 armature.
     """
     upper, fore = lengths
-    hinge = {"type": "hinge", "axis": (0, 0, 1), "damping": 0.002, "armature": 0.001, "limited": True}
+    hinge = {
+        "type": "hinge",
+        "axis": (0, 0, 1),
+        "damping": 0.002,
+        "armature": 0.001,
+        "limited": True,
+    }
     link = material(root, "arm_link", rgba=(0.75, 0.55, 0.3, 1))
     root.worldbody.add(
-        "geom", name="base", type="cylinder", fromto=(0, 0, 0, 0, 0, height if base_top is None else base_top), size=(0.015,),
-        material=material(root, "arm_base", rgba=(0.3, 0.5, 0.7, 1)), **VISUAL_ONLY,
+        "geom",
+        name="base",
+        type="cylinder",
+        fromto=(0, 0, 0, 0, 0, height if base_top is None else base_top),
+        size=(0.015,),
+        material=material(root, "arm_base", rgba=(0.3, 0.5, 0.7, 1)),
+        **VISUAL_ONLY,
     )
     upper_arm = root.worldbody.add("body", name="upper_arm", pos=(0, 0, height))
     shoulder = upper_arm.add("joint", name="shoulder", range=shoulder_range, **hinge)
-    upper_arm.add("geom", name="upper_arm", type="capsule", fromto=(0, 0, 0, upper, 0, 0), size=(0.01,), material=link, **VISUAL_ONLY)
+    upper_arm.add(
+        "geom",
+        name="upper_arm",
+        type="capsule",
+        fromto=(0, 0, 0, upper, 0, 0),
+        size=(0.01,),
+        material=link,
+        **VISUAL_ONLY,
+    )
     forearm = upper_arm.add("body", name="forearm", pos=(upper, 0, 0))
     elbow = forearm.add("joint", name="elbow", range=elbow_range, **hinge)
-    forearm.add("geom", name="forearm", type="capsule", fromto=(0, 0, 0, fore, 0, 0), size=(0.01,), material=link, **VISUAL_ONLY)
-    fingertip = forearm.add("site", name="fingertip", pos=(fore, 0, 0), type="sphere", size=(0.012,), material=material(root, "arm_tip", rgba=tip_rgba))
+    forearm.add(
+        "geom",
+        name="forearm",
+        type="capsule",
+        fromto=(0, 0, 0, fore, 0, 0),
+        size=(0.01,),
+        material=link,
+        **VISUAL_ONLY,
+    )
+    fingertip = forearm.add(
+        "site",
+        name="fingertip",
+        pos=(fore, 0, 0),
+        type="sphere",
+        size=(0.012,),
+        material=material(root, "arm_tip", rgba=tip_rgba),
+    )
     eye = None
     if eye_fovy is not None:
-        eye = forearm.add("camera", name="eye", pos=(fore + 0.005, 0, 0), xyaxes=(0, -1, 0, 0, 0, 1), fovy=eye_fovy)
+        eye = forearm.add(
+            "camera",
+            name="eye",
+            pos=(fore + 0.005, 0, 0),
+            xyaxes=(0, -1, 0, 0, 0, 1),
+            fovy=eye_fovy,
+        )
     for joint, limits in ((shoulder, shoulder_range), (elbow, elbow_range)):
-        root.actuator.add("position", name=joint.name, joint=joint, kp=kp, dampratio=1, ctrllimited=True, ctrlrange=limits)
+        root.actuator.add(
+            "position",
+            name=joint.name,
+            joint=joint,
+            kp=kp,
+            dampratio=1,
+            ctrllimited=True,
+            ctrlrange=limits,
+        )
     return Arm(shoulder=shoulder, elbow=elbow, fingertip=fingertip, eye=eye)
 
 
@@ -393,7 +542,9 @@ def to_xml(root, precision: int = 17) -> str:
         if element.get("class") == "/":
             del element.attrib["class"]
     for default in tree.findall("default"):
-        for inner in [child for child in default if child.tag == "default" and child.get("class") is None]:
+        for inner in [
+            child for child in default if child.tag == "default" and child.get("class") is None
+        ]:
             index = list(default).index(inner)
             default.remove(inner)
             for offset, child in enumerate(inner):
@@ -441,7 +592,9 @@ def export(root, directory: str | Path, file_name: str | None = None) -> Path:
         raise ValueError(f"parts.export: the file name must end with .xml, got {file_name!r}")
     directory.mkdir(parents=True, exist_ok=True)
     for asset, contents in root.get_assets().items():
-        (directory / asset).write_bytes(contents if isinstance(contents, bytes) else contents.encode())
+        (directory / asset).write_bytes(
+            contents if isinstance(contents, bytes) else contents.encode()
+        )
     path = directory / file_name
     path.write_text(to_xml(root, precision=EXPORT_PRECISION))
     return path

@@ -35,6 +35,7 @@ The expert solves the arm's inverse kinematics analytically (on the elbow branch
 nearer the current command) and issues the one command that brings the commands
 closest to that solution.
 """
+
 from __future__ import annotations
 
 import math
@@ -66,10 +67,14 @@ def scene():
     root = parts.scene("reach", timestep=0.01, gravity=False, contact=False, headlight=(0.4, 0.6))
     parts.light(root, "top", pos=(0, 0, 1), direction=(0, 0, -1))
     root.worldbody.add("camera", name="top", pos=(0, 0, 0.75), quat=(1, 0, 0, 0), fovy=45)
-    checker = parts.material(root, "floor", checker=((0.15, 0.2, 0.25), (0.2, 0.25, 0.3)), texrepeat=(6, 6))
+    checker = parts.material(
+        root, "floor", checker=((0.15, 0.2, 0.25), (0.2, 0.25, 0.3)), texrepeat=(6, 6)
+    )
     parts.floor(root, half_size=0.3, grid=0.1, material=checker)
     parts.planar_arm(root, height=0.01, base_top=0.02)
-    parts.target_marker(root, pos=(0.15, 0, 0.01), type="cylinder", size=(0.04, 0.002), rgba=(0.2, 0.8, 0.3, 0.8))
+    parts.target_marker(
+        root, pos=(0.15, 0, 0.01), type="cylinder", size=(0.04, 0.002), rgba=(0.2, 0.8, 0.3, 0.8)
+    )
     return root
 
 
@@ -94,7 +99,10 @@ class ArmPhysics:
         self._target = self.model.body_mocapid[name2id(mujoco.mjtObj.mjOBJ_BODY, "target")]
         forearm = name2id(mujoco.mjtObj.mjOBJ_BODY, "forearm")
         #: Link lengths (upper arm, forearm), metres.
-        self.lengths = (float(self.model.body_pos[forearm, 0]), float(self.model.site_pos[self._fingertip, 0]))
+        self.lengths = (
+            float(self.model.body_pos[forearm, 0]),
+            float(self.model.site_pos[self._fingertip, 0]),
+        )
         #: Joint ranges, radians, shape (2, 2): rows shoulder, elbow; columns low, high.
         self.ranges = self.model.jnt_range[joints].copy()
         mujoco.mj_forward(self.model, self.data)
@@ -126,7 +134,9 @@ class ArmPhysics:
 
     def move_command(self, displacement: np.ndarray) -> None:
         """Add ``displacement`` (radians per joint) to the commands, clipped to the joint ranges."""
-        self.data.ctrl[:] = np.clip(self.data.ctrl + displacement, self.ranges[:, 0], self.ranges[:, 1])
+        self.data.ctrl[:] = np.clip(
+            self.data.ctrl + displacement, self.ranges[:, 0], self.ranges[:, 1]
+        )
 
     def fingertip(self) -> np.ndarray:
         """The fingertip's (x, y) in the plane of the arm, metres."""
@@ -174,10 +184,23 @@ class ArmWorld(World):
 
     render_camera: str = ""
 
-    def __init__(self, *, target_period: int, shaping: float, effort: float, magnitudes: Sequence[float], bins: int, substeps: int, render_size: int, **options: Any) -> None:
+    def __init__(
+        self,
+        *,
+        target_period: int,
+        shaping: float,
+        effort: float,
+        magnitudes: Sequence[float],
+        bins: int,
+        substeps: int,
+        render_size: int,
+        **options: Any,
+    ) -> None:
         name = self.name
         options = dict(
-            target_period=check_option(name, "target_period", target_period, 0, 1_000_000, integer=True),
+            target_period=check_option(
+                name, "target_period", target_period, 0, 1_000_000, integer=True
+            ),
             shaping=check_option(name, "shaping", shaping, 0.0, 1.0),
             effort=check_option(name, "effort", effort, 0.0, 1.0),
             magnitudes=check_magnitudes(name, magnitudes, 0.001, 1.0, "rad"),
@@ -228,7 +251,13 @@ class ArmWorld(World):
         if self._renderer is None:
             from worlds.render import OffscreenCamera
 
-            self._renderer = OffscreenCamera(self.physics.model, self.physics.data, self.render_camera, self.render_size, self.render_size)
+            self._renderer = OffscreenCamera(
+                self.physics.model,
+                self.physics.data,
+                self.render_camera,
+                self.render_size,
+                self.render_size,
+            )
         return self._renderer.frame()
 
     def state(self) -> dict[str, Any]:
@@ -295,12 +324,20 @@ class Reach(ArmWorld):
     ) -> None:
         target_size = check_option(self.name, "target_size", target_size, 0.005, 0.1)
         super().__init__(
-            target_size=target_size, target_period=target_period, shaping=shaping, effort=effort,
-            magnitudes=magnitudes, bins=bins, substeps=substeps, render_size=render_size,
+            target_size=target_size,
+            target_period=target_period,
+            shaping=shaping,
+            effort=effort,
+            magnitudes=magnitudes,
+            bins=bins,
+            substeps=substeps,
+            render_size=render_size,
         )
         self.target_size = target_size
         model = self.physics.model
-        model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "target"), 0] = target_size
+        model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "target"), 0] = (
+            target_size
+        )
         self.reach = sum(self.physics.lengths)
         self.max_distance = self.reach + TARGET_RADII[1]
         self.n_observations = 5 * self.bins
@@ -311,17 +348,21 @@ class Reach(ArmWorld):
     def _new_target(self) -> None:
         radius = self.rng.uniform(*TARGET_RADII)
         angle = self.rng.uniform(-math.pi, math.pi)
-        self.physics.set_target(self.physics.origin[:2] + radius * np.array([math.cos(angle), math.sin(angle)]))
+        self.physics.set_target(
+            self.physics.origin[:2] + radius * np.array([math.cos(angle), math.sin(angle)])
+        )
 
     def _observe(self) -> np.ndarray:
         offset = self.physics.finger_to_target()
         distance = float(np.hypot(*offset))
         direction = offset / distance if distance > 0 else np.zeros(2)
-        fractions = np.concatenate([
-            self._joint_fractions(),
-            (direction + 1.0) / 2.0,
-            [math.sqrt(min(distance / self.max_distance, 1.0))],
-        ])
+        fractions = np.concatenate(
+            [
+                self._joint_fractions(),
+                (direction + 1.0) / 2.0,
+                [math.sqrt(min(distance / self.max_distance, 1.0))],
+            ]
+        )
         return self.code.encode(fractions).ravel()
 
     def distance(self) -> float:
@@ -337,7 +378,9 @@ class Reach(ArmWorld):
     def expert_action(self) -> np.ndarray:
         command = self.physics.command()
         elbow_sign = 1.0 if command[1] >= 0 else -1.0
-        return self._expert_toward(self.physics.inverse_kinematics(self.physics.target(), elbow_sign))
+        return self._expert_toward(
+            self.physics.inverse_kinematics(self.physics.target(), elbow_sign)
+        )
 
     def state(self) -> dict[str, Any]:
         return {**super().state(), "distance": round(self.distance(), 5)}

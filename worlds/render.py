@@ -18,6 +18,7 @@ The backend is fixed per process (PyOpenGL binds its platform on first import), 
 set it before anything imports ``OpenGL``; worker processes inherit ``MUJOCO_GL``
 from the environment :func:`ensure_backend` sets.
 """
+
 from __future__ import annotations
 
 import atexit
@@ -65,7 +66,13 @@ def _probe(backend: str) -> str | None:
     """None when ``backend`` can create an OpenGL context (tested in a child process), else its error."""
     env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
     try:
-        done = subprocess.run([sys.executable, "-c", _PROBE, backend], env=env, capture_output=True, text=True, timeout=60)
+        done = subprocess.run(
+            [sys.executable, "-c", _PROBE, backend],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     except (OSError, subprocess.TimeoutExpired) as error:
         return str(error)
     if done.returncode == 0:
@@ -91,7 +98,9 @@ def ensure_backend() -> str:
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
     if chosen:
         if chosen not in _ACCEPTED:
-            raise ValueError(f"MUJOCO_GL={chosen!r} is not an offscreen backend this project supports; use one of {', '.join(_ACCEPTED)}")
+            raise ValueError(
+                f"MUJOCO_GL={chosen!r} is not an offscreen backend this project supports; use one of {', '.join(_ACCEPTED)}"
+            )
     else:
         platform = os.environ.get("PYOPENGL_PLATFORM", "").strip().lower()
         if "OpenGL" in sys.modules and platform in BACKENDS:
@@ -105,7 +114,9 @@ def ensure_backend() -> str:
                     break
             if not chosen:
                 detail = "; ".join(f"{name}: {error}" for name, error in errors.items())
-                raise RuntimeError(f"no offscreen OpenGL backend works ({detail}); {_install_hint()}")
+                raise RuntimeError(
+                    f"no offscreen OpenGL backend works ({detail}); {_install_hint()}"
+                )
     os.environ["MUJOCO_GL"] = chosen
     if chosen in BACKENDS:
         os.environ.setdefault("PYOPENGL_PLATFORM", chosen)
@@ -122,7 +133,9 @@ def _context_class(backend: str):
         else:
             from mujoco.glfw import GLContext
     except (ImportError, OSError, AttributeError) as error:
-        raise RuntimeError(f"cannot load the {backend!r} OpenGL backend ({error}); it needs {_PACKAGES[backend]}; {_install_hint()}") from error
+        raise RuntimeError(
+            f"cannot load the {backend!r} OpenGL backend ({error}); it needs {_PACKAGES[backend]}; {_install_hint()}"
+        ) from error
     # Only OffscreenCamera.close frees the context, always after MuJoCo's render context.
     return type(f"_Owned{GLContext.__name__}", (GLContext,), {"__del__": lambda self: None})
 
@@ -160,18 +173,30 @@ class OffscreenCamera:
 
         self._gl = None
         self._context = None
-        for label, size, limit, attribute in (("height", height, model.vis.global_.offheight, "offheight"), ("width", width, model.vis.global_.offwidth, "offwidth")):
+        for label, size, limit, attribute in (
+            ("height", height, model.vis.global_.offheight, "offheight"),
+            ("width", width, model.vis.global_.offwidth, "offwidth"),
+        ):
             if not isinstance(size, (int, np.integer)) or not 1 <= size <= limit:
-                raise ValueError(f"OffscreenCamera: {label} must be an integer in [1, {limit}] (the model's <visual><global {attribute}>), got {size!r}")
+                raise ValueError(
+                    f"OffscreenCamera: {label} must be an integer in [1, {limit}] (the model's <visual><global {attribute}>), got {size!r}"
+                )
         if isinstance(camera, str):
             camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
             if camera_id < 0:
-                names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
-                raise ValueError(f"OffscreenCamera: the model has no camera {camera!r}; its cameras are: {', '.join(map(str, names)) or '(none)'}")
+                names = [
+                    mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i)
+                    for i in range(model.ncam)
+                ]
+                raise ValueError(
+                    f"OffscreenCamera: the model has no camera {camera!r}; its cameras are: {', '.join(map(str, names)) or '(none)'}"
+                )
         elif isinstance(camera, (int, np.integer)) and 0 <= camera < model.ncam:
             camera_id = int(camera)
         else:
-            raise ValueError(f"OffscreenCamera: camera must be a camera name or an id in [0, {model.ncam}), got {camera!r}")
+            raise ValueError(
+                f"OffscreenCamera: camera must be a camera name or an id in [0, {model.ncam}), got {camera!r}"
+            )
 
         self.model, self.data = model, data
         self.height, self.width = int(height), int(width)
@@ -182,7 +207,9 @@ class OffscreenCamera:
             self._gl = context_class(self.width, self.height)
             self._gl.make_current()
         except Exception as error:
-            raise RuntimeError(f"cannot create an {self.backend!r} OpenGL context ({error}); {_install_hint()}") from error
+            raise RuntimeError(
+                f"cannot create an {self.backend!r} OpenGL context ({error}); {_install_hint()}"
+            ) from error
         global _exit_hook
         if not _exit_hook:
             atexit.register(_close_all)
@@ -208,7 +235,15 @@ class OffscreenCamera:
             raise RuntimeError("OffscreenCamera.frame() called after close()")
         mujoco = self._mujoco
         self._gl.make_current()
-        mujoco.mjv_updateScene(self.model, self.data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        mujoco.mjv_updateScene(
+            self.model,
+            self.data,
+            self._option,
+            None,
+            self._camera,
+            mujoco.mjtCatBit.mjCAT_ALL,
+            self._scene,
+        )
         mujoco.mjr_render(self._rect, self._scene, self._context)
         mujoco.mjr_readPixels(self._buffer, None, self._rect, self._context)
         return self._buffer[::-1].copy()  # OpenGL's rows start at the bottom.

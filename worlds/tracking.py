@@ -29,6 +29,7 @@ optical axis, else 0; minus ``effort`` x (sum of |steps|) / largest magnitude.
 Expert: the servo commands that point the optical axis at the disc, approached by
 the one command that closes the remaining angle most.
 """
+
 from __future__ import annotations
 
 import math
@@ -63,16 +64,29 @@ def scene(resolution: int = 48, target_size: float = 0.1):
     disc geom ``target``. The wall (6 m x 5 m) fills the view at every reachable angle.
     """
     root = parts.scene("tracking", timestep=0.002, headlight=None, offscreen=resolution)
-    parts.light(root, "sun", pos=(0, 0, 3), direction=(1, 0, 0), ambient=0.2, diffuse=0.8, specular=0)
+    parts.light(
+        root, "sun", pos=(0, 0, 3), direction=(1, 0, 0), ambient=0.2, diffuse=0.8, specular=0
+    )
     white = parts.material(root, "wall", rgba=(1, 1, 1, 1), matte=True)
     parts.textured_wall(root, distance=WALL_DISTANCE, width=6.0, height=5.0, material=white)
     # A cylinder's axis is its z: turned onto x, the disc lies flat on the wall, just in front of it.
-    parts.target_marker(root, pos=(WALL_DISTANCE - 0.002, 0, 0), type="cylinder", size=(target_size, 0.001), rgba=(0, 0, 0, 1), matte=True, euler=(0, math.pi / 2, 0))
+    parts.target_marker(
+        root,
+        pos=(WALL_DISTANCE - 0.002, 0, 0),
+        type="cylinder",
+        size=(target_size, 0.001),
+        rgba=(0, 0, 0, 1),
+        matte=True,
+        euler=(0, math.pi / 2, 0),
+    )
     parts.pan_tilt_head(root, fovy=FOVY, pan_range=PAN_RANGE, tilt_range=TILT_RANGE)
     return root
 
 
-@register("tracking", "a camera head keeps a wandering black disc centred in its 5x5 view (50 sensors, 8 actions)")
+@register(
+    "tracking",
+    "a camera head keeps a wandering black disc centred in its 5x5 view (50 sensors, 8 actions)",
+)
 class Tracking(World):
     """The tracking world; see the module docstring for the task.
 
@@ -113,7 +127,9 @@ class Tracking(World):
             effort=check_option(name, "effort", effort, 0.0, 1.0),
             magnitudes=check_magnitudes(name, magnitudes, 0.001, 0.3, "rad"),
             n_pixels=n_pixels,
-            resolution=check_option(name, "resolution", resolution, max(n_pixels, 16), 128, integer=True),
+            resolution=check_option(
+                name, "resolution", resolution, max(n_pixels, 16), 128, integer=True
+            ),
             substeps=check_option(name, "substeps", substeps, 10, 500, integer=True),
         )
         super().__init__(**options)
@@ -145,12 +161,16 @@ class Tracking(World):
     def _move_target(self) -> None:
         """One step of the disc's wander: turn, move, bounce off the area's edges."""
         self._heading += self.turn * self.rng.standard_normal()
-        position = self._target + self.speed * np.array([math.cos(self._heading), math.sin(self._heading)])
+        position = self._target + self.speed * np.array(
+            [math.cos(self._heading), math.sin(self._heading)]
+        )
         area = np.array(AREA)
         bounced = np.abs(position) > area
         if bounced.any():
             position = np.where(bounced, np.sign(position) * 2 * area - position, position)
-            direction = np.array([math.cos(self._heading), math.sin(self._heading)]) * np.where(bounced, -1.0, 1.0)
+            direction = np.array([math.cos(self._heading), math.sin(self._heading)]) * np.where(
+                bounced, -1.0, 1.0
+            )
             self._heading = math.atan2(direction[1], direction[0])
         self._target = position
         self.data.mocap_pos[self._mocap, 1:] = position
@@ -177,7 +197,11 @@ class Tracking(World):
         self._target = self.rng.uniform(-1, 1, 2) * np.array(AREA)
         self._heading = float(self.rng.uniform(-math.pi, math.pi))
         self.data.mocap_pos[self._mocap, 1:] = self._target
-        angles = np.clip(self.aim() + self.rng.uniform(-START_ERROR, START_ERROR, 2), self.ranges[:, 0], self.ranges[:, 1])
+        angles = np.clip(
+            self.aim() + self.rng.uniform(-START_ERROR, START_ERROR, 2),
+            self.ranges[:, 0],
+            self.ranges[:, 1],
+        )
         self.data.qpos[:2] = angles
         self.data.ctrl[:2] = angles
         self._mujoco.mj_forward(self.model, self.data)
@@ -186,11 +210,16 @@ class Tracking(World):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
         displacement = self.actions.decode(action)
-        self.data.ctrl[:2] = np.clip(self.data.ctrl[:2] + displacement, self.ranges[:, 0], self.ranges[:, 1])
+        self.data.ctrl[:2] = np.clip(
+            self.data.ctrl[:2] + displacement, self.ranges[:, 0], self.ranges[:, 1]
+        )
         self._move_target()
         self._mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         observation = self._observe()
-        reward = float(self.target_angle() <= self.tolerance) - self.effort * float(np.abs(displacement).sum()) / self._max_step
+        reward = (
+            float(self.target_angle() <= self.tolerance)
+            - self.effort * float(np.abs(displacement).sum()) / self._max_step
+        )
         return observation, float(np.clip(reward, -1.0, 1.0))
 
     def _observe(self) -> np.ndarray:
@@ -214,8 +243,10 @@ class Tracking(World):
         """Head angles (radians), the disc's place on the wall (metres) and its angle from the optical axis (degrees)."""
         pan, tilt = self.data.qpos[:2]
         return {
-            "pan": float(pan), "tilt": float(tilt),
-            "target_y": float(self._target[0]), "target_z": float(self._target[1]),
+            "pan": float(pan),
+            "tilt": float(tilt),
+            "target_y": float(self._target[0]),
+            "target_z": float(self._target[1]),
             "target_angle": round(math.degrees(self.target_angle()), 4),
         }
 

@@ -10,7 +10,17 @@ The files open in Foxglove: every topic is protobuf with its schema embedded, an
 the camera and pixel-view topics are ``foxglove.RawImage``. See
 :mod:`becca.logs.recorder` for the topics and the time base.
 """
+
 from .reader import Episode, Snapshot, StepRecord, iter_steps, load_snapshot, read, read_metadata
 from .recorder import Recorder
 
-__all__ = ["Recorder", "Episode", "StepRecord", "Snapshot", "read", "iter_steps", "read_metadata", "load_snapshot"]
+__all__ = [
+    "Recorder",
+    "Episode",
+    "StepRecord",
+    "Snapshot",
+    "read",
+    "iter_steps",
+    "read_metadata",
+    "load_snapshot",
+]

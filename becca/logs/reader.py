@@ -10,6 +10,7 @@ A log whose writer was killed reads up to its last complete chunk, with a warnin
 A file that is not MCAP, or an MCAP file that is not a BECCA log, raises
 ``ValueError`` naming the file.
 """
+
 from __future__ import annotations
 
 import json
@@ -31,7 +32,15 @@ from zstandard import ZstdError
 from .recorder import FORMAT, FORMAT_VERSION
 from .schemas import StateField
 
-__all__ = ["Episode", "StepRecord", "Snapshot", "read", "iter_steps", "read_metadata", "load_snapshot"]
+__all__ = [
+    "Episode",
+    "StepRecord",
+    "Snapshot",
+    "read",
+    "iter_steps",
+    "read_metadata",
+    "load_snapshot",
+]
 
 _STEP_TOPICS = ("/observation", "/action", "/reward", "/agent", "/world/state")
 _IMAGE_TOPICS = ("/camera", "/view")
@@ -127,17 +136,28 @@ class Episode:
 class _Scanner:
     """One pass over a log's records: validates the start, then yields (topic, step, log_time, message)."""
 
-    def __init__(self, path: str | Path, *, images: bool = True, messages: bool = True, attachments: bool = False) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        images: bool = True,
+        messages: bool = True,
+        attachments: bool = False,
+    ) -> None:
         self.path = Path(path)
         self.images = images
         self.end: dict[str, Any] | None = None
         self.snapshots: list[Snapshot] = []
-        self.attachments: list[Attachment] = []  # snapshot records with their data, when ``attachments``
+        self.attachments: list[
+            Attachment
+        ] = []  # snapshot records with their data, when ``attachments``
         self.keep_attachment_data = attachments
         self.truncated = False
         self._file = open(self.path, "rb")
         try:
-            self._records = StreamReader(self._file, emit_chunks=not messages, validate_crcs=True).records
+            self._records = StreamReader(
+                self._file, emit_chunks=not messages, validate_crcs=True
+            ).records
             self.metadata = self._read_start()
         except BaseException:
             self._file.close()
@@ -150,13 +170,19 @@ class _Scanner:
         magic = self._file.read(len(MCAP0_MAGIC))
         self._file.seek(0)
         if magic != MCAP0_MAGIC:
-            raise ValueError(f"{name!r} is not an MCAP file (it does not start with the MCAP magic bytes); expected a BECCA log written by becca.logs.Recorder")
+            raise ValueError(
+                f"{name!r} is not an MCAP file (it does not start with the MCAP magic bytes); expected a BECCA log written by becca.logs.Recorder"
+            )
         try:
             first = next(self._records)
         except _STREAM_ERRORS as error:
-            raise ValueError(f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start") from None
+            raise ValueError(
+                f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start"
+            ) from None
         if not isinstance(first, Header):
-            raise ValueError(f"{name!r} is not a valid MCAP file (no header after the magic bytes); expected a BECCA log")
+            raise ValueError(
+                f"{name!r} is not a valid MCAP file (no header after the magic bytes); expected a BECCA log"
+            )
         meta = None
         try:
             for record in self._records:
@@ -164,18 +190,28 @@ class _Scanner:
                     try:
                         meta = {k: json.loads(v) for k, v in record.metadata.items()}
                     except json.JSONDecodeError:
-                        raise ValueError(f"{name!r} is an MCAP file but not a BECCA log (its 'becca' metadata is not JSON)") from None
+                        raise ValueError(
+                            f"{name!r} is an MCAP file but not a BECCA log (its 'becca' metadata is not JSON)"
+                        ) from None
                     break
                 if isinstance(record, (Schema, Channel, Message, Chunk, Footer)):
                     break
         except _STREAM_ERRORS as error:
-            raise ValueError(f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start") from None
+            raise ValueError(
+                f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start"
+            ) from None
         if meta is None:
-            raise ValueError(f"{name!r} is an MCAP file but not a BECCA log (no 'becca' metadata record before its data)")
+            raise ValueError(
+                f"{name!r} is an MCAP file but not a BECCA log (no 'becca' metadata record before its data)"
+            )
         if meta.get("format") != FORMAT:
-            raise ValueError(f"{name!r} is an MCAP file but not a BECCA log (metadata format is {meta.get('format')!r}, expected {FORMAT!r})")
+            raise ValueError(
+                f"{name!r} is an MCAP file but not a BECCA log (metadata format is {meta.get('format')!r}, expected {FORMAT!r})"
+            )
         if int(meta.get("format_version", 0)) > FORMAT_VERSION:
-            raise ValueError(f"{name!r} is a BECCA log of format version {meta['format_version']}; this reader knows versions up to {FORMAT_VERSION}")
+            raise ValueError(
+                f"{name!r} is a BECCA log of format version {meta['format_version']}; this reader knows versions up to {FORMAT_VERSION}"
+            )
         return meta
 
     def __iter__(self) -> Iterator[tuple[str, int, int, Any]]:
@@ -195,10 +231,14 @@ class _Scanner:
                     schemas[record.id] = record
                 elif isinstance(record, Channel):
                     topics[record.id] = record.topic
-                    decoders[record.id] = factory.decoder_for(record.message_encoding, schemas.get(record.schema_id))
+                    decoders[record.id] = factory.decoder_for(
+                        record.message_encoding, schemas.get(record.schema_id)
+                    )
                 elif isinstance(record, Attachment):
                     if record.name.startswith("snapshot/"):
-                        self.snapshots.append(Snapshot(int(record.name.split("/")[1]), record.name, len(record.data)))
+                        self.snapshots.append(
+                            Snapshot(int(record.name.split("/")[1]), record.name, len(record.data))
+                        )
                         if self.keep_attachment_data:
                             self.attachments.append(record)
                 elif isinstance(record, Metadata) and record.name == "becca.end":
@@ -215,7 +255,9 @@ def _vector(values) -> np.ndarray:
 
 def _image(message) -> np.ndarray:
     channels = _CHANNELS[message.encoding]
-    image = np.frombuffer(message.data, dtype=np.uint8).reshape(message.height, message.width, channels)
+    image = np.frombuffer(message.data, dtype=np.uint8).reshape(
+        message.height, message.width, channels
+    )
     return image[:, :, 0] if channels == 1 else image
 
 
@@ -233,7 +275,9 @@ def _state(message, fields: list[StateField]) -> dict[str, Any]:
     return state
 
 
-def _step_record(step: int, messages: dict[str, Any], fields: list[StateField], step_ns: int) -> StepRecord:
+def _step_record(
+    step: int, messages: dict[str, Any], fields: list[StateField], step_ns: int
+) -> StepRecord:
     agent = messages["/agent"]
     return StepRecord(
         step=step,
@@ -310,7 +354,21 @@ def read(path: str | Path, *, images: bool = False) -> Episode:
     """
     scanner = _Scanner(path, images=images)
     meta = scanner.metadata
-    columns: dict[str, list] = {k: [] for k in ("steps", "observations", "actions", "rewards", "attended_feature", "n_groups", "n_features", "n_pairs", "active_features", "activity")}
+    columns: dict[str, list] = {
+        k: []
+        for k in (
+            "steps",
+            "observations",
+            "actions",
+            "rewards",
+            "attended_feature",
+            "n_groups",
+            "n_features",
+            "n_pairs",
+            "active_features",
+            "activity",
+        )
+    }
     states: dict[str, list] = {f.key: [] for f in scanner.state_fields}
     frames: list[np.ndarray] = []
     frame_steps: list[int] = []
@@ -321,7 +379,14 @@ def read(path: str | Path, *, images: bool = False) -> Episode:
         columns["observations"].append(record.observation)
         columns["actions"].append(record.action)
         columns["rewards"].append(record.reward)
-        for key in ("attended_feature", "n_groups", "n_features", "n_pairs", "active_features", "activity"):
+        for key in (
+            "attended_feature",
+            "n_groups",
+            "n_features",
+            "n_pairs",
+            "active_features",
+            "activity",
+        ):
             columns[key].append(record.agent[key])
         for key, value in record.state.items():
             states[key].append(value)
@@ -338,12 +403,19 @@ def read(path: str | Path, *, images: bool = False) -> Episode:
         end=scanner.end,
         steps=steps,
         times=(steps + 1) * scanner.step_ns * 1e-9,
-        observations=np.array(columns["observations"], dtype=np.float64).reshape(len(steps), int(meta["n_observations"])),
-        actions=np.array(columns["actions"], dtype=np.float64).reshape(len(steps), int(meta["n_actions"])),
+        observations=np.array(columns["observations"], dtype=np.float64).reshape(
+            len(steps), int(meta["n_observations"])
+        ),
+        actions=np.array(columns["actions"], dtype=np.float64).reshape(
+            len(steps), int(meta["n_actions"])
+        ),
         rewards=np.array(columns["rewards"], dtype=np.float64),
         states={f.key: _stack(states[f.key], f.kind) for f in scanner.state_fields},
         agent={
-            **{k: np.array(columns[k], dtype=np.int64) for k in ("attended_feature", "n_groups", "n_features", "n_pairs")},
+            **{
+                k: np.array(columns[k], dtype=np.int64)
+                for k in ("attended_feature", "n_groups", "n_features", "n_pairs")
+            },
             "active_features": columns["active_features"],
             "activity": columns["activity"],
         },
@@ -368,10 +440,18 @@ def load_snapshot(path: str | Path, index: int = -1, *, out: str | Path | None =
         pass
     found = scanner.attachments
     if not found:
-        raise ValueError(f"{str(path)!r} has no agent snapshots (recorded with snapshot_every=0, or the agent has no save())")
+        raise ValueError(
+            f"{str(path)!r} has no agent snapshots (recorded with snapshot_every=0, or the agent has no save())"
+        )
     if not -len(found) <= index < len(found):
-        raise ValueError(f"snapshot index {index} is out of range: {str(path)!r} has {len(found)} snapshots (index -{len(found)} to {len(found) - 1})")
+        raise ValueError(
+            f"snapshot index {index} is out of range: {str(path)!r} has {len(found)} snapshots (index -{len(found)} to {len(found) - 1})"
+        )
     attachment = found[index]
-    target = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix="becca-snapshot-")) / attachment.name.rsplit("/", 1)[-1]
+    target = (
+        Path(out)
+        if out is not None
+        else Path(tempfile.mkdtemp(prefix="becca-snapshot-")) / attachment.name.rsplit("/", 1)[-1]
+    )
     target.write_bytes(attachment.data)
     return target

@@ -30,6 +30,7 @@ Crash safety: the writer closes a chunk every :data:`STEPS_PER_CHUNK` steps (or 
 :data:`MAX_CHUNK_BYTES`), so a run killed outright loses at most that many steps;
 Ctrl-C and exceptions reach :meth:`Recorder.on_end`, which finishes the file.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -51,7 +52,14 @@ from mcap_protobuf.schema import register_schema
 from ..runner import Callback, RunResult, Step
 from . import schemas
 
-__all__ = ["Recorder", "FORMAT", "FORMAT_VERSION", "STEP_RATE_HZ", "STEPS_PER_CHUNK", "MAX_CHUNK_BYTES"]
+__all__ = [
+    "Recorder",
+    "FORMAT",
+    "FORMAT_VERSION",
+    "STEP_RATE_HZ",
+    "STEPS_PER_CHUNK",
+    "MAX_CHUNK_BYTES",
+]
 
 FORMAT = "becca-log"
 FORMAT_VERSION = 1
@@ -62,7 +70,16 @@ STEPS_PER_CHUNK = 200
 MAX_CHUNK_BYTES = 4 << 20
 """A chunk is also closed when it holds this many uncompressed bytes (bounds memory for big frames)."""
 
-_RESERVED = {"format", "format_version", "state_fields", "step_ns", "time_base", "camera", "view", "initial_observation"}
+_RESERVED = {
+    "format",
+    "format_version",
+    "state_fields",
+    "step_ns",
+    "time_base",
+    "camera",
+    "view",
+    "initial_observation",
+}
 _VERSIONED = [
     "becca-testbed", "numpy", "mujoco", "dm-control", "gymnasium", "mcap", "mcap-protobuf-support",
     "foxglove-schemas-protobuf", "protobuf", "opencv-python-headless",
@@ -109,13 +126,24 @@ def stamp(log_time: int) -> dict[str, int]:
 def image_message(image: np.ndarray, frame_id: str, log_time: int, what: str):
     """A foxglove.RawImage of a uint8 image (H, W), (H, W, 1), (H, W, 3) or (H, W, 4)."""
     image = np.asarray(image)
-    if image.dtype != np.uint8 or image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in _ENCODINGS):
-        raise ValueError(f"{what}: expected a uint8 image of shape (H, W), (H, W, 3) or (H, W, 4), got {image.dtype} {image.shape}")
+    if (
+        image.dtype != np.uint8
+        or image.ndim not in (2, 3)
+        or (image.ndim == 3 and image.shape[2] not in _ENCODINGS)
+    ):
+        raise ValueError(
+            f"{what}: expected a uint8 image of shape (H, W), (H, W, 3) or (H, W, 4), got {image.dtype} {image.shape}"
+        )
     height, width = image.shape[:2]
     channels = 1 if image.ndim == 2 else image.shape[2]
     return schemas.RawImage(
-        timestamp=stamp(log_time), frame_id=frame_id, width=width, height=height, encoding=_ENCODINGS[channels],
-        step=width * channels, data=image.tobytes(),
+        timestamp=stamp(log_time),
+        frame_id=frame_id,
+        width=width,
+        height=height,
+        encoding=_ENCODINGS[channels],
+        step=width * channels,
+        data=image.tobytes(),
     )
 
 
@@ -123,7 +151,9 @@ def view_image(view: Any, world_name: str) -> np.ndarray:
     """``world.pixel_view()`` (an (n, n) array in [0, 1]) as a mono8 image."""
     view = np.asarray(view, dtype=np.float64)
     if view.ndim != 2:
-        raise ValueError(f"pixel_view() of world {world_name!r}: expected a 2-D array in [0, 1], got shape {view.shape}")
+        raise ValueError(
+            f"pixel_view() of world {world_name!r}: expected a 2-D array in [0, 1], got shape {view.shape}"
+        )
     return (np.clip(view, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
@@ -154,19 +184,33 @@ class Recorder(Callback):
         camera: bool | int = True,
     ) -> None:
         self.path = Path(path)
-        if snapshot_every is not None and (not isinstance(snapshot_every, (int, np.integer)) or isinstance(snapshot_every, bool) or snapshot_every < 0):
-            raise ValueError(f"snapshot_every must be None or an integer >= 0 (steps), got {snapshot_every!r}")
+        if snapshot_every is not None and (
+            not isinstance(snapshot_every, (int, np.integer))
+            or isinstance(snapshot_every, bool)
+            or snapshot_every < 0
+        ):
+            raise ValueError(
+                f"snapshot_every must be None or an integer >= 0 (steps), got {snapshot_every!r}"
+            )
         if not isinstance(camera, (bool, int, np.integer)) or camera < 0:
-            raise ValueError(f"camera must be True, False or an integer >= 0 (record a frame every that many steps), got {camera!r}")
+            raise ValueError(
+                f"camera must be True, False or an integer >= 0 (record a frame every that many steps), got {camera!r}"
+            )
         metadata = dict(metadata or {})
         reserved = sorted(_RESERVED.intersection(metadata))
         if reserved:
-            raise ValueError(f"metadata key {reserved[0]!r} is reserved for the log format; reserved keys: {', '.join(sorted(_RESERVED))}")
+            raise ValueError(
+                f"metadata key {reserved[0]!r} is reserved for the log format; reserved keys: {', '.join(sorted(_RESERVED))}"
+            )
         self.user_metadata = {str(k): to_json(v) for k, v in metadata.items()}
         if self.path.is_dir():
-            raise IsADirectoryError(f"cannot record to {str(self.path)!r}: it is a directory; give a file name such as run.mcap")
+            raise IsADirectoryError(
+                f"cannot record to {str(self.path)!r}: it is a directory; give a file name such as run.mcap"
+            )
         if self.path.exists() and not force:
-            raise FileExistsError(f"{str(self.path)!r} already exists; not overwriting a recorded log (pass force=True, or --force on the command line)")
+            raise FileExistsError(
+                f"{str(self.path)!r} already exists; not overwriting a recorded log (pass force=True, or --force on the command line)"
+            )
         self.force = force
         self.snapshot_every = snapshot_every
         self.camera_every = int(camera)
@@ -180,7 +224,9 @@ class Recorder(Callback):
         try:
             self._stream = open(self.path, "wb" if self.force else "xb")
         except FileExistsError:
-            raise FileExistsError(f"{str(self.path)!r} already exists; not overwriting a recorded log (pass force=True, or --force on the command line)") from None
+            raise FileExistsError(
+                f"{str(self.path)!r} already exists; not overwriting a recorded log (pass force=True, or --force on the command line)"
+            ) from None
         try:
             self._start(agent, world, observation, steps, seed)
         except BaseException:
@@ -197,18 +243,43 @@ class Recorder(Callback):
         write = self._write
 
         time_stamp = stamp(log_time)
-        write("/observation", schemas.Vector(timestamp=time_stamp, step=index, values=step.observation.tolist()), log_time, index)
-        write("/action", schemas.Vector(timestamp=time_stamp, step=index, values=step.action.tolist()), log_time, index)
-        write("/reward", schemas.Scalar(timestamp=time_stamp, step=index, value=step.reward), log_time, index)
+        write(
+            "/observation",
+            schemas.Vector(timestamp=time_stamp, step=index, values=step.observation.tolist()),
+            log_time,
+            index,
+        )
+        write(
+            "/action",
+            schemas.Vector(timestamp=time_stamp, step=index, values=step.action.tolist()),
+            log_time,
+            index,
+        )
+        write(
+            "/reward",
+            schemas.Scalar(timestamp=time_stamp, step=index, value=step.reward),
+            log_time,
+            index,
+        )
         write("/agent", self._agent_message(agent, index, time_stamp), log_time, index)
         write("/world/state", self._state_message(world, index, time_stamp), log_time, index)
         if self._camera is not None and index % self.camera_every == 0:
             frame = world.render()
             if frame is not None:
-                write("/camera", image_message(frame, "camera", log_time, f"render() of world {world.name!r}"), log_time, index)
+                write(
+                    "/camera",
+                    image_message(frame, "camera", log_time, f"render() of world {world.name!r}"),
+                    log_time,
+                    index,
+                )
         if self._view is not None:
             view = view_image(self._view(), world.name)
-            write("/view", image_message(view, "view", log_time, f"pixel_view() of world {world.name!r}"), log_time, index)
+            write(
+                "/view",
+                image_message(view, "view", log_time, f"pixel_view() of world {world.name!r}"),
+                log_time,
+                index,
+            )
 
         done = index + 1
         if done % STEPS_PER_CHUNK == 0:
@@ -225,7 +296,11 @@ class Recorder(Callback):
                 try:
                     self._snapshot(agent, done, done * self.step_ns)
                 except Exception as error:  # the log itself must still be finished
-                    warnings.warn(f"{self.path}: no final agent snapshot, agent.save failed ({type(error).__name__}: {error})", RuntimeWarning, stacklevel=2)
+                    warnings.warn(
+                        f"{self.path}: no final agent snapshot, agent.save failed ({type(error).__name__}: {error})",
+                        RuntimeWarning,
+                        stacklevel=2,
+                    )
             end = {
                 "steps": done,
                 "interrupted": result.interrupted,
@@ -250,14 +325,21 @@ class Recorder(Callback):
         timestep = getattr(world, "timestep", None)
         self.step_ns = int(round(timestep * 1e9)) if timestep else int(round(1e9 / STEP_RATE_HZ))
         if self.step_ns <= 0:
-            raise ValueError(f"world {world.name!r}: timestep {timestep!r} s is too small to log (need >= 1 ns)")
+            raise ValueError(
+                f"world {world.name!r}: timestep {timestep!r} s is too small to log (need >= 1 ns)"
+            )
 
         self._camera = None
         if self.camera_every:
             frame = world.render()
             if frame is not None:
                 probe = image_message(frame, "camera", 0, f"render() of world {world.name!r}")
-                self._camera = {"width": probe.width, "height": probe.height, "encoding": probe.encoding, "every": self.camera_every}
+                self._camera = {
+                    "width": probe.width,
+                    "height": probe.height,
+                    "encoding": probe.encoding,
+                    "every": self.camera_every,
+                }
         self._view = getattr(world, "pixel_view", None)
         view_info = None
         if self._view is not None:
@@ -290,7 +372,9 @@ class Recorder(Callback):
             "time_base": "simulation" if timestep else f"step index at {STEP_RATE_HZ:g} Hz",
             "step_ns": self.step_ns,
             "agent_class": f"{type(agent).__module__}.{type(agent).__qualname__}",
-            "agent_config": dataclasses.asdict(config) if dataclasses.is_dataclass(config) and not isinstance(config, type) else config,
+            "agent_config": dataclasses.asdict(config)
+            if dataclasses.is_dataclass(config) and not isinstance(config, type)
+            else config,
             "versions": package_versions(),
             "argv": list(sys.argv),
             "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -323,13 +407,17 @@ class Recorder(Callback):
         for topic, cls in classes.items():
             if cls not in schema_ids:
                 schema_ids[cls] = register_schema(writer, cls)
-            self._channels[topic] = writer.register_channel(topic, MessageEncoding.Protobuf, schema_ids[cls])
+            self._channels[topic] = writer.register_channel(
+                topic, MessageEncoding.Protobuf, schema_ids[cls]
+            )
         writer.flush()
         self._writer = writer
         self._t0 = time.perf_counter()
 
     def _write(self, topic: str, message, log_time: int, index: int) -> None:
-        self._writer.add_message(self._channels[topic], log_time, message.SerializeToString(), log_time, index)
+        self._writer.add_message(
+            self._channels[topic], log_time, message.SerializeToString(), log_time, index
+        )
 
     def _agent_message(self, agent, index: int, time_stamp: dict[str, int]):
         attended = getattr(agent, "attended_feature", None)
@@ -356,20 +444,26 @@ class Recorder(Callback):
         if len(state) != len(self._fields):
             extra = sorted(set(state) - {f.key for f in self._fields})
             if extra:
-                raise ValueError(f"world {world.name!r}: state() has key {extra[0]!r} at step {index} that was not in the first state; state() must return the same keys every step")
+                raise ValueError(
+                    f"world {world.name!r}: state() has key {extra[0]!r} at step {index} that was not in the first state; state() must return the same keys every step"
+                )
         values = {}
         for key, field, kind in self._plan:
             try:
                 value = state[key]
             except KeyError:
-                raise ValueError(f"world {world.name!r}: state() lacks key {key!r} at step {index}; state() must return the same keys every step") from None
+                raise ValueError(
+                    f"world {world.name!r}: state() lacks key {key!r} at step {index}; state() must return the same keys every step"
+                ) from None
             if kind == "double":
                 values[field] = np.nan if value is None else float(value)
             elif kind == "doubles":
                 values[field] = np.asarray(value, dtype=np.float64).ravel().tolist()
             elif kind == "int":
                 if value != int(value):
-                    raise ValueError(f"world {world.name!r}: state {key!r} was an integer in the first state but is {value!r} at step {index}")
+                    raise ValueError(
+                        f"world {world.name!r}: state {key!r} was an integer in the first state but is {value!r} at step {index}"
+                    )
                 values[field] = int(value)
             elif kind == "bool":
                 values[field] = bool(value)
@@ -386,10 +480,15 @@ class Recorder(Callback):
             agent.save(Path(tmp) / "agent")
             files = [p for p in Path(tmp).rglob("*") if p.is_file()]
             if len(files) != 1:
-                warnings.warn(f"agent.save wrote {len(files)} files, expected one; not recording snapshots in {self.path}", stacklevel=2)
+                warnings.warn(
+                    f"agent.save wrote {len(files)} files, expected one; not recording snapshots in {self.path}",
+                    stacklevel=2,
+                )
                 self._snapshot_ok = False
                 return
             data = files[0].read_bytes()
             name = f"snapshot/{done}/{files[0].name}"
-        self._writer.add_attachment(time.time_ns(), log_time, name, "application/octet-stream", data)
+        self._writer.add_attachment(
+            time.time_ns(), log_time, name, "application/octet-stream", data
+        )
         self._last_snapshot = done

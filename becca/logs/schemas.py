@@ -10,6 +10,7 @@ Every message starts with ``timestamp`` (google.protobuf.Timestamp, the log time
 and ``step`` (the runner's 0-based step index), so Foxglove can plot any field
 against time and a reader can group messages by step.
 """
+
 from __future__ import annotations
 
 import keyword
@@ -22,7 +23,15 @@ from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
 from google.protobuf import descriptor_pb2, descriptor_pool, timestamp_pb2
 from google.protobuf.message_factory import GetMessageClass
 
-__all__ = ["Vector", "Scalar", "AgentState", "RawImage", "StateField", "state_fields", "state_message_class"]
+__all__ = [
+    "Vector",
+    "Scalar",
+    "AgentState",
+    "RawImage",
+    "StateField",
+    "state_fields",
+    "state_message_class",
+]
 
 _F = descriptor_pb2.FieldDescriptorProto
 _TIMESTAMP_FILE = timestamp_pb2.DESCRIPTOR.name  # "google/protobuf/timestamp.proto"
@@ -41,20 +50,35 @@ _KINDS = {
 def _message(name: str, fields: Iterable[tuple[str, str, bool]]) -> descriptor_pb2.DescriptorProto:
     """A DescriptorProto with ``timestamp`` and ``step`` first, then ``fields`` as (name, kind, repeated)."""
     message = descriptor_pb2.DescriptorProto(name=name)
-    message.field.add(name="timestamp", number=1, type=_F.TYPE_MESSAGE, type_name=".google.protobuf.Timestamp", label=_F.LABEL_OPTIONAL)
+    message.field.add(
+        name="timestamp",
+        number=1,
+        type=_F.TYPE_MESSAGE,
+        type_name=".google.protobuf.Timestamp",
+        label=_F.LABEL_OPTIONAL,
+    )
     message.field.add(name="step", number=2, type=_F.TYPE_UINT64, label=_F.LABEL_OPTIONAL)
     for number, (field_name, proto_type, repeated) in enumerate(fields, start=3):
-        message.field.add(name=field_name, number=number, type=proto_type, label=_F.LABEL_REPEATED if repeated else _F.LABEL_OPTIONAL)
+        message.field.add(
+            name=field_name,
+            number=number,
+            type=proto_type,
+            label=_F.LABEL_REPEATED if repeated else _F.LABEL_OPTIONAL,
+        )
     return message
 
 
-def _build(file_name: str, messages: list[descriptor_pb2.DescriptorProto]) -> descriptor_pool.DescriptorPool:
+def _build(
+    file_name: str, messages: list[descriptor_pb2.DescriptorProto]
+) -> descriptor_pool.DescriptorPool:
     """A fresh descriptor pool holding google's Timestamp and the file ``file_name`` with ``messages``."""
     pool = descriptor_pool.DescriptorPool()
     timestamp_file = descriptor_pb2.FileDescriptorProto()
     timestamp_pb2.DESCRIPTOR.CopyToProto(timestamp_file)
     pool.Add(timestamp_file)
-    proto = descriptor_pb2.FileDescriptorProto(name=file_name, package="becca", syntax="proto3", dependency=[_TIMESTAMP_FILE])
+    proto = descriptor_pb2.FileDescriptorProto(
+        name=file_name, package="becca", syntax="proto3", dependency=[_TIMESTAMP_FILE]
+    )
     proto.message_type.extend(messages)
     pool.Add(proto)
     return pool
@@ -75,7 +99,11 @@ _POOL = _build(
                 ("n_groups", _F.TYPE_UINT32, False),
                 ("n_features", _F.TYPE_UINT32, False),
                 ("n_pairs", _F.TYPE_UINT32, False),
-                ("active_features", _F.TYPE_UINT32, True),  # indices of features with nonzero activity
+                (
+                    "active_features",
+                    _F.TYPE_UINT32,
+                    True,
+                ),  # indices of features with nonzero activity
                 ("activity", _F.TYPE_DOUBLE, True),  # their activities, same order
             ],
         ),

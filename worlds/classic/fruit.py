@@ -1,4 +1,5 @@
 """The fruit world of the classic BECCA suite: eat or discard a fruit judged by size and colour together."""
+
 from __future__ import annotations
 
 from typing import Any

@@ -4,6 +4,7 @@ One class, :class:`GridWorld`, holds the rules; the six registered variants
 (``grid_1D``, ``grid_1D_ms``, ``grid_1D_noise``, ``grid_1D_delay``, ``grid_2D``,
 ``grid_2D_dc``) are factories that differ only in its arguments and defaults.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -75,7 +76,12 @@ class GridWorld(World):
         n_distractors = check_option(name, "n_distractors", n_distractors, 0, 1000, integer=True)
         if sensing not in ("cell", "axes"):
             raise ValueError(f"{name} option 'sensing': got {sensing!r}, expected 'cell' or 'axes'")
-        super().__init__(energy_cost=energy_cost, jump_fraction=jump_fraction, delay=delay, n_distractors=n_distractors)
+        super().__init__(
+            energy_cost=energy_cost,
+            jump_fraction=jump_fraction,
+            delay=delay,
+            n_distractors=n_distractors,
+        )
         self.name = name
         self.energy_cost = energy_cost
         self.jump_fraction = jump_fraction
@@ -113,7 +119,9 @@ class GridWorld(World):
         self.position = (self.position + move) % self.shape
         if self.rng.random() < self.jump_fraction:
             self.position = self.rng.integers(self.shape)
-        reward = float(np.clip(self.values[self.cell] - self.energy_cost * (issued @ self._effort), -1.0, 1.0))
+        reward = float(
+            np.clip(self.values[self.cell] - self.energy_cost * (issued @ self._effort), -1.0, 1.0)
+        )
         self._pending.append(reward)
         return self._observe(), self._pending.popleft()
 
@@ -132,7 +140,11 @@ class GridWorld(World):
     def render(self) -> np.ndarray:
         """The grid, 16 pixels per cell: rewarded cells green, punished red, others grey, the point white."""
         grid = self.shape if self.shape.size == 2 else np.array([1, self.shape[0]])
-        colours = np.where(self.values[:, None] > 0, [40, 160, 60], np.where(self.values[:, None] < 0, [170, 40, 40], [60, 60, 60]))
+        colours = np.where(
+            self.values[:, None] > 0,
+            [40, 160, 60],
+            np.where(self.values[:, None] < 0, [170, 40, 40], [60, 60, 60]),
+        )
         colours = colours.astype(np.uint8).reshape(*grid, 3)
         colours[np.unravel_index(self.cell, grid)] = 255
         return np.repeat(np.repeat(colours, 16, axis=0), 16, axis=1)
@@ -159,9 +171,13 @@ class GridWorld(World):
         displacement = np.array([m[0] for m in moves])  # (n_moves, n_axes)
         effort = np.array([m[1] for m in moves])
         actions = np.array([m[2] for m in moves])
-        cells = np.array(np.unravel_index(np.arange(self.n_cells), tuple(self.shape))).T  # (n_cells, n_axes)
+        cells = np.array(
+            np.unravel_index(np.arange(self.n_cells), tuple(self.shape))
+        ).T  # (n_cells, n_axes)
         landing = (cells[:, None, :] + displacement[None, :, :]) % self.shape
-        following = np.ravel_multi_index(tuple(np.moveaxis(landing, -1, 0)), tuple(self.shape))  # (n_cells, n_moves)
+        following = np.ravel_multi_index(
+            tuple(np.moveaxis(landing, -1, 0)), tuple(self.shape)
+        )  # (n_cells, n_moves)
         gain = self.values[following] - self.energy_cost * effort[None, :]
         value = np.zeros(self.n_cells)
         for _ in range(2000):
@@ -190,7 +206,11 @@ class GridWorld(World):
                     best[shift] = (cost, bits)
             per_axis.append([(shift, cost, bits) for shift, (cost, bits) in best.items()])
         moves = [
-            (np.array([c[0] for c in combo]), sum(c[1] for c in combo), np.concatenate([c[2] for c in combo]))
+            (
+                np.array([c[0] for c in combo]),
+                sum(c[1] for c in combo),
+                np.concatenate([c[2] for c in combo]),
+            )
             for combo in itertools.product(*per_axis)
         ]
         moves.sort(key=lambda move: move[1])
@@ -200,60 +220,125 @@ class GridWorld(World):
 # Registered variants ------------------------------------------------------------------------------
 
 _LINE = {"shape": (9,), "cell_values": {(3,): 1.0, (8,): -1.0}}
-_TORUS = {"shape": (5, 5), "magnitudes": (1, 2), "cell_values": {(1, 1): 1.0, (3, 3): 1.0, (1, 3): -1.0, (3, 1): -1.0}}
+_TORUS = {
+    "shape": (5, 5),
+    "magnitudes": (1, 2),
+    "cell_values": {(1, 1): 1.0, (3, 3): 1.0, (1, 3): -1.0, (3, 1): -1.0},
+}
 
 
 @register("grid_1D", "9-cell ring, steps of 1-4 cells, one rewarded and one punished cell")
-def grid_1d(*, energy_cost: float = 0.01, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0) -> GridWorld:
+def grid_1d(
+    *, energy_cost: float = 0.01, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0
+) -> GridWorld:
     """Choosing the right action from a one-hot state: the rewarded cell is always one step away.
 
     9 cells on a ring; 8 actions (+1..+4, -1..-4 cells); cell 3 gives +1, cell 8
     gives -1; 0.01 per cell commanded; 10% random jumps. Best mean reward ~0.9.
     """
-    return GridWorld("grid_1D", magnitudes=(1, 2, 3, 4), **_LINE, energy_cost=energy_cost, jump_fraction=jump_fraction, delay=delay, n_distractors=n_distractors)
+    return GridWorld(
+        "grid_1D",
+        magnitudes=(1, 2, 3, 4),
+        **_LINE,
+        energy_cost=energy_cost,
+        jump_fraction=jump_fraction,
+        delay=delay,
+        n_distractors=n_distractors,
+    )
 
 
 @register("grid_1D_ms", "grid_1D with only +-1 steps (multi-step planning)")
-def grid_1d_ms(*, energy_cost: float = 0.01, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0) -> GridWorld:
+def grid_1d_ms(
+    *, energy_cost: float = 0.01, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0
+) -> GridWorld:
     """Multi-step planning: as grid_1D but only +-1 steps, so reaching the reward takes up to 4 steps."""
-    return GridWorld("grid_1D_ms", magnitudes=(1,), **_LINE, energy_cost=energy_cost, jump_fraction=jump_fraction, delay=delay, n_distractors=n_distractors)
+    return GridWorld(
+        "grid_1D_ms",
+        magnitudes=(1,),
+        **_LINE,
+        energy_cost=energy_cost,
+        jump_fraction=jump_fraction,
+        delay=delay,
+        n_distractors=n_distractors,
+    )
 
 
 @register("grid_1D_noise", "3-cell ring with +-1 steps plus 10 random distractor sensors")
-def grid_1d_noise(*, energy_cost: float = 0.01, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 10) -> GridWorld:
+def grid_1d_noise(
+    *,
+    energy_cost: float = 0.01,
+    jump_fraction: float = 0.1,
+    delay: int = 0,
+    n_distractors: int = 10,
+) -> GridWorld:
     """Telling informative sensors from noise: 3 real one-hot sensors and ``n_distractors`` coin flips.
 
     3 cells on a ring; 2 actions (+1, -1); the middle cell gives +1, the other two -1;
     0.01 per cell commanded; 10% random jumps.
     """
     return GridWorld(
-        "grid_1D_noise", shape=(3,), magnitudes=(1,), cell_values={(0,): -1.0, (1,): 1.0, (2,): -1.0},
-        energy_cost=energy_cost, jump_fraction=jump_fraction, delay=delay, n_distractors=n_distractors,
+        "grid_1D_noise",
+        shape=(3,),
+        magnitudes=(1,),
+        cell_values={(0,): -1.0, (1,): 1.0, (2,): -1.0},
+        energy_cost=energy_cost,
+        jump_fraction=jump_fraction,
+        delay=delay,
+        n_distractors=n_distractors,
     )
 
 
 @register("grid_1D_delay", "grid_1D with the reward arriving one step late (credit assignment)")
-def grid_1d_delay(*, energy_cost: float = 0.01, jump_fraction: float = 0.1, delay: int = 1, n_distractors: int = 0) -> GridWorld:
+def grid_1d_delay(
+    *, energy_cost: float = 0.01, jump_fraction: float = 0.1, delay: int = 1, n_distractors: int = 0
+) -> GridWorld:
     """Credit assignment: as grid_1D but each reward arrives ``delay`` steps after the step that earned it."""
-    return GridWorld("grid_1D_delay", magnitudes=(1, 2, 3, 4), **_LINE, energy_cost=energy_cost, jump_fraction=jump_fraction, delay=delay, n_distractors=n_distractors)
+    return GridWorld(
+        "grid_1D_delay",
+        magnitudes=(1, 2, 3, 4),
+        **_LINE,
+        energy_cost=energy_cost,
+        jump_fraction=jump_fraction,
+        delay=delay,
+        n_distractors=n_distractors,
+    )
 
 
 @register("grid_2D", "5x5 torus, +-1/+-2 steps per axis, two rewarded and two punished cells")
-def grid_2d(*, energy_cost: float = 0.05, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0) -> GridWorld:
+def grid_2d(
+    *, energy_cost: float = 0.05, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0
+) -> GridWorld:
     """A larger state space: 25 one-hot cells on a 5x5 torus.
 
     8 actions (+1, +2, -1, -2 on each axis; both axes may move in one step); cells
     (1, 1) and (3, 3) give +1, (1, 3) and (3, 1) give -1; 0.05 per cell commanded;
     10% random jumps.
     """
-    return GridWorld("grid_2D", **_TORUS, energy_cost=energy_cost, jump_fraction=jump_fraction, delay=delay, n_distractors=n_distractors)
+    return GridWorld(
+        "grid_2D",
+        **_TORUS,
+        energy_cost=energy_cost,
+        jump_fraction=jump_fraction,
+        delay=delay,
+        n_distractors=n_distractors,
+    )
 
 
 @register("grid_2D_dc", "grid_2D with row and column sensed separately (10 sensors)")
-def grid_2d_dc(*, energy_cost: float = 0.05, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0) -> GridWorld:
+def grid_2d_dc(
+    *, energy_cost: float = 0.05, jump_fraction: float = 0.1, delay: int = 0, n_distractors: int = 0
+) -> GridWorld:
     """Combining sensors: as grid_2D but the row and the column are each one-hot (5 + 5 sensors).
 
     No single sensor tells a rewarded cell from a punished one; the agent needs
     conjunctions of a row and a column.
     """
-    return GridWorld("grid_2D_dc", **_TORUS, sensing="axes", energy_cost=energy_cost, jump_fraction=jump_fraction, delay=delay, n_distractors=n_distractors)
+    return GridWorld(
+        "grid_2D_dc",
+        **_TORUS,
+        sensing="axes",
+        energy_cost=energy_cost,
+        jump_fraction=jump_fraction,
+        delay=delay,
+        n_distractors=n_distractors,
+    )

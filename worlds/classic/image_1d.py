@@ -2,6 +2,7 @@
 
 No MuJoCo and no image files: the mural is drawn with numpy, so the task runs anywhere.
 """
+
 from __future__ import annotations
 
 import inspect
@@ -74,8 +75,13 @@ class Image1DWorld(World):
         step_noise = check_option(self.name, "step_noise", step_noise, 0.0, 0.5)
         reward_width = check_option(self.name, "reward_width", reward_width, 0.01, 0.5)
         super().__init__(
-            height=height, bar_width=bar_width, n_pixels=n_pixels, jump_fraction=jump_fraction,
-            step_cost=step_cost, step_noise=step_noise, reward_width=reward_width,
+            height=height,
+            bar_width=bar_width,
+            n_pixels=n_pixels,
+            jump_fraction=jump_fraction,
+            step_cost=step_cost,
+            step_noise=step_noise,
+            reward_width=reward_width,
         )
         self.height, self.width = height, 2 * height
         self.n_pixels = n_pixels
@@ -105,7 +111,9 @@ class Image1DWorld(World):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
-        shift = float(self._actions.decode(action)[0]) * (1.0 + self.rng.uniform(-self.step_noise, self.step_noise))
+        shift = float(self._actions.decode(action)[0]) * (
+            1.0 + self.rng.uniform(-self.step_noise, self.step_noise)
+        )
         self.gaze = float(np.clip(self.gaze + shift, *self.gaze_range))
         if self.rng.random() < self.jump_fraction:
             self.gaze = float(self.rng.uniform(*self.gaze_range))
@@ -123,13 +131,22 @@ class Image1DWorld(World):
         shifts, actions = self._expert_moves
         lows = self.gaze + shifts * (1 - self.step_noise * np.sign(shifts))
         highs = self.gaze + shifts * (1 + self.step_noise * np.sign(shifts))
-        zone_low, zone_high = self.centre - self.reward_half_width, self.centre + self.reward_half_width
+        zone_low, zone_high = (
+            self.centre - self.reward_half_width,
+            self.centre + self.reward_half_width,
+        )
         overlap = np.clip(np.minimum(highs, zone_high) - np.maximum(lows, zone_low), 0.0, None)
         spread = highs - lows
         inside = (lows >= zone_low) & (lows <= zone_high)
-        p_hit = np.where(spread > 0, overlap / np.where(spread > 0, spread, 1.0), inside.astype(float))
+        p_hit = np.where(
+            spread > 0, overlap / np.where(spread > 0, spread, 1.0), inside.astype(float)
+        )
         landing = np.clip(self.gaze + shifts, *self.gaze_range)
-        score = p_hit - self.step_cost * np.abs(shifts) / self.half_width - (1 - p_hit) * np.abs(landing - self.centre) / self.half_width
+        score = (
+            p_hit
+            - self.step_cost * np.abs(shifts) / self.half_width
+            - (1 - p_hit) * np.abs(landing - self.centre) / self.half_width
+        )
         return actions[int(np.argmax(score))].copy()
 
     @property
@@ -143,7 +160,10 @@ class Image1DWorld(World):
     def render(self) -> np.ndarray:
         """The mural in grey with the field of view outlined in red and the rewarded region marked green along the bottom."""
         frame = np.repeat((self.mural * 255).astype(np.uint8)[:, :, None], 3, axis=2)
-        zone = slice(int(self.centre - self.reward_half_width), int(np.ceil(self.centre + self.reward_half_width)))
+        zone = slice(
+            int(self.centre - self.reward_half_width),
+            int(np.ceil(self.centre + self.reward_half_width)),
+        )
         frame[-3:, zone] = (40, 180, 60)
         left = self._view_start()
         right = left + self.height - 1
@@ -179,7 +199,10 @@ class Image1DWorld(World):
         return actions @ table, actions
 
 
-@register("image_1D", "the paper's mural task: centre a black bar in a 5x5-pixel view (50 sensors, 8 actions)")
+@register(
+    "image_1D",
+    "the paper's mural task: centre a black bar in a 5x5-pixel view (50 sensors, 8 actions)",
+)
 def image_1d(**options: Any) -> Image1DWorld:
     """Building many pixel sensors into a few features: the reward depends on where the bar sits in the view.
 

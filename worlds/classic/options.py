@@ -1,10 +1,13 @@
 """Validation of the classic worlds' options: one helper, built on :func:`becca.checks.check_scalar`."""
+
 from __future__ import annotations
 
 from becca.checks import check_scalar
 
 
-def check_option(world: str, option: str, value, low: float, high: float, *, integer: bool = False) -> float | int:
+def check_option(
+    world: str, option: str, value, low: float, high: float, *, integer: bool = False
+) -> float | int:
     """Return ``value`` if it lies in [low, high] (and is a whole number when ``integer``).
 
     Raises ``ValueError`` naming the world, the option and the allowed range otherwise,
