@@ -111,25 +111,20 @@ def run(
     seed: int | None = None,
     progress: bool = False,
     callbacks: Iterable[Callback] = (),
-    record: str | None = None,
-    record_options: dict[str, Any] | None = None,
 ) -> RunResult:
     """Run ``agent`` in ``world`` for ``steps`` steps and return a :class:`RunResult`.
 
     The world is reset with ``seed``. The agent's first step sees the first
     observation with reward 0. ``progress`` shows a progress bar (steps per second,
-    mean reward so far). ``record`` names an MCAP file to record the run to (see
-    :mod:`becca.logs`). Ctrl-C ends the run cleanly with the steps done so far.
+    mean reward so far). ``callbacks`` see every step, in order; to record the run to an
+    MCAP file, pass ``callbacks=[testbed.logs.Recorder(path)]``. Ctrl-C ends the run
+    cleanly with the steps done so far.
     Raises ``ValueError`` naming the world and the element when a world returns an
     observation or reward of the wrong shape or range.
     """
     if not isinstance(steps, (int, np.integer)) or steps < 0:
         raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
     callbacks = list(callbacks)
-    if record is not None:
-        from .logs import Recorder
-
-        callbacks.append(Recorder(record, **(record_options or {})))
     if progress:
         callbacks.append(ProgressBar())
 

@@ -1,7 +1,7 @@
-"""Benchmark of recorded logs (becca.logs): recording overhead, file size, read/replay/report speed.
+"""Benchmark of recorded logs (testbed.logs): recording overhead, file size, read/replay/report speed.
 
 Recording overhead: BECCA in the MuJoCo mural (64x64 camera, 5x5 view) is run
-with ``becca.run`` without and with ``record=``, alternating, ``--repeats`` times
+with ``becca.run`` without and with a ``Recorder`` callback, alternating, ``--repeats`` times
 each, every run with a fresh world and agent and the same seeds, so each does the
 same work; wall-clock and process CPU time are taken per run, and the recorder's
 own work as the main thread's CPU time inside its hooks (steady on a shared
@@ -26,8 +26,8 @@ from pathlib import Path
 
 import becca
 import worlds
-from becca import logs
-from becca.logs.recorder import MAX_CHUNK_BYTES, STEPS_PER_CHUNK
+from testbed import logs
+from testbed.logs.recorder import MAX_CHUNK_BYTES, STEPS_PER_CHUNK
 from testbed.replay import replay_video
 from testbed.report import write_report
 
@@ -148,10 +148,10 @@ def main(argv: list[str] | None = None) -> int:
     ms = lambda seconds: f"{1e3 * seconds / n:.3f}"  # noqa: E731
     pct = lambda a, b: f"{100 * (a / b - 1):+.1f}%"  # noqa: E731
     lines = [
-        "## Recorded logs (becca.logs, MCAP)",
+        "## Recorded logs (testbed.logs, MCAP)",
         "",
         f"`scripts/bench_logs.py`: BECCA (default `Config`, agent seed {AGENT_SEED}) on the MuJoCo `mural` (64x64 camera "
-        f"frames, 5x5 view, world seed {WORLD_SEED}), {n:,} steps per run: `becca.run` without and with `record=`, "
+        f"frames, 5x5 view, world seed {WORLD_SEED}), {n:,} steps per run: `becca.run` without and with a `Recorder` callback, "
         f"alternating, {args.repeats} of each, every run with a fresh world and agent doing the same work.",
         "",
         f"| mural, {n:,} steps | not recorded, ms/step | recorded, ms/step | overhead |",

@@ -173,7 +173,7 @@ def run_cell(
 
     Builds the world by name in the calling process (so it works in a fresh worker),
     runs it with ``callbacks`` (:class:`becca.Callback`), recording it to the MCAP file
-    ``record`` (with ``record_options``, see :func:`becca.run`) when given, and returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
+    ``record`` (a :class:`testbed.logs.Recorder` made with ``record_options``) when given, and returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
     options, last_half_mean, mean, ms_per_step (median wall-clock, agent + world),
     agent_ms_per_step and world_ms_per_step (medians), wall_seconds, cpu_seconds (this process's CPU time), interrupted,
     curve and curve_steps (see :func:`learning_curve`), stats (:func:`agent_stats`) and
@@ -184,15 +184,12 @@ def run_cell(
     started, cpu_started = time.perf_counter(), time.process_time()
     world_obj, agent_obj, world_seed = make_pair(world, agent, seed, options=options, config=config)
     try:
-        result = becca.run(
-            agent_obj,
-            world_obj,
-            steps,
-            seed=world_seed,
-            callbacks=callbacks,
-            record=record,
-            record_options=record_options,
-        )
+        callbacks = list(callbacks)
+        if record is not None:
+            from testbed.logs import Recorder
+
+            callbacks.append(Recorder(record, **(record_options or {})))
+        result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks)
     finally:
         world_obj.close()
     ends, means = learning_curve(result.rewards, curve_points)

@@ -202,19 +202,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         world, agent, world_seed = make_pair(args.world, args.agent, args.seed, options=options)
     try:
-        record_options = None
+        callbacks = []
         if record is not None:
+            from testbed.logs import Recorder
+
             # The recorder logs the world's seed and options itself; add what only the command line knows.
             metadata = {"agent": args.agent, "run_seed": args.seed, "resumed_from": args.resume}
-            record_options = {"force": args.force, "metadata": metadata}
+            callbacks.append(Recorder(record, force=args.force, metadata=metadata))
         result = becca.run(
-            agent,
-            world,
-            args.steps,
-            seed=world_seed,
-            progress=not args.quiet,
-            record=str(record) if record else None,
-            record_options=record_options,
+            agent, world, args.steps, seed=world_seed, progress=not args.quiet, callbacks=callbacks
         )
     finally:
         world.close()

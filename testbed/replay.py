@@ -1,4 +1,4 @@
-"""Replay a recorded run (a BECCA log, :mod:`becca.logs`) as a video.
+"""Replay a recorded run (a BECCA log, :mod:`testbed.logs`) as a video.
 
 Each video frame shows the camera frame and the pixel view side by side, scaled to
 ``height`` pixels with nearest-neighbour interpolation (so superpixels stay
@@ -15,8 +15,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from becca.logs import iter_steps, read_metadata
-from becca.logs.reader import StepRecord
+from testbed.logs import iter_steps, read_metadata
+from testbed.logs.reader import StepRecord
 
 __all__ = ["replay_video", "compose_frame"]
 

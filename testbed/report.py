@@ -1,4 +1,4 @@
-"""A one-page report of a recorded run (a BECCA log, :mod:`becca.logs`), as a PNG.
+"""A one-page report of a recorded run (a BECCA log, :mod:`testbed.logs`), as a PNG.
 
 Left column, against the step: the reward and its moving average; the world's
 numeric state (gaze, joint angles, ...) with the rewarded band shaded where the
@@ -24,7 +24,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from becca.logs import Episode, load_snapshot, read
+from testbed.logs import Episode, load_snapshot, read
 
 __all__ = ["write_report", "moving_average", "feature_images"]
 

@@ -280,7 +280,7 @@ def test_a_rendering_mujoco_world_runs_in_worker_processes():
 
 
 def test_cells_report_as_they_end_and_can_be_recorded(tmp_path):
-    from becca.logs import read
+    from testbed.logs import read
 
     log = tmp_path / "cell.mcap"
     specs = [

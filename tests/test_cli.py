@@ -320,7 +320,7 @@ def test_save_then_resume_continues_the_same_agent(capsys, tmp_path):
 
 
 def test_record_writes_a_log_and_never_overwrites_without_force(capsys, tmp_path):
-    from becca.logs import read
+    from testbed.logs import read
 
     log = tmp_path / "run.mcap"
     status, out, _ = run_cli(

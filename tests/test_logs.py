@@ -1,4 +1,4 @@
-"""becca.logs: a recorded run reads back bit for bit; schemas; crash safety; bad files; no overwrite."""
+"""testbed.logs: a recorded run reads back bit for bit; schemas; crash safety; bad files; no overwrite."""
 
 from __future__ import annotations
 
@@ -17,8 +17,9 @@ from mcap.writer import Writer
 from mcap_protobuf.decoder import DecoderFactory
 
 import becca
-from becca import Callback, World, logs
-from becca.logs.recorder import STEP_RATE_HZ, STEPS_PER_CHUNK
+from becca import Callback, World
+from testbed import logs
+from testbed.logs.recorder import STEP_RATE_HZ, STEPS_PER_CHUNK
 from worlds.encoders import pixelize, with_complements
 
 SLIDER_XML = """
@@ -176,9 +177,10 @@ def slider_log(tmp_path_factory):
             world,
             300,
             seed=4,
-            callbacks=[store],
-            record=str(path),
-            record_options={"snapshot_every": 100, "metadata": {"purpose": "test"}},
+            callbacks=[
+                store,
+                logs.Recorder(str(path), snapshot_every=100, metadata={'purpose': 'test'}),
+            ],
         )
     return path, result, store, agent
 
@@ -329,9 +331,7 @@ def test_world_without_clock_or_camera_and_every_state_kind(tmp_path):
         world,
         120,
         seed=1,
-        callbacks=[store],
-        record=str(path),
-        record_options={"snapshot_every": 0},
+        callbacks=[store, logs.Recorder(str(path), snapshot_every=0)],
     )
     episode = logs.read(path, images=True)
     assert np.allclose(episode.times, np.arange(1, 121) / STEP_RATE_HZ)
@@ -364,16 +364,14 @@ def test_camera_every_k_steps_and_off(tmp_path):
             world,
             20,
             seed=0,
-            record=str(tmp_path / "k.mcap"),
-            record_options={"camera": 3},
+            callbacks=[logs.Recorder(str(tmp_path / "k.mcap"), camera=3)],
         )
         becca.run(
             becca.Agent(50, 2, seed=0),
             world,
             20,
             seed=0,
-            record=str(tmp_path / "off.mcap"),
-            record_options={"camera": False},
+            callbacks=[logs.Recorder(str(tmp_path / "off.mcap"), camera=False)],
         )
     every = logs.read(tmp_path / "k.mcap", images=True)
     assert np.array_equal(every.frame_steps, np.arange(0, 20, 3)) and len(every.views) == 20
@@ -387,7 +385,7 @@ def test_ctrl_c_and_exceptions_close_the_file(tmp_path):
         Walk("interrupt", at=51),
         200,
         seed=0,
-        record=str(tmp_path / "int.mcap"),
+        callbacks=[logs.Recorder(str(tmp_path / "int.mcap"))],
     )
     episode = logs.read(tmp_path / "int.mcap")
     assert result.interrupted and len(episode) == 50 and episode.end["interrupted"] is True
@@ -399,7 +397,7 @@ def test_ctrl_c_and_exceptions_close_the_file(tmp_path):
             Walk("crash", at=31),
             200,
             seed=0,
-            record=str(tmp_path / "crash.mcap"),
+            callbacks=[logs.Recorder(str(tmp_path / "crash.mcap"))],
         )
     episode = logs.read(tmp_path / "crash.mcap")
     assert len(episode) == 30 and episode.complete and "planted crash" in episode.end["error"]
@@ -415,7 +413,13 @@ def test_ctrl_c_and_exceptions_close_the_file(tmp_path):
 def test_state_keys_must_not_change(tmp_path, fault, match):
     path = tmp_path / "changed.mcap"
     with pytest.raises(ValueError, match=match):
-        becca.run(becca.Agent(10, 2, seed=0), Walk(fault, at=10), 50, seed=0, record=str(path))
+        becca.run(
+            becca.Agent(10, 2, seed=0),
+            Walk(fault, at=10),
+            50,
+            seed=0,
+            callbacks=[logs.Recorder(str(path))],
+        )
     episode = logs.read(path)  # still a complete file, up to the step before
     assert len(episode) == 9 and "ValueError" in episode.end["error"]
 
@@ -424,10 +428,10 @@ def test_existing_file_is_not_overwritten_without_force(tmp_path):
     path = tmp_path / "taken.mcap"
     path.write_bytes(b"precious")
     with pytest.raises(FileExistsError, match="already exists; not overwriting.*force=True"):
-        becca.run(becca.Agent(10, 2, seed=0), Walk(), 10, record=str(path))
+        becca.run(becca.Agent(10, 2, seed=0), Walk(), 10, callbacks=[logs.Recorder(str(path))])
     assert path.read_bytes() == b"precious"
     becca.run(
-        becca.Agent(10, 2, seed=0), Walk(), 10, record=str(path), record_options={"force": True}
+        becca.Agent(10, 2, seed=0), Walk(), 10, callbacks=[logs.Recorder(str(path), force=True)]
     )
     assert len(logs.read(path)) == 10
 
@@ -449,7 +453,9 @@ def test_bad_recorder_options(tmp_path, options, match):
 
 def test_truncated_file_reads_its_complete_chunks_with_a_warning(tmp_path):
     full = tmp_path / "full.mcap"
-    becca.run(becca.Agent(10, 2, seed=0), Walk(), 1000, seed=0, record=str(full))
+    becca.run(
+        becca.Agent(10, 2, seed=0), Walk(), 1000, seed=0, callbacks=[logs.Recorder(str(full))]
+    )
     data = full.read_bytes()
     whole = logs.read(full)
     with open(full, "rb") as f:
@@ -502,6 +508,7 @@ import sys
 sys.path.insert(0, {tests!r})
 import becca
 from becca import Callback
+from testbed import logs
 from test_logs import Walk
 
 class Tell(Callback):
@@ -509,7 +516,7 @@ class Tell(Callback):
         if (step.index + 1) % 100 == 0:
             print(step.index + 1, flush=True)
 
-becca.run(becca.Agent(10, 2, seed=5), Walk(), 10**7, seed=6, callbacks=[Tell()], record={path!r})
+becca.run(becca.Agent(10, 2, seed=5), Walk(), 10**7, seed=6, callbacks=[Tell(), logs.Recorder({path!r})])
 """
 
 
@@ -543,7 +550,7 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path):
 
 
 def test_import_becca_does_not_import_mcap():
-    code = "import sys, becca; bad = [m for m in ('mcap', 'mcap_protobuf', 'google.protobuf', 'becca.logs') if m in sys.modules]; print(bad)"
+    code = "import sys, becca; bad = [m for m in ('mcap', 'mcap_protobuf', 'google.protobuf', 'testbed.logs') if m in sys.modules]; print(bad)"
     out = subprocess.run(
         [sys.executable, "-c", code],
         capture_output=True,
@@ -564,8 +571,7 @@ def test_baselines_record_without_introspection_or_snapshots(tmp_path):
         world,
         50,
         seed=0,
-        record=str(tmp_path / "q.mcap"),
-        record_options={"snapshot_every": 10},
+        callbacks=[logs.Recorder(str(tmp_path / "q.mcap"), snapshot_every=10)],
     )
     episode = logs.read(tmp_path / "q.mcap")
     assert np.array_equal(episode.actions, result.actions) and episode.snapshots == []
@@ -582,6 +588,12 @@ def test_a_failed_final_snapshot_still_finishes_the_log(tmp_path):
     with pytest.warns(
         RuntimeWarning, match="no final agent snapshot, agent.save failed.*disk full"
     ):
-        becca.run(FailingSave(10, 2, seed=0), Walk(), 30, seed=0, record=str(tmp_path / "f.mcap"))
+        becca.run(
+            FailingSave(10, 2, seed=0),
+            Walk(),
+            30,
+            seed=0,
+            callbacks=[logs.Recorder(str(tmp_path / "f.mcap"))],
+        )
     episode = logs.read(tmp_path / "f.mcap")
     assert episode.complete and len(episode) == 30 and episode.snapshots == []

@@ -8,7 +8,7 @@ import pytest
 
 import becca
 import worlds
-from becca import logs
+from testbed import logs
 from testbed.replay import CAPTION, replay_video
 from testbed.report import _bands, feature_images, moving_average, write_report
 
@@ -21,7 +21,7 @@ def mural_log(tmp_path_factory):
     path = tmp_path_factory.mktemp("replay") / "mural.mcap"
     with worlds.make("mural") as world:
         agent = becca.Agent(world.n_observations, world.n_actions, seed=1)
-        becca.run(agent, world, STEPS, seed=2, record=str(path))
+        becca.run(agent, world, STEPS, seed=2, callbacks=[logs.Recorder(str(path))])
     return path, agent
 
 
@@ -32,7 +32,7 @@ def record(name: str, steps: int, path):
         world,
         steps,
         seed=0,
-        record=str(path),
+        callbacks=[logs.Recorder(str(path))],
     )
     return path
 

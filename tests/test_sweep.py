@@ -11,7 +11,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from becca import logs
+from testbed import logs
 from testbed import bench, sweep
 from testbed.cli import main
 

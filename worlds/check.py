@@ -44,6 +44,8 @@ import numpy as np
 from becca.checks import check_scalar, check_vector
 from becca.world import World
 
+from .state import flatten_state, state_fields
+
 __all__ = ["check", "CheckReport", "Problem", "SPEED_BAR_MS", "random_actions"]
 
 SPEED_BAR_MS = 1.0
@@ -161,8 +163,6 @@ def _vector(rules: _Rules, check: str, values, length: int, what: str) -> np.nda
 
 def _state_keys(rules: _Rules, world: World, where: str, first: set[str] | None) -> set[str] | None:
     """The flattened keys of ``world.state()``, checked against what the recorder accepts and against the first state's keys."""
-    from becca.logs import schemas
-
     try:
         state = world.state()
     except Exception as error:
@@ -177,11 +177,11 @@ def _state_keys(rules: _Rules, world: World, where: str, first: set[str] | None)
         return first
     if first is None:
         try:
-            schemas.state_fields(state)
+            state_fields(state)
         except ValueError as error:
             rules.add("state", f"state() {where}: {error}")
-        return set(schemas.flatten_state(state))
-    keys = set(schemas.flatten_state(state))
+        return set(flatten_state(state))
+    keys = set(flatten_state(state))
     if keys != first:
         change = sorted(keys ^ first)
         rules.add(

@@ -1,7 +1,7 @@
 """Record a run to an MCAP file, one message per topic per step.
 
-:class:`Recorder` is a :class:`becca.Callback`; ``becca.run(..., record=PATH)`` adds
-one. Topics (all protobuf, schemas in :mod:`becca.logs.schemas`):
+:class:`Recorder` is a :class:`becca.Callback`: ``becca.run(..., callbacks=[Recorder(PATH)])``
+records a run. Topics (all protobuf, schemas in :mod:`testbed.logs.schemas`):
 
 ========================  ======================  ==============================================
 topic                     schema                  content
@@ -49,7 +49,8 @@ from mcap.well_known import MessageEncoding
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
-from ..runner import Callback, RunResult, Step
+from becca import __version__
+from becca.runner import Callback, RunResult, Step
 from . import schemas
 
 __all__ = [
@@ -320,8 +321,6 @@ class Recorder(Callback):
     # Internals ----------------------------------------------------------------------------------
 
     def _start(self, agent, world, observation, steps, seed) -> None:
-        from .. import __version__
-
         timestep = getattr(world, "timestep", None)
         self.step_ns = int(round(timestep * 1e9)) if timestep else int(round(1e9 / STEP_RATE_HZ))
         if self.step_ns <= 0:

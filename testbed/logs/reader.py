@@ -1,4 +1,4 @@
-"""Read a BECCA log (an MCAP file written by :class:`becca.logs.Recorder`).
+"""Read a BECCA log (an MCAP file written by :class:`testbed.logs.Recorder`).
 
 - :func:`read` loads a whole run into an :class:`Episode` of numpy arrays.
 - :func:`iter_steps` streams it one :class:`StepRecord` at a time, for logs larger
@@ -171,7 +171,7 @@ class _Scanner:
         self._file.seek(0)
         if magic != MCAP0_MAGIC:
             raise ValueError(
-                f"{name!r} is not an MCAP file (it does not start with the MCAP magic bytes); expected a BECCA log written by becca.logs.Recorder"
+                f"{name!r} is not an MCAP file (it does not start with the MCAP magic bytes); expected a BECCA log written by testbed.logs.Recorder"
             )
         try:
             first = next(self._records)
