@@ -539,7 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=None,
         metavar="MS",
-        help="step-cost bar, ms median wall-clock (default 1, worlds.check.SPEED_BAR_MS)",
+        help="step-cost bar, ms median wall-clock (default 1, worlds.world_checker.SPEED_BAR_MS)",
     )
     p.add_argument(
         "--option",

@@ -11,7 +11,7 @@ import pytest
 import worlds
 from becca.checks import check_vector
 from becca.world import World
-from worlds.check import CheckReport, random_actions
+from worlds.world_checker import CheckReport, random_actions
 
 STEPS = 40
 

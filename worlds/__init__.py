@@ -4,7 +4,7 @@
 names with a short description. A world module registers its factories with
 :func:`register`; names with a prefix and a colon (``dmc:reacher-easy``,
 ``gym:CartPole-v1``) are handled by prefix factories registered with
-:func:`register_prefix`. ``worlds.check(world)`` (:mod:`worlds.check`) reports what
+:func:`register_prefix`. ``worlds.check(world)`` (:func:`worlds.world_checker.check_world`) reports what
 a world does wrong.
 
 Worlds from outside this package are found, on first use of the registry, in:
@@ -329,4 +329,4 @@ def _call(factory: Callable[..., World], name: str, options: dict[str, Any], *ar
     return factory(*args, **options)
 
 
-from worlds.check import check  # noqa: E402  (after the registry: the checker uses it; rebinds worlds.check to the function)
+from worlds.world_checker import check_world as check  # noqa: E402  (after the registry: the checker uses it)

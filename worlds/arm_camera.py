@@ -1,6 +1,6 @@
 """arm_camera: the reach arm carries a camera at its fingertip and must centre a patch in view.
 
-The arm of :mod:`worlds.reach` (:func:`worlds.parts.planar_arm`, in the scene of
+The arm of :mod:`worlds.arm` (:func:`worlds.parts.planar_arm`, in the scene of
 :func:`scene`), its base raised to 0.5 m, with both joints limited to [-60, 60]
 degrees, carries a camera (``eye``, vertical field of view 60 degrees) at its
 fingertip looking along the forearm. In front of it
@@ -38,8 +38,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from worlds import parts, register
-from worlds.classic.options import check_option
-from worlds.reach import ArmWorld
+from worlds.options import check_option
+from worlds.arm import ArmWorld
 
 # Where the patch can be: its centre slides along the wall's face in y, metres.
 PATCH_Y = (-0.4, 0.4)

@@ -17,7 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
-from worlds.classic.options import check_option
+from worlds.options import check_option
 from worlds.encoders import PopulationCode, StepActions
 
 MODES = ("levels", "increment")

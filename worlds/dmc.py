@@ -37,7 +37,7 @@ import numpy as np
 
 from becca.world import World
 from worlds import register_prefix
-from worlds.classic.options import check_option
+from worlds.options import check_option
 from worlds.continuous import BoxCode, CommandActions, check_magnitudes, check_mode, map_reward
 
 

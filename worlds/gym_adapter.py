@@ -51,7 +51,7 @@ from gymnasium import spaces
 import worlds
 from becca.world import World
 from worlds import register_prefix
-from worlds.classic.options import check_option
+from worlds.options import check_option
 from worlds.continuous import (
     BoxCode,
     CommandActions,

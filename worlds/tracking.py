@@ -40,7 +40,7 @@ import numpy as np
 from becca.checks import check_vector
 from becca.world import World
 from worlds import parts, register
-from worlds.classic.options import check_option
+from worlds.options import check_option
 from worlds.continuous import check_magnitudes
 from worlds.encoders import StepActions
 from worlds.render import ensure_backend

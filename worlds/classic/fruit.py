@@ -10,7 +10,7 @@ from becca.checks import check_vector
 from becca.world import World
 from worlds import register
 
-from .options import check_option
+from worlds.options import check_option
 
 
 class FruitWorld(World):

@@ -18,7 +18,7 @@ from becca.world import World
 from worlds import register
 from worlds.encoders import StepActions
 
-from .options import check_option
+from worlds.options import check_option
 
 # Discount of the expert's value iteration: long enough a horizon that a few cheap
 # steps towards a distant reward beat standing still.

@@ -16,7 +16,7 @@ from becca.world import World
 from worlds import register
 from worlds.encoders import StepActions, pixelize, with_complements
 
-from .options import check_option
+from worlds.options import check_option
 
 # Step sizes as fractions of the mural's half-width, largest first (the original's four steps).
 _STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)

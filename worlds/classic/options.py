@@ -1,22 +1,17 @@
-"""Validation of the classic worlds' options: one helper, built on :func:`becca.checks.check_scalar`."""
+"""Deprecated location of :func:`worlds.options.check_option`; import it from :mod:`worlds.options`.
 
-from __future__ import annotations
+Kept for one version so that world files written from the old ``becca new-world``
+template keep importing.
+"""
 
-from becca.checks import check_scalar
+import warnings
 
+from worlds.options import check_option
 
-def check_option(
-    world: str, option: str, value, low: float, high: float, *, integer: bool = False
-) -> float | int:
-    """Return ``value`` if it lies in [low, high] (and is a whole number when ``integer``).
+__all__ = ["check_option"]
 
-    Raises ``ValueError`` naming the world, the option and the allowed range otherwise,
-    e.g. ``grid_1D option 'jump_fraction': got 1.5, outside the expected range [0.0, 1.0]``.
-    """
-    what = f"{world} option {option!r}"
-    number = check_scalar(value, what=what, low=low, high=high)
-    if integer:
-        if number != int(number):
-            raise ValueError(f"{what}: expected a whole number in [{low}, {high}], got {value!r}")
-        return int(number)
-    return number
+warnings.warn(
+    "worlds.classic.options is deprecated; import check_option from worlds.options",
+    DeprecationWarning,
+    stacklevel=2,
+)

@@ -1,4 +1,4 @@
-"""``worlds.check(world)``: what a world does wrong, in plain words.
+"""The world checker, :func:`check_world` (``worlds.check``): what a world does wrong, in plain words.
 
 The checker drives a world the way the runner, the benchmark and the recorder
 will, and reports each rule it breaks (a :class:`Problem`) with the step and the
@@ -28,8 +28,10 @@ none) on four steps in five and a vector of uniform values in [0, 1] on the fift
 so that worlds meet both one-hot and graded actions. ``becca check-world NAME``
 prints the report and exits non-zero when there is a problem.
 
-The package binds ``worlds.check`` to the function :func:`check`; take the other
-names from the module: ``from worlds.check import CheckReport, Problem``.
+The package exports :func:`check_world` as ``worlds.check``; the report's classes come
+from this module: ``from worlds.world_checker import CheckReport, Problem``. (Named
+like Gymnasium's ``utils/env_checker.py`` with ``check_env``, so that the module and
+the function no longer share a name.)
 """
 
 from __future__ import annotations
@@ -399,7 +401,7 @@ def _refuses_bad_action(rules: _Rules, world: World, seed: int) -> None:
     )
 
 
-def check(
+def check_world(
     world: World | str,
     *,
     options: dict[str, Any] | None = None,
