@@ -20,7 +20,7 @@ comment says so and what was chosen.
 
 ``Config.paper()`` is the algorithm as the paper describes it. The default
 ``Config()`` keeps the architecture and changes what the benchmark showed to help
-(see docs/benchmarks.md, "agent variants"): the learner also sees the raw
+(see docs/benchmarks.md, "Agent variants" and "Config defaults"): the learner also sees the raw
 observation as primitive features (grouped or not), plans with learned values instead
 of the immediate reward of the next feature, holds the present alone in working memory,
 keeps a cause's action apart from its working memory, and estimates correlations faster.
@@ -29,6 +29,8 @@ keeps a cause's action apart from its working memory, and estimates correlations
 from __future__ import annotations
 
 import dataclasses
+import functools
+import typing
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -101,10 +103,8 @@ class Config:
     """Whether the learner may also attend to inputs (observation elements, lower features) that
     belong to a group, when ``attend_action_features`` is False. With False a group's features
     stand for its inputs; but a feature is coarse (inputs within the novelty threshold of it
-    look the same to it), so the finer differences the learner needs are lost: on image_1D,
-    where the bar's exact place in the view decides the step, False scored 0.82 and True
-    0.90 (last-half reward, 5 seeds, 20,000 steps; two of the five seeds fail with False, so
-    the variants table, 2 seeds and 10,000 steps, shows the two alike)."""
+    look the same to it), so the finer differences the learner needs are lost. Not in the
+    paper (which attends to features only); measured in docs/benchmarks.md, "Config defaults"."""
 
     working_memory_input: Literal["attended", "active"] = "active"
     """What is added to working memory each step: ``"attended"`` is the paper (the one attended
@@ -114,9 +114,9 @@ class Config:
     working_memory_decay: float = 1.0
     """Each step working memory is multiplied by (1 - decay) before the attended feature is
     added (MATLAB working-memory decay 0.4, the paper preset). In [0, 1]; 1 keeps no trace
-    of earlier steps, so the context of a cause is the present alone: with the value planner,
-    which carries the past forward through learned values, this scored best (mean normalized
-    score over seven worlds .97, against .89 with the paper's 0.4; scripts/bench_variants.py)."""
+    of earlier steps, so the context of a cause is the present alone (the value planner
+    carries the past forward through learned values). Measured in docs/benchmarks.md,
+    "Config defaults"."""
 
     cause_action: Literal["summed", "separate"] = "separate"
     """How a cause holds its action. ``"summed"`` is the paper: cause = normalize(action +
@@ -124,10 +124,8 @@ class Config:
     ten features active, transitions that differ only in their action are 0.95 similar and
     count as one pair, so the model no longer knows which action did what. ``"separate"``: the
     action is a key of its own (a transition matches only pairs with the same action) and the
-    working memory is normalized alone. On image_1D (5 seeds, 20,000 steps, last-half reward)
-    "summed" scored 0.70 and "separate" 0.90, and on mural (2 seeds, 10,000 steps, normalized)
-    -0.28 against 1.00; on the other classic worlds, whose working memories are small, the
-    two are within 0.02."""
+    working memory is normalized alone. Not in the paper; measured in docs/benchmarks.md,
+    "Config defaults"."""
 
     working_memory_floor: float = 0.01
     """Working-memory entries that decay below this are set to zero, which keeps working memory
@@ -143,13 +141,9 @@ class Config:
 
     exploration: float = 0.0
     """alpha: fraction of steps on which a random exploratory action replaces the chosen one
-    (MATLAB planner exploration 0.2, the paper preset). The value planner explores without it:
-    an action untried in the present context is worth ``unknown_value``, so it gets tried. With
-    that, no random actions at all scored best: at 20,000 steps and 5 seeds the mean last-half
-    reward with exploration 0 was higher than with 0.02 on all nine worlds tried (the classic
-    worlds and mural), e.g. fruit 1.00 against 0.98, grid_1D 0.90 against 0.88 (measured with
-    the paper's summed cause; with the current defaults the variants table agrees, a mean
-    normalized score of .97 against .95)."""
+    (MATLAB planner exploration 0.2, the paper preset). In [0, 1]. The value planner explores
+    without it: an action untried in the present context is worth ``unknown_value``, so it
+    gets tried. Measured in docs/benchmarks.md, "Config defaults"."""
 
     reward_rate: float = 0.1
     """Rate at which the reward map moves toward the reward received, weighted by each
@@ -170,8 +164,8 @@ class Config:
     unknown_value: float = 10.0
     """Value the ``"value"`` planner assumes for an action never tried in the current context.
     The default is optimistic, the largest return possible with rewards <= 1 at the default
-    discount (1 / (1 - 0.9)), so every action gets tried in every context it meets; 0 was
-    measured worse on the image and grid worlds (docs/benchmarks.md, "agent variants")."""
+    discount (1 / (1 - 0.9)), so every action gets tried in every context it meets. Not in
+    the paper; measured in docs/benchmarks.md, "Config defaults"."""
 
     idle_action: bool = True
     """Whether "no action" (all zeros) is one of the agent's choices, beside the one-hot
@@ -241,23 +235,36 @@ class Config:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"Config.{name} must be an integer >= {least}, got {value!r}")
-        choices = {
-            "cause_action": ("summed", "separate"),
-            "feature_activity": ("cosine", "dot"),
-            "learner_inputs": ("features", "observation+features"),
-            "planner": ("pair", "value"),
-            "working_memory_input": ("attended", "active"),
-        }
-        for name, allowed in choices.items():
+        for name, allowed in choices().items():
             if getattr(self, name) not in allowed:
                 raise ValueError(
                     f"Config.{name} must be one of {allowed}, got {getattr(self, name)!r}"
                 )
-        for name in ("idle_action", "attend_action_features", "attend_grouped_inputs"):
+        for name in _fields_of_type(bool):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(
                     f"Config.{name} must be True or False, got {getattr(self, name)!r}"
                 )
+
+
+@functools.cache
+def _hints() -> dict[str, Any]:
+    """The resolved type of each field of :class:`Config`."""
+    return typing.get_type_hints(Config)
+
+
+def choices() -> dict[str, tuple[str, ...]]:
+    """The allowed values of each ``Literal``-typed field of :class:`Config`, read from its type."""
+    return {
+        name: typing.get_args(hint)
+        for name, hint in _hints().items()
+        if typing.get_origin(hint) is Literal
+    }
+
+
+def _fields_of_type(kind: type) -> list[str]:
+    """The names of the fields of :class:`Config` annotated as ``kind``."""
+    return [name for name, hint in _hints().items() if hint is kind]
 
 
 def _check_range(
