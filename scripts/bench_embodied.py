@@ -15,9 +15,9 @@ from pathlib import Path
 from testbed import bench
 
 WORLDS = ("reach", "arm_camera", "dmc:reacher-easy", "gym:CartPole-v1")
-# CartPole pays +1 on every step alive by default, so every agent would score 1; with a
-# terminal reward of -1 and the +1 offset away (0 per step alive), falling is the only signal.
-OPTIONS = {"gym:CartPole-v1": {"terminal_reward": -1.0, "reward_offset": 1.0}}
+# World options per world; none are needed: gym:CartPole-v1's default reward mapping
+# (worlds.gym_adapter.REWARD_DEFAULTS) is 0 per step alive and -1 for falling.
+OPTIONS: dict = {}
 FIGURE = Path(__file__).resolve().parents[1] / "docs" / "figures" / "bench_embodied.png"
 
 

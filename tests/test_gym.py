@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import warnings
 
 import gymnasium
@@ -17,6 +19,13 @@ from worlds.gym_adapter import BeccaEnv, GymWorld
 from helpers import random_one_hot_actions, rollout
 
 BECCA_IDS = gym_adapter.register_envs()
+
+
+def run_python(code: str, timeout: float = 150) -> subprocess.CompletedProcess:
+    """Run ``code`` in a fresh interpreter (one that has rendered nothing yet)."""
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout
+    )
 
 
 def test_every_registered_world_is_a_gymnasium_env():
@@ -97,11 +106,103 @@ def test_module_prefixed_id_imports_the_adapter_and_human_mode_is_refused():
     with pytest.raises(ValueError, match="offscreen only"):
         BeccaEnv("grid_1D", render_mode="human")
     with pytest.raises(ValueError, match="action_type"):
-        BeccaEnv("grid_1D", action_type="box")
+        BeccaEnv("grid_1D", action_type="continuous")
+
+
+def test_import_worlds_registers_the_becca_namespace():
+    # A fresh interpreter: nothing but `import worlds` has run.
+    code = (
+        "import gymnasium, worlds\n"
+        "env = gymnasium.make('becca/grid_1D-v0')\n"
+        "print(env.spec.id, env.reset(seed=0)[0].shape)\n"
+    )
+    done = run_python(code)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["becca/grid_1D-v0", "(9,)"]
+
+
+def test_box_actions_are_graded_commands():
+    env = gymnasium.make("becca/reach-v0", action_type="box")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", UserWarning)
+            check_env(env.unwrapped)
+        assert env.action_space == gymnasium.spaces.Box(0.0, 1.0, (8,), np.float32)
+        _, info = env.reset(seed=0)
+        before = info["command"][0]
+        action = np.zeros(8, dtype=np.float32)
+        action[1] = 0.5  # half of the +0.2 step
+        _, _, _, _, info = env.step(action)
+        assert info["command"][0] == pytest.approx(before + 0.1)
+        for bad in (np.full(8, 1.5), np.full(8, np.nan), np.zeros(7)):
+            with pytest.raises(ValueError, match=r"8 numbers in \[0, 1\]"):
+                env.step(bad)
+    finally:
+        env.close()
+
+
+ASYNC_MURAL = (
+    "import gymnasium, numpy, worlds\n"
+    "envs = gymnasium.make_vec('becca/mural-v0', 2, vectorization_mode='async',\n"
+    "                          vector_kwargs={'context': 'fork'})\n"
+    "observations, _ = envs.reset(seed=[0, 1])\n"
+    "observations, rewards, *_ = envs.step(numpy.array([1, 2]))\n"
+    "print(observations.shape, rewards.shape, round(float(observations.std()), 3))\n"
+    "envs.close()\n"
+)
+
+
+@pytest.mark.timeout(180)
+def test_async_vector_env_with_fork_renders_in_each_worker():
+    # The renderer is made by the first frame, in the worker; the parent never renders.
+    done = run_python(ASYNC_MURAL)
+    assert done.returncode == 0, done.stderr
+    shapes, spread = done.stdout.strip().rsplit(" ", 1)
+    assert shapes == "(2, 50) (2,)" and float(spread) > 0.01
+
+
+@pytest.mark.timeout(180)
+def test_fork_after_rendering_fails_clearly_instead_of_hanging():
+    # Once this process has rendered, a forked worker cannot make an OpenGL context.
+    done = run_python("import worlds; worlds.make('mural').reset(seed=0)\n" + ASYNC_MURAL)
+    assert done.returncode != 0
+    assert "forked from process" in done.stderr and "'spawn'" in done.stderr
+
+
+@pytest.mark.parametrize(
+    "env, options, rewards",
+    [
+        # CartPole's constant +1 becomes 0 per step alive and -1 for falling.
+        ("CartPole-v1", {}, {0.0, -1.0}),
+        # Options override the default one by one; reward_defaults=False is the native +1.
+        ("CartPole-v1", {"terminal_reward": -0.5}, {0.0, -0.5}),
+        ("CartPole-v1", {"reward_defaults": False}, {1.0}),
+    ],
+)
+def test_cartpole_reward_defaults_and_overrides(env, options, rewards):
+    with worlds.make(f"gym:{env}", **options) as world:
+        _, seen = rollout(world, random_one_hot_actions(2, 300, 0), 0)
+        assert set(np.unique(seen)) == rewards
+
+
+def test_pendulum_reward_is_graded_over_minus_one_to_one():
+    with worlds.make("gym:Pendulum-v1") as world:
+        assert gym_adapter.reward_defaults_for("Pendulum-v1") == {
+            "reward_offset": pytest.approx(-8.1368022),
+            "reward_scale": pytest.approx(1 / 8.1368022),
+        }
+        _, seen = rollout(world, random_one_hot_actions(4, 1000, 0), 0)
+        # The native reward clipped to [-1, 1] put 90% of random steps at exactly -1.
+        assert (seen == -1.0).mean() < 0.05 and seen.std() > 0.2
+        assert -1.0 <= seen.min() and seen.max() <= 1.0
+        world.reset(seed=0)
+        world.env.unwrapped.state = np.array([0.0, 0.0])  # upright and still
+        _, reward = world.step(np.zeros(4))
+        assert reward == pytest.approx(1.0, abs=1e-3)
 
 
 def test_cartpole_driven_by_becca():
-    world = worlds.make("gym:CartPole-v1", terminal_reward=-1.0)
+    world = worlds.make("gym:CartPole-v1")  # default mapping: 0 per step alive, -1 for falling
     assert isinstance(world, GymWorld)
     assert world.n_observations == 4 * 7 and world.n_actions == 2
     # Bounded elements use the space's bounds; the velocities, unbounded, a warm-up range.
@@ -114,14 +215,14 @@ def test_cartpole_driven_by_becca():
     )
     falls = int((result.rewards == -1.0).sum())
     assert falls > 3 and result.extra["episodes"] == falls
-    assert set(np.unique(result.rewards)) == {-1.0, 1.0}
+    assert set(np.unique(result.rewards)) == {-1.0, 0.0}
     world.close()
 
 
 def test_gym_world_is_deterministic_and_maps_rewards():
     actions = random_one_hot_actions(2, 100, 0)
 
-    with worlds.make("gym:CartPole-v1", reward_scale=0.5) as world:
+    with worlds.make("gym:CartPole-v1", reward_scale=0.5, reward_defaults=False) as world:
         first, second = rollout(world, actions, 5), rollout(world, actions, 5)
         np.testing.assert_array_equal(first[0], second[0])
         assert not np.array_equal(first[0], rollout(world, actions, 6)[0])
@@ -145,7 +246,7 @@ def test_discrete_observations_are_one_hot():
 
 
 def test_box_actions_are_levels_of_the_torque():
-    with worlds.make("gym:Pendulum-v1", reward_scale=1 / 16.2736044) as world:
+    with worlds.make("gym:Pendulum-v1", reward_scale=1 / 16.2736044, reward_offset=0) as world:
         assert world.n_actions == 4 and world.n_observations == 3 * 7
         world.reset(seed=0)
         _, reward = world.step(np.eye(4)[1])  # +1.0 of the half-range: the full 2 N m

@@ -4,7 +4,9 @@
 names with a short description. A world module registers its factories with
 :func:`register`; names with a prefix and a colon (``dmc:reacher-easy``,
 ``gym:CartPole-v1``) are handled by prefix factories registered with
-:func:`register_prefix`. ``worlds.check(world)`` (:func:`worlds.world_checker.check_world`) reports what
+:func:`register_prefix`. When Gymnasium is installed, ``import worlds`` also registers
+every world with it as ``becca/<name>-v0`` (:mod:`worlds.gym_adapter`), so
+``gymnasium.make("becca/mural-v0")`` works. ``worlds.check(world)`` (:func:`worlds.world_checker.check_world`) reports what
 a world does wrong.
 
 Worlds from outside this package are found, on first use of the registry, in:
@@ -148,6 +150,7 @@ def _load() -> None:
     for module in _MODULES:
         importlib.import_module(module)
     _load_external()
+    _register_gymnasium()
 
 
 def refresh() -> list[LoadProblem]:
@@ -161,7 +164,16 @@ def refresh() -> list[LoadProblem]:
         _PROBLEMS.clear()
         importlib.invalidate_caches()
         _load_external()
+        _register_gymnasium()
     return list(_PROBLEMS)
+
+
+def _register_gymnasium() -> None:
+    """Register the worlds registered so far as Gymnasium's ``becca/<name>-v0``, when Gymnasium is installed."""
+    if importlib.util.find_spec("gymnasium") is not None:
+        from worlds.gym_adapter import register_envs
+
+        register_envs()
 
 
 def _load_external() -> None:
@@ -330,3 +342,7 @@ def _call(factory: Callable[..., World], name: str, options: dict[str, Any], *ar
 
 
 from worlds.world_checker import check_world as check  # noqa: E402  (after the registry: the checker uses it)
+
+# After `import worlds`, gymnasium.make("becca/<name>-v0") works for the built-in worlds; plugin
+# and file worlds are registered too once the registry has loaded them (first use, or refresh()).
+_register_gymnasium()

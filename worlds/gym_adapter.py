@@ -7,9 +7,15 @@ imports it on the fly. Worlds with a prefix (``dmc:``, ``gym:``) are not registe
 but work directly: ``BeccaEnv("dmc:reacher-easy")``.
 
 - observation space: ``Box(0, 1, (n_observations,), float32)``, the world's observation;
-- action space: ``Discrete(n_actions + 1)`` (default): 0 is no action, ``k`` issues the
-  world's command ``k - 1``; or, with ``action_type="multibinary"``,
-  ``MultiBinary(n_actions)``: the world's action vector itself;
+- action space, by ``action_type``:
+
+  - ``"discrete"`` (default): ``Discrete(n_actions + 1)``; 0 is no action, ``k`` issues
+    the world's command ``k - 1``;
+  - ``"multibinary"``: ``MultiBinary(n_actions)``, the world's action vector of zeros
+    and ones;
+  - ``"box"``: ``Box(0, 1, (n_actions,), float32)``, the world's action vector with
+    graded elements (for SAC, TD3 and other continuous-action learners); a world reads
+    an element of 0.5 as half its command;
 - reward: the world's, in [-1, 1]; BECCA worlds never end on their own, so
   ``terminated`` is always False and episodes are cut by the registered time limit,
   ``max_episode_steps=1000`` (``truncated``);
@@ -33,8 +39,10 @@ registered env whose spaces are Box or Discrete (:class:`GymWorld`):
   see :class:`~worlds.continuous.CommandActions`;
 - reward: ``clip(reward_scale * (reward - reward_offset), -1, 1)``; with
   ``terminal_reward`` set, a step that terminates the episode (not a time-limit
-  truncation) is rewarded ``terminal_reward`` instead (CartPole pays +1 every step, so
-  ``terminal_reward=-1`` makes falling the only signal);
+  truncation) is rewarded ``terminal_reward`` instead. Envs whose native reward
+  carries no signal once mapped this way (CartPole pays +1 on every step) have default
+  mappings, :data:`REWARD_DEFAULTS` (documented in docs/ecosystem.md); an option given
+  overrides its default, and ``reward_defaults=False`` turns them all off;
 - episodes: when the env terminates or truncates it is reset (continuing its seeded
   generator) and :attr:`GymWorld.episodes` counts it.
 """
@@ -63,7 +71,24 @@ from worlds.continuous import (
 
 NAMESPACE = "becca"
 MAX_EPISODE_STEPS = 1000
-ACTION_TYPES = ("discrete", "multibinary")
+ACTION_TYPES = ("discrete", "multibinary", "box")
+# Pendulum's native reward, -(angle**2 + 0.1 * speed**2 + 0.001 * torque**2), spans
+# [-(pi**2 + 0.1 * 8**2 + 0.001 * 2**2), 0] = [-16.2736044, 0]; its midpoint:
+_PENDULUM_HALF = 16.2736044 / 2
+#: Default reward mappings of known Gymnasium envs (by the id's name, any version), so
+#: that each has a learnable reward in [-1, 1]: ``GymWorld`` options; each option given
+#: overrides its default. Documented, with the reason for each, in docs/ecosystem.md.
+REWARD_DEFAULTS: dict[str, dict[str, float]] = {
+    # +1 on every step alive: 0 per step alive, -1 for falling.
+    "CartPole": {"reward_offset": 1.0, "terminal_reward": -1.0},
+    # [-16.27, 0] mapped linearly onto [-1, 1]: upright and still is +1, hanging still about -0.21.
+    "Pendulum": {"reward_offset": -_PENDULUM_HALF, "reward_scale": 1.0 / _PENDULUM_HALF},
+    # -1 on every step until the goal: 0 per step, +1 for reaching the goal.
+    "MountainCar": {"reward_offset": -1.0, "terminal_reward": 1.0},
+    "Acrobot": {"reward_offset": -1.0, "terminal_reward": 1.0},
+    # -0.1 * force**2 per step (in [-0.1, 0]), +100 at the goal: the goal pays +1.
+    "MountainCarContinuous": {"terminal_reward": 1.0},
+}
 # Box bounds beyond this are treated as unbounded (Gymnasium writes "no bound" as float32's max).
 UNBOUNDED = 1e6
 
@@ -74,7 +99,8 @@ class BeccaEnv(gymnasium.Env):
     Args:
         world: a registry name, e.g. ``"grid_1D"`` or ``"dmc:reacher-easy"``.
         render_mode: None or ``"rgb_array"``.
-        action_type: ``"discrete"`` (Discrete(n_actions + 1), 0 = no action) or ``"multibinary"``.
+        action_type: ``"discrete"`` (Discrete(n_actions + 1), 0 = no action),
+            ``"multibinary"`` (MultiBinary(n_actions)) or ``"box"`` (Box(0, 1, (n_actions,))).
         world_options: options for ``worlds.make(world, **world_options)``.
     """
 
@@ -100,9 +126,11 @@ class BeccaEnv(gymnasium.Env):
         self.action_type = action_type
         n = self.world.n_actions
         self.observation_space = spaces.Box(0.0, 1.0, (self.world.n_observations,), np.float32)
-        self.action_space = (
-            spaces.Discrete(n + 1) if action_type == "discrete" else spaces.MultiBinary(n)
-        )
+        self.action_space = {
+            "discrete": lambda: spaces.Discrete(n + 1),
+            "multibinary": lambda: spaces.MultiBinary(n),
+            "box": lambda: spaces.Box(0.0, 1.0, (n,), np.float32),
+        }[action_type]()
         if self.world.timestep:
             self.metadata = {
                 **self.metadata,
@@ -123,11 +151,19 @@ class BeccaEnv(gymnasium.Env):
                     f"BeccaEnv({self.world.name!r}): action must be an integer in [0, {self.action_space.n}), got {action!r}"
                 )
             vector = self._commands[int(action)]
-        else:
+        elif self.action_type == "multibinary":
             vector = np.asarray(action, dtype=np.float64)
             if vector.shape != (self.world.n_actions,) or not np.isin(vector, (0.0, 1.0)).all():
                 raise ValueError(
                     f"BeccaEnv({self.world.name!r}): action must be {self.world.n_actions} zeros and ones, got {action!r}"
+                )
+        else:
+            vector = np.asarray(action, dtype=np.float64)
+            if vector.shape != (self.world.n_actions,) or not (
+                np.isfinite(vector).all() and (vector >= 0).all() and (vector <= 1).all()
+            ):
+                raise ValueError(
+                    f"BeccaEnv({self.world.name!r}): action must be {self.world.n_actions} numbers in [0, 1], got {action!r}"
                 )
         self._observation, reward = self.world.step(vector)
         return self._observation.astype(np.float32), float(reward), False, False, self.world.state()
@@ -158,17 +194,17 @@ def env_id(world: str) -> str:
 
 
 def register_envs() -> list[str]:
-    """Register every world of the registry (not the prefixes) with Gymnasium; return the ids.
+    """Register every world registered so far (not the prefixes) with Gymnasium; return the ids.
 
-    Runs on import of this module; safe to call again (after registering more worlds).
+    Runs on ``import worlds`` (for the built-in worlds) and again when the registry loads
+    plugins and world files; safe to call again.
     """
-    # When worlds._load imports this module, the modules listed after it are not loaded yet.
+    # The built-in modules (some may not be loaded yet when worlds imports this one), and
+    # whatever else is registered by now; plugins are not loaded from here.
     for module in worlds._MODULES:
         importlib.import_module(module)
     ids = []
-    for entry in worlds.entries():
-        if entry.name.endswith(":"):
-            continue
+    for entry in list(worlds._REGISTRY.values()):
         ids.append(env_id(entry.name))
         if ids[-1] not in gymnasium.registry:
             gymnasium.register(
@@ -178,6 +214,12 @@ def register_envs() -> list[str]:
                 max_episode_steps=MAX_EPISODE_STEPS,
             )
     return ids
+
+
+def reward_defaults_for(env: str) -> dict[str, float]:
+    """The :data:`REWARD_DEFAULTS` of the Gymnasium id ``env`` (``"CartPole-v1"``), or ``{}``."""
+    name = env.split(":")[-1].split("/")[-1]
+    return dict(REWARD_DEFAULTS.get(name.rsplit("-v", 1)[0], {}))
 
 
 @register_prefix(
@@ -193,8 +235,12 @@ class GymWorld(World):
         magnitudes: Box action step sizes, 1 to 6 fractions of the half-range in [0.01, 1].
         mode: Box actions as ``"levels"`` or ``"increment"``.
         default_action: the Discrete action taken when no element is above 0.5, [0, n - 1].
-        reward_scale, reward_offset: the reward mapping, scale in [0.001, 1000], offset in [-1e6, 1e6].
-        terminal_reward: None, or the reward in [-1, 1] of a step that terminates an episode.
+        reward_scale, reward_offset: the reward mapping, scale in [0.001, 1000], offset in [-1e6, 1e6];
+            None (default): the env's :data:`REWARD_DEFAULTS`, else 1 and 0.
+        terminal_reward: the reward in [-1, 1] of a step that terminates an episode; None
+            (default): the env's :data:`REWARD_DEFAULTS`, else the mapped native reward.
+        reward_defaults: False to ignore :data:`REWARD_DEFAULTS` (the native reward, mapped
+            only by the options given).
         render: True to make the env with ``render_mode="rgb_array"`` so :meth:`render` returns its frames.
         env_options: keyword arguments for ``gymnasium.make``.
     """
@@ -209,13 +255,21 @@ class GymWorld(World):
         magnitudes: Sequence[float] = (0.5, 1.0),
         mode: str = "levels",
         default_action: int = 0,
-        reward_scale: float = 1.0,
-        reward_offset: float = 0.0,
+        reward_scale: float | None = None,
+        reward_offset: float | None = None,
         terminal_reward: float | None = None,
+        reward_defaults: bool = True,
         render: bool = False,
         env_options: Mapping[str, Any] | None = None,
     ) -> None:
         name = self.name = f"gym:{env}"
+        given = dict(
+            reward_scale=reward_scale, reward_offset=reward_offset, terminal_reward=terminal_reward
+        )
+        defaults = reward_defaults_for(env) if reward_defaults else {}
+        reward_scale, reward_offset, terminal_reward = (
+            value if value is not None else defaults.get(key) for key, value in given.items()
+        )
         options = dict(
             bins=check_option(name, "bins", bins, 3, 25, integer=True),
             warmup=check_option(name, "warmup", warmup, 1, 1_000_000, integer=True),
@@ -223,11 +277,16 @@ class GymWorld(World):
             magnitudes=check_magnitudes(name, magnitudes),
             mode=check_mode(name, mode),
             default_action=default_action,
-            reward_scale=check_option(name, "reward_scale", reward_scale, 0.001, 1000.0),
-            reward_offset=check_option(name, "reward_offset", reward_offset, -1e6, 1e6),
+            reward_scale=check_option(
+                name, "reward_scale", 1.0 if reward_scale is None else reward_scale, 0.001, 1000.0
+            ),
+            reward_offset=check_option(
+                name, "reward_offset", 0.0 if reward_offset is None else reward_offset, -1e6, 1e6
+            ),
             terminal_reward=None
             if terminal_reward is None
             else check_option(name, "terminal_reward", terminal_reward, -1.0, 1.0),
+            reward_defaults=bool(reward_defaults),
             render=bool(render),
             env_options=dict(env_options or {}),
         )
@@ -382,6 +441,3 @@ class GymWorld(World):
 
     def close(self) -> None:
         self.env.close()
-
-
-register_envs()

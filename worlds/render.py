@@ -145,6 +145,8 @@ def _context_class(backend: str):
 # it runs before the backend's own exit hook (atexit runs hooks last-in first-out).
 _open: "weakref.WeakSet[OffscreenCamera]" = weakref.WeakSet()
 _exit_hook = False
+# The process that made this process's first OpenGL context: another one's after a fork.
+_gl_pid: int | None = None
 
 
 def _close_all() -> None:
@@ -164,8 +166,11 @@ class OffscreenCamera:
         height, width: image size in pixels, 1 up to the offscreen buffer size.
 
     Use :meth:`frame` each step and :meth:`close` when done (also at interpreter
-    exit, so OSMesa prints no ctypes error). One OpenGL context per camera; the
-    camera makes it current on each frame, so several cameras can share a thread.
+    exit, so OSMesa prints no ctypes error). One OpenGL context per camera, created
+    by the first :meth:`frame` in the process that renders (so a world made in one
+    process and forked into workers before it renders, as Gymnasium's
+    ``AsyncVectorEnv`` does, renders in each worker); the camera makes it current on
+    each frame, so several cameras can share a thread.
     """
 
     def __init__(self, model, data, camera: str | int, height: int, width: int) -> None:
@@ -202,6 +207,15 @@ class OffscreenCamera:
         self.height, self.width = int(height), int(width)
         self.backend = ensure_backend()
         self._mujoco = mujoco
+        self._camera_id = camera_id
+        self._closed = False
+        # The process that made the OpenGL context (None until the first frame).
+        self._pid: int | None = None
+
+    def _open_context(self) -> None:
+        """Create the OpenGL and MuJoCo render contexts in this process (on the first frame)."""
+        global _gl_pid, _exit_hook
+        mujoco, model = self._mujoco, self.model
         context_class = _context_class(self.backend)
         try:
             self._gl = context_class(self.width, self.height)
@@ -210,29 +224,50 @@ class OffscreenCamera:
             raise RuntimeError(
                 f"cannot create an {self.backend!r} OpenGL context ({error}); {_install_hint()}"
             ) from error
-        global _exit_hook
         if not _exit_hook:
             atexit.register(_close_all)
             _exit_hook = True
+        self._pid = os.getpid()
+        if _gl_pid is None:
+            _gl_pid = self._pid
         self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_50)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
         self._scene = mujoco.MjvScene(model, maxgeom=max(100, 2 * model.ngeom))
         self._option = mujoco.MjvOption()
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = camera_id
+        self._camera.fixedcamid = self._camera_id
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self._buffer = np.empty((self.height, self.width, 3), dtype=np.uint8)
         _open.add(self)
 
     @property
     def closed(self) -> bool:
-        return self._context is None
+        return self._closed
 
     def frame(self) -> np.ndarray:
-        """The camera's view of ``data`` now: a new uint8 array of shape (height, width, 3), row 0 at the top."""
-        if self._context is None:
+        """The camera's view of ``data`` now: a new uint8 array of shape (height, width, 3), row 0 at the top.
+
+        The first frame creates the OpenGL context, in the calling process. A camera
+        whose context was made in another process (this one was forked after it
+        rendered) cannot render here: ``RuntimeError``, rather than the hang an
+        inherited context causes.
+        """
+        if self._closed:
             raise RuntimeError("OffscreenCamera.frame() called after close()")
+        here = os.getpid()
+        if self._pid != here:
+            # The process this one was forked from, when that one had rendered.
+            parent = self._pid or (_gl_pid if _gl_pid != here else None)
+            if parent is not None:
+                raise RuntimeError(
+                    f"OffscreenCamera: process {here} was forked from process {parent} "
+                    "after that one had rendered, and an OpenGL context cannot be used or made "
+                    "in a forked copy (it hangs). Make and render the worlds in the workers "
+                    "only, or start the workers with the 'spawn' context (e.g. "
+                    "gymnasium.make_vec(..., vector_kwargs={'context': 'spawn'}))"
+                )
+            self._open_context()
         mujoco = self._mujoco
         self._gl.make_current()
         mujoco.mjv_updateScene(
@@ -249,7 +284,16 @@ class OffscreenCamera:
         return self._buffer[::-1].copy()  # OpenGL's rows start at the bottom.
 
     def close(self) -> None:
-        """Free the OpenGL context and MuJoCo's render context. Safe to call twice."""
+        """Free the OpenGL context and MuJoCo's render context. Safe to call twice.
+
+        In a process forked from the one that rendered, the inherited contexts are
+        dropped without being freed (freeing them there can hang).
+        """
+        self._closed = True
+        if self._pid is not None and self._pid != os.getpid():
+            self._context = self._gl = None
+            _open.discard(self)
+            return
         if self._context is not None:
             if self._gl is not None:
                 with self._gl.as_current():
