@@ -155,6 +155,20 @@ class Config:
     also learns the discounted value of what follows it (a temporal-difference update), and
     the action whose matching pairs promise the highest count-weighted value is chosen."""
 
+    expected_reward: Literal["per_pair", "per_action"] = "per_pair"
+    """How the ``"pair"`` planner reads the paper's steps 4.3-5.2 (expected effect =
+    normalize(weighted effects); expected reward = expected effect x reward map; the pair with
+    the highest expected reward gives the action). ``"per_pair"``: each pair's weight, divided
+    by the total weight of all pairs, times the reward map of its effect; the first pair with
+    the highest product gives the action. Dividing every pair by the same total cannot change
+    which pair is highest, so in this reading step 4.3 does nothing; and when no pair promises
+    any reward the first pair wins every time, so the agent repeats one action. ``"per_action"``
+    (the paper preset): the pairs are grouped by the action of their cause, each action's
+    weighted effects are normalized to sum to 1 (that action's expected effect, a distribution
+    over features), its expected reward is that distribution x the reward map, and the action
+    with the highest expected reward is chosen, ties at random. Measured on mural in
+    docs/paper.md, "The audit". Ignored by the ``"value"`` planner."""
+
     discount: float = 0.9
     """Discount of future reward for the ``"value"`` planner, in [0, 1)."""
 
@@ -189,6 +203,7 @@ class Config:
             exploration=0.2,
             learner_inputs="features",
             planner="pair",
+            expected_reward="per_action",
             attend_action_features=True,
             cause_action="summed",
             working_memory_input="attended",

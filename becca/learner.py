@@ -239,10 +239,29 @@ class ReinforcementLearner:
         total = weight.sum()
         if total <= 0:
             return self.random_action()
+        if self.config.expected_reward == "per_action":
+            return self._select_by_action(similar, weight)
         expected_reward = (
             weight / total * self.reward_map[self.effect[similar]]
         )  # expected effect x reward map
         return int(self.cause_action[similar[int(np.argmax(expected_reward))]])
+
+    def _select_by_action(self, similar: np.ndarray, weight: np.ndarray) -> int:
+        """Steps 4.3-5.2 with ``expected_reward="per_action"``: each action's expected effect is
+        its pairs' weighted effects normalized to sum to 1; the action whose expected effect
+        promises the most reward (reward map) is chosen, ties at random."""
+        actions = self.cause_action[similar]
+        slot = np.where(actions == IDLE, self.n_actions, actions)  # IDLE in the last slot
+        total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
+        promised = np.bincount(
+            slot, weights=weight * self.reward_map[self.effect[similar]], minlength=total.size
+        )
+        expected = np.full(total.size, -np.inf)
+        known = total > 0
+        expected[known] = promised[known] / total[known]
+        ties = np.flatnonzero(expected >= expected.max() - 1e-12)
+        choice = int(ties[0] if ties.size == 1 else self.rng.choice(ties))
+        return IDLE if choice == self.n_actions else choice
 
     def predict_values(self) -> np.ndarray:
         """Steps 4-5.1 for the ``"value"`` planner: the value of each action in the current context.

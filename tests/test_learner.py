@@ -99,6 +99,43 @@ def test_paper_prediction_chooses_the_action_of_the_pair_with_highest_expected_r
     assert rl.select_by_pair() == 0
 
 
+def _rare_rich_and_common_modest(config):
+    """A context where action 0 led 5 times to feature 1 and action 2 once to feature 3."""
+    rl = learner(config)
+    wm = np.array([1.0, 0.0, 0.0, 0.0])
+    for _ in range(5):
+        rl.update_model(0, wm, effect=1)
+    rl.update_model(2, wm, effect=3)
+    rl.working_memory = wm.copy()
+    rl.reward_map = np.array([0.0, 0.5, 0.0, 0.8])
+    return rl
+
+
+def test_expected_reward_per_action_normalizes_each_actions_prediction():
+    # per pair: log(6) x 0.5 = 0.90 for action 0 beats log(2) x 0.8 = 0.55 for action 2, since
+    # the weights are divided by one total; per action each prediction is normalized on its own,
+    # so action 2's expected reward is 0.8 against action 0's 0.5.
+    assert (
+        _rare_rich_and_common_modest(PAPER.replace(expected_reward="per_pair")).select_by_pair()
+        == 0
+    )
+    assert (
+        _rare_rich_and_common_modest(PAPER.replace(expected_reward="per_action")).select_by_pair()
+        == 2
+    )
+    assert PAPER.expected_reward == "per_action" and Config().expected_reward == "per_pair"
+
+
+def test_expected_reward_per_action_breaks_ties_at_random_and_per_pair_takes_the_first():
+    choices = {}
+    for reading in ("per_pair", "per_action"):
+        rl = _rare_rich_and_common_modest(PAPER.replace(expected_reward=reading))
+        rl.reward_map[:] = 0.0  # nothing promises reward: actions 0 and 2 tie
+        choices[reading] = {rl.select_by_pair() for _ in range(40)}
+    assert choices["per_pair"] == {0}
+    assert choices["per_action"] == {0, 2}
+
+
 def test_value_planner_learns_the_value_of_each_action_in_context():
     rl = learner(Config(), n_features=2, n_actions=2)
     rl.working_memory = np.array([1.0, 0.0])
