@@ -88,7 +88,7 @@ HOW_TO = """### Running a sweep on a Ray cluster
 1. Every node needs the same code and environment: this repository (same revision) with
    `scripts/setup.sh` (its dev extra includes Ray) or `pip install -e '.[ray]'`, the same
    Python and Ray versions, and for MuJoCo worlds the EGL/OSMesa libraries (setup.sh
-   installs them). A task imports `testbed.sweep` and runs `testbed.bench.run_cell`,
+   installs them). A task imports `testbed.sweep` and runs `testbed.cell.run_cell`,
    so the package must be importable on every worker.
 2. Start the head, then join each other node to it:
 
@@ -174,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         "## Sweeps",
         "",
-        f"`becca sweep` (testbed/sweep.py) on `examples/sweeps/exploration.toml`: BECCA's exploration rate on grid_1D, "
+        f"`becca sweep` (testbed/sweep/) on `examples/sweeps/exploration.toml`: BECCA's exploration rate on grid_1D, "
         f"8 values x 10 seeds, plus the random and expert runs of each seed: {len(spec)} cells of {', '.join(map(str, steps))} steps, "
         f"run from scratch with each backend. Every backend gave the same table (all columns but timings). "
         f"Produced by `scripts/bench_sweep.py`.",

@@ -79,7 +79,8 @@ def main() -> None:
                 )
                 labels.append(label)
     started = time.perf_counter()
-    cells, interrupted = bench.run_cells(specs, jobs=args.jobs, progress=True)
+    results, interrupted = bench.run_cells(specs, jobs=args.jobs, progress=True)
+    cells = [cell.as_dict() for cell in results]
     if interrupted:
         sys.exit("interrupted: nothing written")
     reference = {

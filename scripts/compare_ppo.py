@@ -3,7 +3,7 @@
 Both learn online from the first step, and both are scored the way ``becca bench``
 scores a run: the mean reward per step over the second half of the run
 (``last_half_mean``), plus the mean over the whole run. BECCA (and the random agent,
-for scale) run through :func:`testbed.bench.run_cell`; PPO is stable-baselines3's
+for scale) run through :func:`testbed.cell.run_cell`; PPO is stable-baselines3's
 ``PPO("MlpPolicy")`` learning in the same world through the Gymnasium adapter
 (:class:`worlds.gym_adapter.BeccaEnv`: the world's observation as a float32 Box,
 ``Discrete(n_actions + 1)`` actions with 0 = no action, episodes cut every 1000 steps
@@ -89,7 +89,7 @@ def run_all(worlds: list[str], seeds: int, steps: int, n_steps: int) -> list[dic
         for seed in range(seeds):
             for agent in ("random", "becca"):
                 started = time.perf_counter()
-                cell = run_cell(world, agent, seed, steps)
+                cell = run_cell(world, agent, seed, steps).as_dict()
                 cell["ms_per_step"] = (time.perf_counter() - started) / max(1, cell["steps"]) * 1e3
                 cells.append(
                     {

@@ -1,9 +1,10 @@
 """The benchmark suite: worlds x agents x seeds, run in parallel, scored and reported.
 
 One *cell* is one agent kind learning in one world from one seed for a fixed number of
-steps. :func:`run_cell` runs a cell (in whatever process calls it) and returns a
-JSON-ready dict; :func:`run_cells` runs many cells over the machine's cores;
-:func:`run_bench` builds the grid of cells; :func:`summarize`, :func:`table_markdown`
+steps. :func:`run_cell` (:mod:`testbed.cell`) runs a cell in whatever process calls it
+and returns a :class:`CellResult`; :func:`run_cells` (:mod:`testbed.pool`) runs many
+cells over the machine's cores; :func:`run_bench` builds the grid of cells and returns
+their JSON-ready dicts; :func:`summarize`, :func:`table_markdown`
 and :func:`plot_curves` turn cells into rows, a markdown table and a figure;
 :func:`write_outputs` writes all three to a directory and :func:`write_doc` into
 ``docs/benchmarks.md``. Later sweeps reuse the same functions.
@@ -21,19 +22,27 @@ import datetime
 import importlib.util
 import json
 import math
-import multiprocessing
 import os
-import signal
 import sys
 import time
 from collections import defaultdict
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
 from becca.baselines import KINDS as AGENTS
+
+from .cell import (  # noqa: F401  (the benchmark's API: one cell, run and scored)
+    CURVE_POINTS,
+    CellResult,
+    agent_stats,
+    learning_curve,
+    make_pair,
+    run_cell,
+    split_seed,
+)
+from .pool import run_cells
 
 # The agents a benchmark runs unless told otherwise (AGENTS lists every kind there is).
 DEFAULT_AGENTS = ("becca", "random", "qlearning", "expert")
@@ -48,7 +57,6 @@ CLASSIC_WORLDS = (
     "fruit",
     "image_1D",
 )
-CURVE_POINTS = 100
 
 # Mean reward per step that BECCA 0.6.2 reported on its own versions of these worlds
 # (REFERENCE.md section 4): trained 1e4 steps, then tested 1e4 steps.
@@ -66,321 +74,6 @@ PUBLISHED_0_6_2 = {
 
 REPO = Path(__file__).resolve().parents[1]
 DOC_FIGURE = REPO / "docs" / "figures" / "bench_classic.png"
-
-
-def split_seed(seed: int | None) -> tuple[int | None, int | None]:
-    """Independent (world seed, agent seed) derived from one run seed; (None, None) for None.
-
-    The world and the agent must not draw from identically seeded generators, or a
-    random agent's choices would be correlated with the world's random jumps.
-    """
-    if seed is None:
-        return None, None
-    world, agent = np.random.SeedSequence(int(seed)).spawn(2)
-    return int(world.generate_state(1)[0]), int(agent.generate_state(1)[0])
-
-
-def learning_curve(
-    rewards: Sequence[float], points: int = CURVE_POINTS
-) -> tuple[np.ndarray, np.ndarray]:
-    """Downsample a reward sequence to at most ``points`` window means.
-
-    Returns (ends, means): ``means[i]`` is the mean reward of the steps in window ``i``
-    (equal consecutive windows covering the whole run) and ``ends[i]`` the number of
-    steps completed at the window's end.
-    """
-    rewards = np.asarray(rewards, dtype=np.float64)
-    n = rewards.shape[0]
-    if n == 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0)
-    edges = np.linspace(0, n, min(points, n) + 1).astype(np.int64)
-    means = np.add.reduceat(rewards, edges[:-1]) / np.diff(edges)
-    return edges[1:], means
-
-
-def agent_stats(agent: Any) -> dict[str, int]:
-    """Counts an agent reports about what it has built (BECCA: groups, features, model pairs).
-
-    Uses ``agent.stats()`` (or a ``stats`` dict) when the agent has one, else any of the
-    attributes ``n_groups``, ``n_features``, ``n_pairs``; ``{}`` for agents without them.
-    """
-    stats = getattr(agent, "stats", None)
-    if callable(stats):
-        stats = stats()
-    if not isinstance(stats, dict):
-        stats = {
-            name[2:]: getattr(agent, name)
-            for name in ("n_groups", "n_features", "n_pairs")
-            if hasattr(agent, name)
-        }
-    return {
-        str(k): int(v)
-        for k, v in stats.items()
-        if isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-    }
-
-
-def make_pair(
-    world_name: str,
-    agent_kind: str,
-    seed: int | None,
-    *,
-    options: dict[str, Any] | None = None,
-    config: dict[str, Any] | None = None,
-):
-    """Build the world ``world_name`` (with ``options``) and an agent of ``agent_kind`` for it.
-
-    Returns (world, agent, world_seed). The agent kinds are those of
-    :func:`becca.baselines.make_agent`; ``config`` (a dict of :class:`becca.Config`
-    fields) applies to the BECCA agent only.
-    """
-    import worlds
-    from becca.baselines import make_agent
-
-    world_seed, agent_seed = split_seed(seed)
-    world = worlds.make(world_name, **(options or {}))
-    try:
-        if config is not None:
-            if agent_kind != "becca":
-                raise ValueError(
-                    f"agent config applies to the becca agent only, not to {agent_kind!r}"
-                )
-            from becca import Config
-
-            agent = make_agent(agent_kind, world, seed=agent_seed, config=Config(**config))
-        else:
-            agent = make_agent(agent_kind, world, seed=agent_seed)
-    except BaseException:
-        world.close()
-        raise
-    return world, agent, world_seed
-
-
-def run_cell(
-    world: str,
-    agent: str,
-    seed: int,
-    steps: int,
-    *,
-    options: dict[str, Any] | None = None,
-    config: dict[str, Any] | None = None,
-    curve_points: int = CURVE_POINTS,
-    callbacks: Sequence[Any] = (),
-    record: str | None = None,
-    record_options: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """Run one agent kind in one world from one seed for ``steps`` steps.
-
-    Builds the world by name in the calling process (so it works in a fresh worker),
-    runs it with ``callbacks`` (:class:`becca.Callback`), recording it to the MCAP file
-    ``record`` (a :class:`testbed.logs.Recorder` made with ``record_options``) when given, and returns a JSON-ready dict: world, agent, seed, steps (completed), steps_requested,
-    options, last_half_mean, mean, ms_per_step (median wall-clock, agent + world),
-    agent_ms_per_step and world_ms_per_step (medians), wall_seconds, cpu_seconds (this process's CPU time), interrupted,
-    curve and curve_steps (see :func:`learning_curve`), stats (:func:`agent_stats`) and
-    error (None).
-    """
-    import becca
-
-    started, cpu_started = time.perf_counter(), time.process_time()
-    world_obj, agent_obj, world_seed = make_pair(world, agent, seed, options=options, config=config)
-    try:
-        callbacks = list(callbacks)
-        if record is not None:
-            from testbed.logs import Recorder
-
-            callbacks.append(Recorder(record, **(record_options or {})))
-        result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks)
-    finally:
-        world_obj.close()
-    ends, means = learning_curve(result.rewards, curve_points)
-    steps_done = result.steps
-    return {
-        "world": world,
-        "agent": agent,
-        "seed": int(seed),
-        "steps": steps_done,
-        "steps_requested": int(steps),
-        "options": dict(options or {}),
-        "config": dict(config) if config is not None else None,
-        "last_half_mean": result.last_half_mean,
-        "mean": result.mean_reward,
-        "ms_per_step": result.ms_per_step,
-        "agent_ms_per_step": float(np.median(result.agent_seconds) * 1e3)
-        if steps_done
-        else math.nan,
-        "world_ms_per_step": float(np.median(result.world_seconds) * 1e3)
-        if steps_done
-        else math.nan,
-        "wall_seconds": time.perf_counter() - started,
-        "cpu_seconds": time.process_time() - cpu_started,
-        "interrupted": result.interrupted,
-        "curve": means.tolist(),
-        "curve_steps": ends.tolist(),
-        "stats": agent_stats(agent_obj),
-        "error": None,
-    }
-
-
-def _failed_cell(spec: dict[str, Any], error: BaseException) -> dict[str, Any]:
-    return {
-        "world": spec["world"],
-        "agent": spec["agent"],
-        "seed": int(spec["seed"]),
-        "steps": 0,
-        "steps_requested": int(spec["steps"]),
-        "options": dict(spec.get("options") or {}),
-        "error": f"{type(error).__name__}: {error}",
-    }
-
-
-def _start_method() -> str:
-    # MuJoCo's GL contexts do not survive fork; forkserver (Linux) and spawn do.
-    return "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
-
-
-_SINGLE_THREADED = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-
-def run_cells(
-    specs: Iterable[dict[str, Any]],
-    *,
-    jobs: int | None = None,
-    progress: bool = False,
-    on_result: Callable[[int, dict[str, Any]], None] | None = None,
-) -> tuple[list[dict[str, Any]], bool]:
-    """Run cells described by ``specs`` (keyword arguments of :func:`run_cell`) on ``jobs`` processes.
-
-    ``jobs`` defaults to the number of cores; ``jobs=1`` runs in this process. Worker
-    processes start with forkserver (or spawn) so MuJoCo works in them, and use
-    single-threaded BLAS since the pool already fills every core. A cell that raises
-    becomes a cell with an ``error`` message (and a warning on stderr); the others go on.
-    ``on_result(index, cell)`` is called in this process as each cell ends (index into ``specs``).
-    Returns (cells in the order of ``specs``, interrupted): on Ctrl-C the running cells
-    stop within a few steps and are kept with the steps they completed (marked
-    ``interrupted``), the finished ones are kept, and those not started are dropped.
-    """
-    specs = list(specs)
-    jobs = int(jobs or os.cpu_count() or 1)
-    if jobs < 1:
-        raise ValueError(f"jobs must be a positive integer, got {jobs}")
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(specs), desc="bench", unit="cell", dynamic_ncols=True, file=sys.stderr)
-    results: dict[int, dict[str, Any]] = {}
-    interrupted = False
-
-    def finish(i: int, cell: dict[str, Any]) -> None:
-        results[i] = cell
-        if on_result is not None:
-            on_result(i, cell)
-        if cell.get("error"):
-            print(
-                f"bench: {cell['world']}/{cell['agent']} seed {cell['seed']} failed: {cell['error']}",
-                file=sys.stderr,
-            )
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(f"{cell['world']}/{cell['agent']}/{cell['seed']}")
-
-    try:
-        if jobs == 1 or len(specs) <= 1:
-            for i, spec in enumerate(specs):
-                try:
-                    cell = run_cell(**spec)
-                except Exception as error:
-                    cell = _failed_cell(spec, error)
-                finish(i, cell)
-                if cell.get("interrupted"):
-                    interrupted = True
-                    break
-        else:
-            interrupted = _run_pool(specs, min(jobs, len(specs)), finish)
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        if bar is not None:
-            bar.close()
-    return [results[i] for i in sorted(results)], interrupted
-
-
-# Ctrl-C in a pool: workers ignore SIGINT, and the parent sets this event instead; a
-# worker's running cell then stops at its next check (keeping its steps) and the cells
-# queued behind it are skipped. So a Ctrl-C sent to the parent alone, or to the whole
-# process group from a terminal, ends the benchmark the same way.
-_stop_event = None
-_STOP_CHECK_EVERY = 100  # steps
-
-
-class _StopOnEvent:
-    """A :class:`becca.Callback` that ends the run as Ctrl-C would once ``event`` is set."""
-
-    def __init__(self, event) -> None:
-        self.event = event
-
-    def on_start(self, *args) -> None:
-        pass
-
-    def on_step(self, step, agent, world) -> None:
-        if step.index % _STOP_CHECK_EVERY == 0 and self.event.is_set():
-            raise KeyboardInterrupt
-
-    def on_end(self, *args) -> None:
-        pass
-
-
-def _init_worker(event) -> None:
-    global _stop_event
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _stop_event = event
-
-
-def _worker_cell(spec: dict[str, Any]) -> dict[str, Any] | None:
-    if _stop_event.is_set():
-        return None
-    spec = dict(spec)
-    callbacks = [*spec.pop("callbacks", ()), _StopOnEvent(_stop_event)]
-    return run_cell(**spec, callbacks=callbacks)
-
-
-def _run_pool(specs: list[dict[str, Any]], jobs: int, finish) -> bool:
-    context = multiprocessing.get_context(_start_method())
-    stop = context.Event()
-    saved = {key: os.environ.get(key) for key in _SINGLE_THREADED}
-    os.environ.update({key: value for key, value in _SINGLE_THREADED.items() if saved[key] is None})
-    pool = ProcessPoolExecutor(
-        max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,)
-    )
-    try:
-        futures = {pool.submit(_worker_cell, spec): i for i, spec in enumerate(specs)}
-        pending = set(futures)
-        try:
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    try:
-                        finish(futures[future], future.result())
-                    except Exception as error:
-                        finish(futures[future], _failed_cell(specs[futures[future]], error))
-            return False
-        except KeyboardInterrupt:
-            stop.set()
-            for future in pending:
-                future.cancel()
-            for future in pending:
-                try:
-                    cell = future.result()
-                except Exception:  # cancelled before it started, or the pool broke
-                    continue
-                if cell is not None:
-                    finish(futures[future], cell)
-            return True
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
 
 
 def revision() -> str | None:
@@ -439,7 +132,8 @@ def run_bench(
         for s in seeds
     ]
     started = time.perf_counter()
-    cells, interrupted = run_cells(specs, jobs=jobs, progress=progress)
+    results, interrupted = run_cells(specs, jobs=jobs, progress=progress)
+    cells = [cell.as_dict() for cell in results]
     meta = {
         "date": datetime.datetime.now().isoformat(timespec="seconds"),
         "worlds": worlds,

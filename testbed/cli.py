@@ -475,7 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser(
         "sweep", help="run a sweep file: worlds x options x agents x config x seeds; resumable"
     )
-    p.add_argument("file", help="the sweep's TOML file (see examples/sweeps/ and testbed/sweep.py)")
+    p.add_argument("file", help="the sweep's TOML file (see examples/sweeps/ and testbed/sweep/)")
     p.add_argument(
         "--backend",
         choices=("local", "ray"),

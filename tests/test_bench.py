@@ -78,7 +78,7 @@ def test_bench_command_two_worlds_two_agents(capsys, tmp_path):
         assert by[(world, "expert")]["last_half_mean"] > by[(world, "random")]["last_half_mean"]
     # each cell equals the same cell run in this process: workers build the same world and agent
     again = bench.run_cell("fruit", "random", 0, 300)
-    assert again["curve"] == pytest.approx(by[("fruit", "random")]["curve"])
+    assert again.curve == pytest.approx(by[("fruit", "random")]["curve"])
     assert {row["world"] for row in data["summary"]} == {"grid_1D", "fruit"}
     assert (
         data["meta"]["steps"] == 300
@@ -207,8 +207,8 @@ def test_failing_cell_is_recorded_and_the_rest_goes_on(capsys):
         jobs=1,
     )
     assert not interrupted
-    assert cells[0]["error"] is None and cells[0]["steps"] == 20
-    assert cells[1]["error"].startswith("ValueError: grid_1D option 'delay'")
+    assert cells[0].error is None and cells[0].steps == 20
+    assert cells[1].error.startswith("ValueError: grid_1D option 'delay'")
     assert "failed: ValueError" in capsys.readouterr().err
 
 
@@ -259,10 +259,10 @@ def test_ctrl_c_in_the_parent_stops_workers_and_keeps_their_steps():
         timer.cancel()
     assert interrupted
     # the two running cells came back cut short with what they did; the two queued never started
-    assert [c["seed"] for c in cells] == [0, 1]
+    assert [c.seed for c in cells] == [0, 1]
     for c in cells:
-        assert c["interrupted"] and c["error"] is None
-        assert 0 < c["steps"] < steps and len(c["curve"]) == 100
+        assert c.interrupted and c.error is None
+        assert 0 < c.steps < steps and len(c.curve) == 100
 
 
 def test_a_rendering_mujoco_world_runs_in_worker_processes():
@@ -273,10 +273,10 @@ def test_a_rendering_mujoco_world_runs_in_worker_processes():
     ]
     cells, interrupted = bench.run_cells(specs, jobs=2)
     assert not interrupted
-    assert [c["error"] for c in cells] == [None, None] and [c["steps"] for c in cells] == [60, 60]
-    assert cells[1]["last_half_mean"] > cells[0]["last_half_mean"]
+    assert [c.error for c in cells] == [None, None] and [c.steps for c in cells] == [60, 60]
+    assert cells[1].last_half_mean > cells[0].last_half_mean
     here = bench.run_cell("arm_camera", "random", 0, 60)
-    assert here["curve"] == pytest.approx(cells[0]["curve"])
+    assert here.curve == pytest.approx(cells[0].curve)
 
 
 def test_cells_report_as_they_end_and_can_be_recorded(tmp_path):
@@ -295,9 +295,9 @@ def test_cells_report_as_they_end_and_can_be_recorded(tmp_path):
         {"world": "fruit", "agent": "random", "seed": 1, "steps": 50},
     ]
     seen = []
-    cells, _ = bench.run_cells(specs, jobs=2, on_result=lambda i, c: seen.append((i, c["agent"])))
+    cells, _ = bench.run_cells(specs, jobs=2, on_result=lambda i, c: seen.append((i, c.agent)))
     assert sorted(seen) == [(0, "expert"), (1, "random")]
     episode = read(log)
     assert episode.metadata["sweep"] == "test" and episode.rewards.shape == (50,)
     # with 50 steps and 100 curve points the curve is the reward of every step
-    np.testing.assert_allclose(episode.rewards, cells[0]["curve"])
+    np.testing.assert_allclose(episode.rewards, cells[0].curve)

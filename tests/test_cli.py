@@ -117,9 +117,9 @@ def test_run_prints_summary_matching_the_benchmark_cell(capsys, tmp_path):
     assert "300/300" in err and "mean_reward" in err
     # the same world, agent kind and seed give the same run as the benchmark's cell
     cell = bench.run_cell("grid_1D", "random", 4, 300)
-    assert float(summary_value(out, "mean reward")) == pytest.approx(cell["mean"], abs=1e-4)
+    assert float(summary_value(out, "mean reward")) == pytest.approx(cell.mean, abs=1e-4)
     assert float(summary_value(out, "last-half mean")) == pytest.approx(
-        cell["last_half_mean"], abs=1e-4
+        cell.last_half_mean, abs=1e-4
     )
     assert float(summary_value(out, "ms/step").split()[0]) > 0
     assert_png(plot)

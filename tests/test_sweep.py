@@ -298,7 +298,7 @@ def test_local_sweep_table_scores_logs_and_plot(small):
     # a row is what the cell gives when run here, and its log holds the run
     run = by[("fruit", "becca", 1, 0.1)]
     again = bench.run_cell("fruit", "becca", 1, 300, config={"exploration": 0.1})
-    assert run["last_half_mean"] == again["last_half_mean"] and run["mean"] == again["mean"]
+    assert run["last_half_mean"] == again.last_half_mean and run["mean"] == again.mean
     episode = logs.read(run["log"])
     assert Path(run["log"]).parent == out / "logs" and episode.complete and len(episode) == 300
     assert episode.rewards[150:].mean() == pytest.approx(run["last_half_mean"])
