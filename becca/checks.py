@@ -17,10 +17,13 @@ def check_vector(
     """Return ``values`` as a float64 vector of ``length`` elements in [low, high].
 
     ``what`` names the value in the error message (e.g. ``"observation from world 'grid_1D'"``).
-    Raises ``ValueError`` for a non-numeric value, a wrong shape, NaN or infinity, or an element out of range.
+    Raises ``ValueError`` for a non-numeric value (text, complex or objects included), a wrong shape, NaN or infinity, or an element out of range.
     """
     try:
-        vector = np.asarray(values, dtype=np.float64)
+        raw = np.asarray(values)
+        if raw.dtype.kind not in "biuf":  # text, complex, objects: not silently converted
+            raise TypeError(f"dtype {raw.dtype}")
+        vector = raw.astype(np.float64)
     except (TypeError, ValueError) as error:
         raise ValueError(
             f"{what}: expected {length} numbers in [{low}, {high}], got a non-numeric value ({error})"
@@ -47,7 +50,7 @@ def check_scalar(value, *, what: str, low: float = -1.0, high: float = 1.0) -> f
     if isinstance(value, (bool, np.bool_)) or not isinstance(
         value, (int, float, np.integer, np.floating)
     ):
-        if not (isinstance(value, np.ndarray) and value.shape == ()):
+        if not (isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "iuf"):
             raise ValueError(
                 f"{what}: expected a number in [{low}, {high}], got {type(value).__name__} {value!r}"
             )
@@ -57,3 +60,12 @@ def check_scalar(value, *, what: str, low: float = -1.0, high: float = 1.0) -> f
     if number < low or number > high:
         raise ValueError(f"{what}: got {number!r}, outside the expected range [{low}, {high}]")
     return number
+
+
+def check_seed(seed, *, what: str) -> int | None:
+    """Return ``seed`` (None or a non-negative integer) as an int; ``ValueError`` naming ``what`` otherwise."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"{what}: expected None or a non-negative integer, got {seed!r}")
+    return int(seed)

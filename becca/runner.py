@@ -14,6 +14,7 @@ from typing import Any, Iterable, Protocol
 
 import numpy as np
 
+from .agent import Agent
 from .checks import check_scalar, check_vector
 from .world import World
 
@@ -137,6 +138,12 @@ def run(
     error: str | None = None
 
     observation = check_observation(world, world.reset(seed=seed))
+    if isinstance(agent, Agent):  # its saved file records where it learned
+        agent.trained_in = {
+            "name": world.name,
+            "n_observations": world.n_observations,
+            "n_actions": world.n_actions,
+        }
     reward = 0.0
     for callback in callbacks:
         callback.on_start(agent, world, observation, steps, seed)

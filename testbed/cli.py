@@ -36,6 +36,17 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
+def seed_value(text: str) -> int:
+    """An ``argparse`` type for ``--seed``: a non-negative integer (argparse names the option in the error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
+    return value
+
+
 def parse_value(text: str) -> Any:
     """A command-line literal: ``true``/``false`` -> bool, ``3`` -> int, ``0.5``/``1e-3`` -> float,
     ``[1, 2]`` or ``{"a": 1}`` -> JSON, ``"quoted"`` -> str without the quotes, anything else -> str."""
@@ -141,7 +152,9 @@ def plot_rewards(rewards, path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def _resume(path: str, world) -> Any:
+def _resume(path: str, world, *, force: bool = False) -> Any:
+    """The agent saved at ``path``, checked against ``world``: its sizes must match, and another
+    world of the same sizes than the one it was trained in needs ``force`` (and is warned about)."""
     import becca
 
     p = Path(path)
@@ -156,6 +169,18 @@ def _resume(path: str, world) -> Any:
         raise UsageError(
             f"--resume {path!r}: the saved agent has {shape[0]} observations and {shape[1]} actions, "
             f"world {world.name!r} has {world.n_observations} and {world.n_actions}"
+        )
+    trained = (agent.trained_in or {}).get("name")
+    if trained is not None and trained != world.name:
+        if not force:
+            raise UsageError(
+                f"--resume {path!r}: the agent was trained in world {trained!r}, not {world.name!r} "
+                "(same sizes); pass --force to resume it there"
+            )
+        print(
+            f"becca: warning: --resume {path!r}: the agent was trained in world {trained!r}, "
+            f"now runs in {world.name!r}",
+            file=sys.stderr,
         )
     return agent
 
@@ -195,7 +220,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         world = worlds.make(args.world, **options)
         world_seed, _ = split_seed(args.seed)
         try:
-            agent = _resume(args.resume, world)
+            agent = _resume(args.resume, world, force=args.force)
         except BaseException:
             world.close()
             raise
@@ -409,7 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=1000, help="steps to run (default 1000)")
     p.add_argument(
         "--seed",
-        type=int,
+        type=seed_value,
         default=None,
         help="seed of the world and the agent (default: fresh randomness)",
     )
@@ -532,7 +557,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--steps", type=int, default=300, help="random steps per run, at least 20 (default 300)"
     )
     p.add_argument(
-        "--seed", type=int, default=0, help="seed of the resets and random actions (default 0)"
+        "--seed",
+        type=seed_value,
+        default=0,
+        help="seed of the resets and random actions (default 0)",
     )
     p.add_argument(
         "--bar",

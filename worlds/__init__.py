@@ -21,7 +21,8 @@ Worlds from outside this package are found, on first use of the registry, in:
   with ``_`` or ``test_``; each is imported as ``becca_worlds.<file stem>``
   (:func:`load_file`). ``becca new-world`` writes there.
 
-A source that fails to load (an import error, a name already taken) is skipped:
+A source that fails to load (an import error, ``sys.exit`` or ``KeyboardInterrupt``
+raised by its import, a name or prefix already taken) is skipped:
 the failure is logged as a warning, listed by :func:`load_problems` and by
 ``becca worlds``, and named when :func:`make` cannot find a world.
 """
@@ -133,10 +134,23 @@ def _origin(factory: Callable) -> str:
 
 
 def register_prefix(prefix: str, description: str) -> Callable:
-    """Decorator: register ``factory(rest, **options) -> World`` for names ``prefix:rest``."""
+    """Decorator: register ``factory(rest, **options) -> World`` for names ``prefix:rest``.
+
+    Raises ``ValueError`` when another module registered ``prefix`` (``gym``, ``dmc``):
+    a plugin cannot take over a prefix.
+    """
+
+    source = _loading or "worlds"
 
     def decorate(factory: Callable[..., World]) -> Callable[..., World]:
-        _PREFIXES[prefix] = Entry(prefix + ":", factory, description)
+        taken = _PREFIXES.get(prefix)
+        if taken is not None and _origin(taken.factory) != _origin(factory):
+            by = "" if source == "worlds" else f" ({source})"
+            raise ValueError(
+                f"world prefix {prefix + ':'!r} is already registered by {_origin(taken.factory)}; "
+                f"{_origin(factory)}{by} may not replace it: register another prefix"
+            )
+        _PREFIXES[prefix] = Entry(prefix + ":", factory, description, source)
         return factory
 
     return decorate
@@ -230,8 +244,9 @@ def _attributed(source: str) -> Iterator[None]:
     try:
         yield
     except BaseException:
-        for name in [name for name, entry in _REGISTRY.items() if entry.source == source]:
-            del _REGISTRY[name]
+        for table in (_REGISTRY, _PREFIXES):
+            for name in [name for name, entry in table.items() if entry.source == source]:
+                del table[name]
         raise
     finally:
         _loading = outer
@@ -243,7 +258,8 @@ def _skipping(source: str) -> Iterator[None]:
     try:
         with _attributed(source):
             yield
-    except Exception as error:  # a broken plugin must not take the registry down
+    except (Exception, SystemExit, KeyboardInterrupt) as error:
+        # A broken plugin must not take the registry down, nor end the program from its import.
         _problem(source, f"{type(error).__name__}: {error}")
 
 

@@ -15,6 +15,7 @@ from typing import Any, Sequence
 import mujoco
 import numpy as np
 
+from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts
 from worlds.continuous import check_magnitudes
@@ -168,10 +169,16 @@ class ArmWorld(World):
         self.code = PopulationCode(0.0, 1.0, self.bins)
         self._max_step = max(options["magnitudes"])
         self._renderer = None
+        self._closed = False
         self.steps = 0
 
+    def _check_open(self, call: str) -> None:
+        if self._closed:
+            raise ValueError(f"world {self.name!r}: {call} after close(); make a new world")
+
     def reset(self, seed: int | None = None) -> np.ndarray:
-        self.rng = np.random.default_rng(seed)
+        self._check_open("reset")
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         low, high = self.physics.ranges.T
         self.physics.reset(self.rng.uniform(low, high))
         self.steps = 0
@@ -179,6 +186,8 @@ class ArmWorld(World):
         return self._observe()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
+        self._check_open("step")
+        action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
         displacement = self.actions.decode(action)
         self.physics.move_command(displacement)
         self.physics.step()
@@ -215,6 +224,7 @@ class ArmWorld(World):
         }
 
     def close(self) -> None:
+        self._closed = True
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from becca.checks import check_vector
+from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts, register
 from worlds.options import check_option
@@ -395,7 +395,7 @@ class Mural(World):
 
     def reset(self, seed: int | None = None) -> np.ndarray:
         """Place the head, still, at a uniformly random reachable gaze and return the first observation."""
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         self._place(self.rng.uniform(self.gaze_low, self.gaze_high))
         return self._observe()
 

@@ -37,7 +37,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from becca.checks import check_vector
+from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts, register
 from worlds.options import check_option
@@ -192,7 +192,7 @@ class Tracking(World):
 
     def reset(self, seed: int | None = None) -> np.ndarray:
         """The disc at a random place and heading; the head still, pointed within START_ERROR radians of it in each axis."""
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         self._mujoco.mj_resetData(self.model, self.data)
         self._target = self.rng.uniform(-1, 1, 2) * np.array(AREA)
         self._heading = float(self.rng.uniform(-math.pi, math.pi))

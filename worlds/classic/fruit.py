@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from becca.checks import check_vector
+from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import register
 
@@ -49,7 +49,7 @@ class FruitWorld(World):
         return self.large == self.yellow
 
     def reset(self, seed: int | None = None) -> np.ndarray:
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         self._draw()
         return self._observe()
 

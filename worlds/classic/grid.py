@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from becca.checks import check_vector
+from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import register
 from worlds.encoders import StepActions
@@ -107,7 +107,7 @@ class GridWorld(World):
     # World interface ----------------------------------------------------------------------------
 
     def reset(self, seed: int | None = None) -> np.ndarray:
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         self.position = self.rng.integers(self.shape)
         self._pending = deque([0.0] * self.delay)
         return self._observe()

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from becca.checks import check_vector
+from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import register
 from worlds.encoders import StepActions, pixelize, with_complements
@@ -105,7 +105,7 @@ class Image1DWorld(World):
     # World interface ----------------------------------------------------------------------------
 
     def reset(self, seed: int | None = None) -> np.ndarray:
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         self.gaze = float(self.rng.uniform(*self.gaze_range))
         return self._observe()
 

@@ -1,0 +1,386 @@
+"""Faults and hostile input: agent files built to exhaust memory or break the agent later,
+plugins that end the program from their import, bad calls to worlds and to the agent."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import subprocess
+import sys
+import tracemalloc
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import becca
+import worlds
+from becca import Agent, Config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# --- Agent files -----------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def agent_file(tmp_path_factory) -> Path:
+    """A real agent file: BECCA after 500 steps of grid_2D (features and pairs made)."""
+    path = tmp_path_factory.mktemp("agent") / "agent.npz"
+    world = worlds.make("grid_2D")
+    agent = Agent(world.n_observations, world.n_actions, seed=0)
+    becca.run(agent, world, 500, seed=0)
+    assert agent.n_features > 0 and agent.n_pairs > 0
+    agent.save(path)
+    return path
+
+
+def _members(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path, allow_pickle=False) as archive:
+        return {name: archive[name] for name in archive.files}
+
+
+def _write(path: Path, members: dict[str, np.ndarray | bytes]) -> Path:
+    """An .npz of ``members``: arrays are written as .npy, bytes as they are."""
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, value in members.items():
+            if isinstance(value, bytes):
+                archive.writestr(name + ".npy", value)
+            else:
+                buffer = io.BytesIO()
+                np.lib.format.write_array(buffer, np.asarray(value), allow_pickle=False)
+                archive.writestr(name + ".npy", buffer.getvalue())
+    return path
+
+
+def _with(agent_file: Path, path: Path, meta: dict | None = None, **arrays) -> Path:
+    members = _members(agent_file)
+    if meta is not None:
+        members["meta"] = np.array(json.dumps({**json.loads(str(members["meta"])), **meta}))
+    members.update({k.replace("__", "."): v for k, v in arrays.items()})
+    return _write(path, members)
+
+
+def _peak_bytes(call) -> int:
+    tracemalloc.start()
+    try:
+        call()
+    except ValueError:
+        pass
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return peak
+
+
+def test_a_zip_bomb_is_refused_from_the_archive_directory_before_decompressing(
+    agent_file, tmp_path
+):
+    """A 256 MB member of zeros compresses to a quarter of a megabyte; the loader reads its
+    declared size from the zip directory and refuses it without inflating it."""
+    bomb = tmp_path / "bomb.npz"
+    members = _members(agent_file)
+    with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, value in members.items():
+            if name == "rl.cause_working_memory":
+                rows = 2**28 // (4 * value.shape[1])
+                header = io.BytesIO()
+                np.lib.format.write_array_header_1_0(
+                    header,
+                    {"descr": "<f4", "fortran_order": False, "shape": (rows, value.shape[1])},
+                )
+                with archive.open(name + ".npy", "w", force_zip64=True) as f:
+                    f.write(header.getvalue())
+                    zeros = bytes(2**20)
+                    for _ in range(rows * value.shape[1] * 4 // 2**20):
+                        f.write(zeros)
+            else:
+                buffer = io.BytesIO()
+                np.lib.format.write_array(buffer, value)
+                archive.writestr(name + ".npy", buffer.getvalue())
+    assert bomb.stat().st_size < 2**21
+    with pytest.raises(ValueError, match=r"bomb.npz: agent file field 'rl.cause_working_memory'"):
+        Agent.load(bomb)
+    assert _peak_bytes(lambda: Agent.load(bomb)) < 2**25
+
+
+def test_metadata_sizes_are_capped_before_allocating(agent_file, tmp_path):
+    """An 18 KB file whose config says max_features=20000 would allocate 3.2 GB: refused at once."""
+    config = json.loads(str(_members(agent_file)["meta"]))["config"]
+    huge = _with(
+        agent_file, tmp_path / "huge.npz", meta={"config": {**config, "max_features": 20_000}}
+    )
+    with pytest.raises(
+        ValueError,
+        match=r"huge.npz: agent file field 'config.max_features' is 20000, more than the format's limit",
+    ):
+        Agent.load(huge)
+    big = _with(
+        agent_file,
+        tmp_path / "big.npz",
+        meta={"config": {**config, "max_features": 9_000}, "n_observations": 9_000},
+    )
+    with pytest.raises(
+        ValueError,
+        match=r"big.npz: agent file field 'config.max_features' makes an agent of \d+ MiB",
+    ):
+        Agent.load(big)
+    wide = _with(agent_file, tmp_path / "wide.npz", meta={"n_observations": 10**9})
+    with pytest.raises(
+        ValueError, match=r"wide.npz: agent file field 'n_observations' is 1000000000, more than"
+    ):
+        Agent.load(wide)
+    for path in (huge, big, wide):
+        assert _peak_bytes(lambda: Agent.load(path)) < 2**24
+
+
+def test_a_header_declaring_a_vast_shape_is_refused_without_a_memory_error(agent_file, tmp_path):
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (10**12,)}
+    )
+    vast = _with(agent_file, tmp_path / "vast.npz", rl__count=header.getvalue())
+    with pytest.raises(
+        ValueError, match=r"vast.npz: agent file field 'rl.count' declares \d+ bytes in the archive"
+    ):
+        Agent.load(vast)
+    meta_bomb = _with(agent_file, tmp_path / "meta.npz", meta={"pad": "x" * 2**21})
+    with pytest.raises(
+        ValueError, match=r"meta.npz: agent file field 'meta' declares \d+ bytes, more than"
+    ):
+        Agent.load(meta_bomb)
+
+
+@pytest.mark.parametrize(
+    "arrays, message",
+    [
+        (
+            {"rl__reward_map": np.full(725, np.nan)},
+            r"'rl.reward_map' has a non-finite value \(nan\)",
+        ),
+        ({"fc__coactivity": None}, r"'fc.coactivity' has a non-finite value \(inf\)"),
+        ({"rl__effect": None}, r"'rl.effect' has 1000000 at index 0, expected 0 to"),
+        (
+            {"action": np.zeros(3)},
+            r"'action' is float64 of shape \(3,\), expected floats of shape \(8,\)",
+        ),
+        (
+            {"rl__reward_map": np.zeros(10)},
+            r"'rl.reward_map' is float64 of shape \(10,\), expected floats of shape \(725,\)",
+        ),
+        ({"rl__cause_action": None}, r"'rl.cause_action' has 8 at index 0, expected -1 to 7"),
+        ({"fc__steps": np.array(501)}, r"'fc.steps' has 501 at index 0, expected 500 to 500"),
+        ({"fc__group_sizes": None}, r"'fc.group_sizes' is \[\d+\], the inputs' groups count"),
+        (
+            {"rl__scalars": np.array([0, 1, 5000, 0, 0])},
+            r"'rl.scalars' has 5000 at index 2, expected -1 to",
+        ),
+        (
+            {"fc__features": lambda m: np.zeros((len(m["fc.features"]) + 1, 34), np.float32)},
+            r"'fc.coactivity' is float32 of shape",
+        ),
+        (
+            {"rl__value": lambda m: np.array(["a"] * len(m["rl.count"]))},
+            r"'rl.value' is <U1 of shape \(\d+,\), expected floats",
+        ),
+        ({"world__x": np.ones(2)}, None),
+        ({"stray": np.ones(2)}, r"'stray' is not part of a BECCA agent file"),
+    ],
+)
+def test_the_state_is_checked_whole_at_load(agent_file, tmp_path, arrays, message):
+    """Shapes against the config, finite values, indices in range, and the parts against each
+    other: what loads then runs."""
+    members = _members(agent_file)
+    fixed = {}
+    for key, value in arrays.items():
+        name = key.replace("__", ".")
+        if callable(value):  # made to fit the real file
+            value = value(members)
+        elif value is None:  # a change to the real array
+            value = members[name].copy()
+            if name == "fc.coactivity":
+                value[0, 0] = np.inf
+            elif name == "rl.effect":
+                value[0] = 10**6
+            elif name == "rl.cause_action":
+                value[0] = 8
+            elif name == "fc.group_sizes":
+                value[0] += 1
+        fixed[key] = value
+    path = _with(agent_file, tmp_path / "bad.npz", **fixed)
+    if message is None:
+        assert Agent.load(path).world_state["x"].tolist() == [1.0, 1.0]
+        return
+    with pytest.raises(ValueError, match="bad.npz: agent file field " + message):
+        Agent.load(path)
+
+
+def test_a_file_that_is_not_an_npz_gets_our_message(tmp_path):
+    text = tmp_path / "notes.npz"
+    text.write_bytes(b"\x93NUMPY not really" + bytes(100))
+    with pytest.raises(
+        ValueError, match=r"notes.npz: not a BECCA agent file \(expected an .npz archive"
+    ) as error:
+        Agent.load(text)
+    assert "allow_pickle" not in str(error.value)
+    pickled = tmp_path / "pickled.npz"
+    np.savez(pickled, meta=np.array([{"format": "becca-agent"}], dtype=object))
+    with pytest.raises(
+        ValueError, match=r"pickled.npz: agent file field 'meta' holds Python objects"
+    ):
+        Agent.load(pickled)
+
+
+def test_the_file_records_the_world_it_was_trained_in(agent_file):
+    assert Agent.load(agent_file).trained_in == {
+        "name": "grid_2D",
+        "n_observations": 25,
+        "n_actions": 8,
+    }
+
+
+def test_saving_over_a_special_file_is_refused_and_stale_temporaries_are_removed(tmp_path):
+    agent = Agent(3, 2, seed=0)
+    for target in (Path("/dev/null"), tmp_path):
+        with pytest.raises(
+            ValueError, match="is (not a regular file|a directory); only a regular file is replaced"
+        ):
+            agent.save(target)
+    assert Path("/dev/null").is_char_device()
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="fifo' is not a regular file"):
+        agent.save(fifo)
+    path = tmp_path / "agent.npz"
+    agent.save(path)
+    # A save killed midway left its temporary file; one of a running writer is not touched.
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
+    stale = tmp_path / f"agent.npz.{int(dead.stdout)}.abcdefgh.tmp"
+    stale.write_bytes(bytes(1000))
+    live = tmp_path / f"agent.npz.{os.getppid()}.abcdefgh.tmp"
+    live.write_bytes(bytes(10))
+    agent.save(path)
+    assert not stale.exists() and live.exists()
+    assert Agent.load(path).n_observations == 3
+
+
+# --- Bad calls -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "observation",
+    [["0.5"] * 5, np.full(5, 0.5 + 0.5j), np.full(5, 0.5 + 0j), [0.5, 0.5, 0.5, 0.5, None]],
+)
+def test_agent_step_refuses_values_that_are_not_real_numbers(observation):
+    agent = Agent(5, 2, seed=0)
+    with pytest.raises(
+        ValueError,
+        match=r"Agent.step observation: expected 5 numbers in \[0.0, 1.0\], got a non-numeric value \(dtype",
+    ):
+        agent.step(observation, 0.0)
+    with pytest.raises(ValueError, match="Agent.step reward: expected a number"):
+        agent.step(np.full(5, 0.5), np.array(0.5 + 0j))
+    assert agent.steps == 0
+
+
+@pytest.mark.parametrize("name", ["reach", "arm_camera"])
+def test_arm_worlds_refuse_bad_actions_seeds_and_steps_after_close(name):
+    world = worlds.make(name)
+    world.reset(seed=0)
+    for value in (2.0, -1.0):
+        with pytest.raises(
+            ValueError, match=rf"action for world '{name}': element 0 is {value}, outside"
+        ):
+            world.step(np.full(world.n_actions, value))
+    for seed in ("abc", -1, 1.5):
+        with pytest.raises(
+            ValueError,
+            match=rf"{name}.reset seed: expected None or a non-negative integer, got {seed!r}",
+        ):
+            world.reset(seed=seed)
+    world.close()
+    with pytest.raises(
+        ValueError, match=rf"world '{name}': step after close\(\); make a new world"
+    ):
+        world.step(np.zeros(world.n_actions))
+
+
+def test_seed_minus_one_names_the_option():
+    done = subprocess.run(
+        [sys.executable, "-m", "testbed.cli", "run", "grid_1D", "--seed", "-1"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2
+    assert done.stderr.strip() == (
+        "becca: error: argument --seed: expected a non-negative integer, got '-1' (see 'becca run --help')"
+    )
+
+
+# --- Plugins ---------------------------------------------------------------------------------------
+
+
+def test_plugins_that_exit_interrupt_or_take_a_prefix_are_skipped_and_listed(tmp_path):
+    from test_plugins import DEMO, distribution
+
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "coin_worlds.py").write_text(DEMO.format(name="coin"))
+    (site / "exiting_worlds.py").write_text("import sys\nsys.exit('no display')\n")
+    (site / "interrupting_worlds.py").write_text("raise KeyboardInterrupt\n")
+    (site / "prefix_worlds.py").write_text(
+        "import worlds\n@worlds.register_prefix('gym', 'my gym')\ndef mine(rest):\n    raise SystemExit\n"
+    )
+    distribution(site, "becca-coin-worlds", "0.1", {"coin": "coin_worlds"})
+    distribution(site, "becca-exiting-worlds", "0.1", {"exiting": "exiting_worlds"})
+    distribution(site, "becca-interrupting-worlds", "0.1", {"interrupting": "interrupting_worlds"})
+    distribution(site, "becca-prefix-worlds", "0.1", {"prefix": "prefix_worlds"})
+    env = {k: v for k, v in os.environ.items() if not k.startswith("BECCA_WORLD")}
+    env["PYTHONPATH"] = os.pathsep.join([str(site), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    done = subprocess.run(
+        [sys.executable, "-m", "testbed.cli", "worlds"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=site,
+    )
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert any(line.startswith("coin ") for line in lines)
+    assert any(line.startswith("gym:<name> ") and "worlds.gym_adapter" in line for line in lines)
+    skipped = "\n".join(line for line in lines if line.startswith("(skipped"))
+    assert (
+        "plugin 'exiting' (exiting_worlds, from becca-exiting-worlds 0.1): SystemExit: no display"
+        in skipped
+    )
+    assert (
+        "plugin 'interrupting' (interrupting_worlds, from becca-interrupting-worlds 0.1): KeyboardInterrupt"
+        in skipped
+    )
+    assert (
+        "plugin 'prefix' (prefix_worlds, from becca-prefix-worlds 0.1): ValueError: world prefix 'gym:' is already registered by worlds.gym_adapter"
+        in skipped
+    ), skipped
+
+
+def test_resume_in_another_world_of_the_same_sizes_needs_force(tmp_path, capsys):
+    from testbed.cli import main
+
+    saved = tmp_path / "agent.npz"
+    assert (
+        main(["run", "grid_1D", "--steps", "50", "--seed", "0", "--quiet", "--save", str(saved)])
+        == 0
+    )
+    capsys.readouterr()
+    status = main(["run", "grid_1D_delay", "--steps", "50", "--quiet", "--resume", str(saved)])
+    err = capsys.readouterr().err
+    assert status == 2 and "the agent was trained in world 'grid_1D', not 'grid_1D_delay'" in err
+    assert "pass --force" in err
+    status = main(
+        ["run", "grid_1D_delay", "--steps", "50", "--quiet", "--resume", str(saved), "--force"]
+    )
+    err = capsys.readouterr().err
+    assert status == 0 and "warning: --resume" in err and "now runs in 'grid_1D_delay'" in err
