@@ -13,7 +13,6 @@ import math
 import os
 import zipfile
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -200,7 +199,10 @@ class Agent:
             "value": self.learner.value[:n].copy(),
         }
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> dict[str, int]:
+        """What the agent has built, as counts: ``steps`` taken, ``groups``, ``features`` and
+        model ``pairs``. Every agent kind of :mod:`becca.baselines` has this method (with the
+        counts it has); logs, tables and the command line read an agent through it."""
         return {
             "steps": self.steps,
             "groups": self.n_groups,

@@ -1,13 +1,16 @@
 """Baseline agents to score BECCA against: random, tabular Q-learning and a world's expert.
 
-Each has ``step(observation, reward) -> action`` (a float vector in [0, 1]) like
-:class:`becca.Agent`, so :func:`becca.run` drives any of them. :func:`make_agent`
-builds one by name. Numpy only; a world is only ever met through its interface.
+Each has ``step(observation, reward) -> action`` (a float vector in [0, 1]) and
+``summary()`` (counts, at least ``steps``) like :class:`becca.Agent`, so :func:`becca.run`
+drives any of them and logs read any of them the same way. :func:`make_agent` builds one
+by its kind's name; the kinds are a registry (:func:`register_agent`, :data:`KINDS`), so
+that a new kind is one registration. Numpy only; a world is only ever met through its
+interface.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -16,7 +19,32 @@ from .config import Config
 from .checks import check_scalar, check_vector
 from .world import World
 
-KINDS = ("becca", "becca-paper", "random", "qlearning", "expert")
+AgentFactory = Callable[[World, "int | None", Any], Any]
+"""Builds an agent of one kind for a world: ``factory(world, seed, config)``."""
+
+_FACTORIES: dict[str, AgentFactory] = {}
+
+KINDS = _FACTORIES.keys()
+"""The registered agent kinds, in registration order (a live view of the registry)."""
+
+
+def register_agent(kind: str) -> Callable[[AgentFactory], AgentFactory]:
+    """Register ``factory(world, seed, config) -> agent`` as the agent kind ``kind``.
+
+    The agent has ``step(observation, reward) -> action`` and ``summary() -> dict`` of
+    counts (at least ``steps``), like the built-in kinds.
+
+    ``config`` is what :func:`make_agent` was given (None unless the caller passed one);
+    a kind that does not use it ignores it. Raises ``ValueError`` if ``kind`` is taken.
+    """
+
+    def add(factory: AgentFactory) -> AgentFactory:
+        if kind in _FACTORIES:
+            raise ValueError(f"agent kind {kind!r} is already registered")
+        _FACTORIES[kind] = factory
+        return factory
+
+    return add
 
 
 def _check_count(owner: str, option: str, value, low: int, high: int | None = None) -> int:
@@ -50,9 +78,15 @@ class RandomAgent:
     def __init__(self, n_actions: int, seed: int | None = None) -> None:
         self.n_actions = _check_count("RandomAgent", "n_actions", n_actions, 1)
         self.rng = agent_generator(seed)
+        self.steps = 0
 
     def step(self, observation: np.ndarray, reward: float) -> np.ndarray:
+        self.steps += 1
         return _one_hot(int(self.rng.integers(self.n_actions + 1)), self.n_actions)
+
+    def summary(self) -> dict[str, int]:
+        """``steps`` taken (a random agent builds nothing)."""
+        return {"steps": self.steps}
 
 
 class QLearningAgent:
@@ -111,6 +145,11 @@ class QLearningAgent:
         self.rng = agent_generator(seed)
         self.q: dict[tuple[int, ...], np.ndarray] = {}
         self._previous: tuple[tuple[int, ...], int] | None = None
+        self.steps = 0
+
+    def summary(self) -> dict[str, int]:
+        """``steps`` taken."""
+        return {"steps": self.steps}
 
     def state_key(self, observation: np.ndarray) -> tuple[int, ...]:
         """The table key of ``observation``: per-element bin indices in [0, bins - 1]."""
@@ -134,6 +173,7 @@ class QLearningAgent:
             best = np.flatnonzero(values == values.max())
             choice = int(best[self.rng.integers(best.size)])
         self._previous = (state, choice)
+        self.steps += 1
         return _one_hot(choice, self.n_actions)
 
 
@@ -145,39 +185,65 @@ class ExpertAgent:
     """
 
     def __init__(self, world: World) -> None:
-        if not getattr(world, "has_expert", False):
+        if not world.has_expert:
             raise ValueError(
-                f"world {getattr(world, 'name', world)!r} has no expert (it does not implement expert_action)"
+                f"world {world.name!r} has no expert (it does not implement expert_action)"
             )
         self.world = world
+        self.steps = 0
 
     def step(self, observation: np.ndarray, reward: float) -> np.ndarray:
+        self.steps += 1
         return np.asarray(self.world.expert_action(), dtype=np.float64)
 
+    def summary(self) -> dict[str, int]:
+        """``steps`` taken."""
+        return {"steps": self.steps}
 
-def make_agent(kind: str, world: World, *, seed: int | None = None, config: Any = None):
-    """Build an agent of ``kind`` sized for ``world``.
 
-    ``kind`` is one of ``"becca"`` (:class:`becca.Agent` with ``config`` and ``seed``),
-    ``"becca-paper"`` (:class:`becca.Agent` with ``Config.paper()``, the paper's version),
-    ``"random"`` (:class:`RandomAgent`), ``"qlearning"`` (:class:`QLearningAgent` with
-    its defaults) or ``"expert"`` (:class:`ExpertAgent`). ``config`` is used by
-    ``"becca"`` only. Raises ``ValueError`` listing the kinds that exist for an
-    unknown kind, and the kinds available for this world when it has no expert.
-    """
-    if kind not in KINDS:
-        raise ValueError(f"unknown agent kind {kind!r}; known kinds: {', '.join(KINDS)}")
-    if kind == "becca":
-        return Agent(world.n_observations, world.n_actions, config=config, seed=seed)
-    if kind == "becca-paper":
-        return Agent(world.n_observations, world.n_actions, config=Config.paper(), seed=seed)
-    if kind == "random":
-        return RandomAgent(world.n_actions, seed=seed)
-    if kind == "qlearning":
-        return QLearningAgent(world.n_observations, world.n_actions, seed=seed)
+@register_agent("becca")
+def _becca(world: World, seed: int | None, config: Any) -> Agent:
+    """:class:`becca.Agent` with ``config`` (default ``Config()``) and ``seed``."""
+    return Agent(world.n_observations, world.n_actions, config=config, seed=seed)
+
+
+@register_agent("becca-paper")
+def _becca_paper(world: World, seed: int | None, config: Any) -> Agent:
+    """:class:`becca.Agent` with ``Config.paper()``, the paper's version."""
+    return Agent(world.n_observations, world.n_actions, config=Config.paper(), seed=seed)
+
+
+@register_agent("random")
+def _random(world: World, seed: int | None, config: Any) -> RandomAgent:
+    return RandomAgent(world.n_actions, seed=seed)
+
+
+@register_agent("qlearning")
+def _qlearning(world: World, seed: int | None, config: Any) -> QLearningAgent:
+    """:class:`QLearningAgent` with its defaults."""
+    return QLearningAgent(world.n_observations, world.n_actions, seed=seed)
+
+
+@register_agent("expert")
+def _expert(world: World, seed: int | None, config: Any) -> ExpertAgent:
     if not world.has_expert:
         usable = [k for k in KINDS if k != "expert"]
         raise ValueError(
             f"world {world.name!r} has no expert; agent kinds available for it: {', '.join(usable)}"
         )
     return ExpertAgent(world)
+
+
+def make_agent(kind: str, world: World, *, seed: int | None = None, config: Any = None):
+    """Build an agent of ``kind`` (one of :data:`KINDS`) sized for ``world``.
+
+    The built-in kinds: ``"becca"`` (:class:`becca.Agent` with ``config`` and ``seed``),
+    ``"becca-paper"`` (:class:`becca.Agent` with ``Config.paper()``, the paper's version),
+    ``"random"`` (:class:`RandomAgent`), ``"qlearning"`` (:class:`QLearningAgent` with
+    its defaults) and ``"expert"`` (:class:`ExpertAgent`). ``config`` is used by
+    ``"becca"`` only. Raises ``ValueError`` listing the kinds that exist for an
+    unknown kind, and the kinds available for this world when it has no expert.
+    """
+    if kind not in _FACTORIES:
+        raise ValueError(f"unknown agent kind {kind!r}; known kinds: {', '.join(KINDS)}")
+    return _FACTORIES[kind](world, seed, config)

@@ -190,9 +190,8 @@ def run(
     result = _result(
         world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error
     )
-    episodes = getattr(world, "episodes", None)
-    if episodes is not None:
-        result.extra["episodes"] = int(episodes)
+    if world.episodes is not None:
+        result.extra["episodes"] = int(world.episodes)
     for callback in callbacks:
         callback.on_end(result, agent, world)
     return result

@@ -23,6 +23,14 @@ class World:
         options: the keyword options the world was made with (for logs and sweeps).
         timestep: simulated seconds per step, or ``None`` for worlds without a clock
             (logs then use the step index at a fixed rate).
+        reward_band: where the reward is earned, for reports: ``(low, high)`` of the
+            world's gaze (one axis), a pair of them (two axes), or a dict ``{state key:
+            [low, high]}``; ``None`` when the world does not say (the report then looks
+            for an option ``reward_band``).
+        episodes: for worlds that wrap an episodic task and restart it on their own
+            (the dm_control and Gymnasium adapters), the number of episodes that ended;
+            ``None`` for continuing worlds. The runner reports it in
+            ``RunResult.extra["episodes"]``.
 
     A world draws all its randomness from the generator seeded in :meth:`reset`, so
     the same seed and the same actions give the same observations and rewards.
@@ -32,6 +40,9 @@ class World:
     n_observations: int = 0
     n_actions: int = 0
     timestep: float | None = None
+    reward_band: Any = None
+    episodes: int | None = None
+    options: dict[str, Any] = {}  # replaced per world in __init__; here for worlds that skip it
 
     def __init__(self, **options: Any) -> None:
         self.options = dict(options)
@@ -52,6 +63,13 @@ class World:
 
     def render(self) -> np.ndarray | None:
         """An RGB frame, uint8 of shape (height, width, 3), of what a person would want to see; or None."""
+        return None
+
+    def pixel_view(self) -> np.ndarray | None:
+        """What the agent's low-resolution eye sees, an (n, n) array in [0, 1], for logs and replay.
+
+        None (the default) for worlds that have no such view.
+        """
         return None
 
     def expert_action(self) -> np.ndarray:

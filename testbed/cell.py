@@ -52,24 +52,15 @@ def learning_curve(
 
 
 def agent_stats(agent: Any) -> dict[str, int]:
-    """Counts an agent reports about what it has built (BECCA: groups, features, model pairs).
+    """Counts an agent reports about what it has built: its ``summary()`` without ``steps``.
 
-    Uses ``agent.stats()`` (or a ``stats`` dict) when the agent has one, else any of the
-    attributes ``n_groups``, ``n_features``, ``n_pairs``; ``{}`` for agents without them.
+    BECCA: groups, features, model pairs; ``{}`` for the baselines, which build nothing
+    to count.
     """
-    stats = getattr(agent, "stats", None)
-    if callable(stats):
-        stats = stats()
-    if not isinstance(stats, dict):
-        stats = {
-            name[2:]: getattr(agent, name)
-            for name in ("n_groups", "n_features", "n_pairs")
-            if hasattr(agent, name)
-        }
     return {
         str(k): int(v)
-        for k, v in stats.items()
-        if isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+        for k, v in agent.summary().items()
+        if k != "steps" and isinstance(v, (int, np.integer)) and not isinstance(v, bool)
     }
 
 

@@ -164,7 +164,7 @@ def _resume(path: str, world, *, force: bool = False) -> Any:
         agent = becca.Agent.load(p)
     except (ValueError, OSError, KeyError, EOFError) as error:
         raise UsageError(f"--resume {path!r}: cannot load an agent from it ({error})") from None
-    shape = (getattr(agent, "n_observations", None), getattr(agent, "n_actions", None))
+    shape = (agent.n_observations, agent.n_actions)
     if shape != (world.n_observations, world.n_actions):
         raise UsageError(
             f"--resume {path!r}: the saved agent has {shape[0]} observations and {shape[1]} actions, "

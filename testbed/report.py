@@ -95,7 +95,7 @@ def feature_images(
 
     with tempfile.TemporaryDirectory(prefix="becca-report-") as tmp:
         agent = becca.Agent.load(load_snapshot(log_path, out=Path(tmp) / "agent"))
-    vectors = agent.feature_vectors() if hasattr(agent, "feature_vectors") else []
+    vectors = agent.feature_vectors()
     if not vectors:
         return [], "the agent had made no features"
     h, w = int(view["height"]), int(view["width"])

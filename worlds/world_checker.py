@@ -15,7 +15,7 @@ value that broke it:
   and rewards;
 - ``action``: an action of the wrong length is refused with a ``ValueError``;
 - ``state``: ``state()`` is a dict the recorder can log, with the same keys every step;
-- ``render``: ``render()`` is None or a uint8 RGB image, ``pixel_view()`` (if any) a
+- ``render``: ``render()`` is None or a uint8 RGB image, ``pixel_view()`` None or a
   2-D array in [0, 1];
 - ``expert``: a world with an expert earns more per step with it than with random actions;
 - ``speed``: the median wall-clock cost of ``world.step`` is within the bar
@@ -339,13 +339,13 @@ def _render(rules: _Rules, report: CheckReport, world: World) -> None:
                     "render",
                     f"render() returned a {frame.dtype} array of shape {frame.shape}; expected uint8 RGB of shape (height, width, 3)",
                 )
-    pixel_view = getattr(world, "pixel_view", None)
-    if callable(pixel_view):
-        try:
-            view = np.asarray(pixel_view(), dtype=np.float64)
-        except Exception as error:
-            rules.add("render", f"pixel_view() raised {type(error).__name__}: {error}")
-            return
+    try:
+        view = world.pixel_view()
+    except Exception as error:
+        rules.add("render", f"pixel_view() raised {type(error).__name__}: {error}")
+        return
+    if view is not None:
+        view = np.asarray(view, dtype=np.float64)
         if view.ndim != 2 or not np.isfinite(view).all() or view.min() < 0 or view.max() > 1:
             rules.add(
                 "render",
@@ -497,7 +497,7 @@ def _run_checks(
                     )
             except Exception:
                 pass  # reported by the rollouts already if reset is broken
-    if getattr(world, "has_expert", callable(getattr(world, "expert_action", None))):
+    if world.has_expert:
         _expert(rules, report, world, steps, seed)
     else:
         report.notes.append("no expert_action(): the benchmark has no expert row for this world")

@@ -49,7 +49,7 @@ from mcap.well_known import MessageEncoding
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
-from becca import __version__
+from becca import Agent, __version__
 from becca.runner import Callback, RunResult, Step
 from . import schemas
 
@@ -167,7 +167,7 @@ class Recorder(Callback):
             ``FileExistsError`` here, before the run starts.
         snapshot_every: attach an agent snapshot (``agent.save``) every this many
             steps and at the end; ``None`` (default) attaches only the final one; 0
-            attaches none. Agents without ``save`` record no snapshots.
+            attaches none. Agents other than :class:`becca.Agent` record no snapshots.
         metadata: extra JSON-serializable entries for the ``becca`` metadata record
             (they replace the recorder's own entries of the same name, except the
             format entries).
@@ -321,7 +321,7 @@ class Recorder(Callback):
     # Internals ----------------------------------------------------------------------------------
 
     def _start(self, agent, world, observation, steps, seed) -> None:
-        timestep = getattr(world, "timestep", None)
+        timestep = world.timestep
         self.step_ns = int(round(timestep * 1e9)) if timestep else int(round(1e9 / STEP_RATE_HZ))
         if self.step_ns <= 0:
             raise ValueError(
@@ -339,10 +339,11 @@ class Recorder(Callback):
                     "encoding": probe.encoding,
                     "every": self.camera_every,
                 }
-        self._view = getattr(world, "pixel_view", None)
+        first_view = world.pixel_view()
+        self._view = world.pixel_view if first_view is not None else None
         view_info = None
-        if self._view is not None:
-            view = view_image(self._view(), world.name)
+        if first_view is not None:
+            view = view_image(first_view, world.name)
             view_info = {"height": view.shape[0], "width": view.shape[1]}
 
         first_state = world.state()
@@ -351,18 +352,22 @@ class Recorder(Callback):
         self._plan = [(f.key, f.field, f.kind) for f in self._fields]
         self._state_class = schemas.state_message_class(self._fields)
         self._last_snapshot = -1
-        self._snapshot_ok = callable(getattr(agent, "save", None))
+        self._becca = isinstance(agent, Agent)  # snapshots, config and features are BECCA's
+        self._summary = getattr(
+            agent, "summary", None
+        )  # any agent may offer one (becca.Agent.summary)
+        self._snapshot_ok = self._becca
 
-        config = getattr(agent, "config", None)
-        band = getattr(world, "reward_band", None)
+        config = agent.config if self._becca else None
+        band = world.reward_band
         if band is None:
-            band = getattr(world, "options", {}).get("reward_band")
+            band = world.options.get("reward_band")
         meta = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
             "world": world.name,
             "world_class": f"{type(world).__module__}.{type(world).__qualname__}",
-            "world_options": getattr(world, "options", {}),
+            "world_options": dict(world.options),
             "seed": seed,
             "steps_requested": steps,
             "n_observations": int(world.n_observations),
@@ -419,17 +424,18 @@ class Recorder(Callback):
         )
 
     def _agent_message(self, agent, index: int, time_stamp: dict[str, int]):
-        attended = getattr(agent, "attended_feature", None)
+        counts = self._summary() if self._summary is not None else {}
+        attended = agent.attended_feature if self._becca else None
         message = schemas.AgentState(
             timestamp=time_stamp,
             step=index,
             attended_feature=-1 if attended is None else int(attended),
-            n_groups=int(getattr(agent, "n_groups", 0) or 0),
-            n_features=int(getattr(agent, "n_features", 0) or 0),
-            n_pairs=int(getattr(agent, "n_pairs", 0) or 0),
+            n_groups=int(counts.get("groups", 0)),
+            n_features=int(counts.get("features", 0)),
+            n_pairs=int(counts.get("pairs", 0)),
         )
-        activity = getattr(agent, "feature_activity", None)
-        if activity is not None:
+        if self._becca:
+            activity = agent.feature_activity
             activity = np.asarray(activity, dtype=np.float64).ravel()
             active = np.flatnonzero(activity)
             message.active_features.extend(active.tolist())
