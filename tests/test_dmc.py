@@ -144,3 +144,42 @@ def test_unknown_suite_task_lists_the_tasks():
 def test_bad_options_are_rejected(options, message):
     with pytest.raises(ValueError, match=message):
         worlds.make("dmc:reacher-easy", **options)
+
+
+def encode_pole(world, angle: float) -> np.ndarray:
+    """The world's code of the cartpole state with the cart centred and the pole at ``angle`` (rad, 0 = upright), still."""
+    physics = world.env.physics
+    with physics.reset_context():
+        physics.named.data.qpos["slider"] = 0.0
+        physics.named.data.qpos["hinge_1"] = angle
+        physics.named.data.qvel[:] = 0.0
+    return world.code.encode(world._flatten(world.env.task.get_observation(physics)))
+
+
+def test_swingup_encodes_the_upright_pole_apart_from_one_20_degrees_off():
+    # Random actions never swing the pole up; the code's ranges must still hold the goal.
+    with worlds.make("dmc:cartpole-swingup", warmup=500) as world:
+        world.reset(seed=0)
+        np.testing.assert_array_equal(world.code.low[:3], [-1.8, -1.0, -1.0])
+        np.testing.assert_array_equal(world.code.high[:3], [1.8, 1.0, 1.0])
+        upright, tilted = encode_pole(world, 0.0), encode_pole(world, np.radians(20))
+        hanging = encode_pole(world, np.pi)
+        bins = world.code.code.n_bins
+        cos_bins = slice(1 * bins, 2 * bins)  # position[1]: the pole's cos
+        assert np.abs(upright[cos_bins] - tilted[cos_bins]).sum() > 0.1
+        assert np.abs(upright - tilted).sum() > 0.3
+        assert world.code.decode(upright)[1] == pytest.approx(1.0)
+        assert world.code.decode(hanging)[1] == pytest.approx(-1.0)
+
+
+def test_known_bounds_come_from_the_physics_and_ranges_override_them():
+    from worlds.dmc import known_bounds
+
+    with worlds.make("dmc:pendulum-swingup", warmup=50) as world:
+        bounds = known_bounds("pendulum", world.env)
+        assert list(bounds) == ["orientation"]
+        np.testing.assert_array_equal(world.code.low[:2], [-1, -1])
+        # The velocity has no bound in the suite: it comes from the warm-up.
+        assert world.code.low[2] < 0 < world.code.high[2] and world.code.high[2] != 1.0
+    with worlds.make("dmc:pendulum-swingup", warmup=50, ranges={"orientation": (-2, 2)}) as world:
+        np.testing.assert_array_equal(world.code.low[:2], [-2, -2])

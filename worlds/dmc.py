@@ -5,13 +5,23 @@ Any ``domain-task`` of ``dm_control.suite.ALL_TASKS`` (``dmc:cartpole-balance``,
 
 - **Observations.** The suite's observation dict is flattened (keys in the suite's
   order, each array row-major) and every element is encoded by :class:`BoxCode`: scaled
-  to [0, 1] by its range, then ``bins`` overlapping population-code bins. Ranges come
-  from the option ``ranges`` (observation key -> (low, high), applied to every element
-  of that key) or, for the keys not given, from a warm-up: ``warmup`` steps of random
-  one-hot actions (or none), in episodes of at most 100 steps so that many initial
-  states are seen, on the task seeded ``warmup_seed``; each element's observed
-  [min, max] is widened by 10% of its span on both sides. The warm-up is the same
-  whatever the world's seed, so the code does not change between runs.
+  to [0, 1] by its range, then ``bins`` overlapping population-code bins. Each
+  element's range is, first found first:
+
+  1. the option ``ranges`` (observation key -> (low, high), applied to every element
+     of that key);
+  2. the bounds the spec or the physics gives (:func:`known_bounds`): a
+     ``BoundedArraySpec``'s minimum and maximum; unit-vector elements (the cosines and
+     sines of ``cartpole``'s ``position``, ``pendulum``'s ``orientation``, ``acrobot``'s
+     and ``walker``'s ``orientations``) in [-1, 1]; a limited joint's range (the cart's
+     slider, [-1.8, 1.8] m). So a goal state is never outside the code: an upright
+     swingup pole (cos = 1) and one 20 degrees off encode differently, although random
+     actions never swing it up;
+  3. a warm-up: ``warmup`` steps of random one-hot actions (or none), in episodes of at
+     most 100 steps so that many initial states are seen, on the task seeded
+     ``warmup_seed``; each element's observed [min, max] is widened by 10% of its span
+     on both sides. The warm-up is the same whatever the world's seed, so the code does
+     not change between runs. Velocities have no bound in the suite and come from here.
 - **Actions.** Each actuator gets signed steps of each of ``magnitudes`` (fractions of
   its half-range), ``[+m1, +m2, ..., -m1, -m2, ...]`` per actuator
   (:class:`CommandActions`). ``mode="levels"`` (default): the command is the centre of
@@ -43,6 +53,49 @@ from worlds.continuous import BoxCode, CommandActions, check_magnitudes, check_m
 
 # Longest warm-up episode, steps: short episodes show the task's spread of initial states.
 WARMUP_EPISODE = 100
+
+
+def _unit(physics, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-vector elements (cosines, sines, rotation-matrix entries): [-1, 1]."""
+    return np.full(size, -1.0), np.full(size, 1.0)
+
+
+def _cartpole_position(physics, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The cart's position (the slider joint's range, m), then each pole's cos and sin."""
+    low, high = _unit(physics, size)
+    low[0], high[0] = physics.named.model.jnt_range["slider"]
+    return low, high
+
+
+#: Observation bounds the suite's physics gives, by domain and observation key: a function
+#: (physics, number of elements) -> (low, high) arrays.
+PHYSICS_BOUNDS = {
+    "cartpole": {"position": _cartpole_position},
+    "pendulum": {"orientation": _unit},
+    "acrobot": {"orientations": _unit},
+    "walker": {"orientations": _unit},
+}
+
+
+def known_bounds(domain: str, env) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Observation key -> (low, high) per element, for the keys whose bounds are known.
+
+    From the observation spec when it is a ``BoundedArraySpec`` with finite bounds, else
+    from :data:`PHYSICS_BOUNDS`. Keys not listed need a warm-up.
+    """
+    bounds = {}
+    for key, spec in env.observation_spec().items():
+        size = int(np.prod(spec.shape))
+        low = np.asarray(getattr(spec, "minimum", np.nan), dtype=np.float64)
+        high = np.asarray(getattr(spec, "maximum", np.nan), dtype=np.float64)
+        if np.isfinite(low).all() and np.isfinite(high).all() and (high > low).all():
+            bounds[key] = (
+                np.broadcast_to(low, spec.shape).ravel(),
+                np.broadcast_to(high, spec.shape).ravel(),
+            )
+        elif key in PHYSICS_BOUNDS.get(domain, {}):
+            bounds[key] = PHYSICS_BOUNDS[domain][key](env.physics, size)
+    return bounds
 
 
 def _suite():
@@ -77,7 +130,8 @@ class DmcWorld(World):
         bins: population-code bins per observation element, [3, 25].
         magnitudes: step sizes per actuator, 1 to 6 fractions of its half-range in [0.01, 1].
         mode: ``"levels"`` or ``"increment"``.
-        ranges: observation key -> (low, high), or None to learn every range by warm-up.
+        ranges: observation key -> (low, high); the keys not given use their known bounds
+            (:func:`known_bounds`) or a warm-up.
         warmup: warm-up steps for the ranges not given, [0, 1e6] (at least 1 when some are needed).
         warmup_seed: seed of the warm-up task and actions, [0, 2**31 - 1].
         reward_scale, reward_offset: the reward mapping, scale in [0.001, 1000], offset in [-1000, 1000].
@@ -163,6 +217,7 @@ class DmcWorld(World):
             raise ValueError(
                 f"{self.name} option 'ranges': no observation {unknown[0]!r}; the observations are: {', '.join(self.keys)}"
             )
+        known = known_bounds(self.domain, self.env)
         low, high = np.zeros(sum(self.sizes)), np.zeros(sum(self.sizes))
         missing = np.ones(low.size, dtype=bool)
         start = 0
@@ -179,6 +234,9 @@ class DmcWorld(World):
                         f"{self.name} option 'ranges'[{key!r}]: expected finite (low, high) with low < high, got {ranges[key]!r}"
                     )
                 low[start : start + size], high[start : start + size] = lo, hi
+                missing[start : start + size] = False
+            elif key in known:
+                low[start : start + size], high[start : start + size] = known[key]
                 missing[start : start + size] = False
             start += size
         if missing.any():
