@@ -8,6 +8,7 @@
     becca check-world WORLD            check a world's shapes, ranges, determinism, expert and step cost
     becca replay LOG --video OUT.mp4   render a recorded run (MCAP) to a video
     becca report LOG [--out PNG]       plot a recorded run (MCAP)
+    becca export LOG --minari NAME     write a log (or a directory of logs) as a Minari dataset
 
 Mistakes on the command line (an unknown world, a bad option, a missing file) print
 one line to stderr and exit with status 2. A run ended by Ctrl-C keeps what it did:
@@ -411,6 +412,22 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    import warnings
+
+    from .export import export_minari
+
+    with warnings.catch_warnings():
+        # Minari warns that the dataset names no Gymnasium env (a log has none to name).
+        warnings.filterwarnings("ignore", category=UserWarning, module="minari")
+        summary = export_minari(args.logs, args.minari)
+    print(
+        f"minari: {summary['dataset_id']} in {summary['path']} "
+        f"({summary['logs']} logs, {summary['episodes']} episodes, {summary['steps']} steps)"
+    )
+    return 0
+
+
 # the parser ----------------------------------------------------------------------------------
 
 
@@ -591,6 +608,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="the PNG to write, overwritten (default: the log's name with .png)",
     )
     p.set_defaults(func=cmd_report)
+
+    p = commands.add_parser("export", help="write recorded runs as an offline-RL dataset (Minari)")
+    p.add_argument(
+        "logs", help="an MCAP log written by 'becca run --record', or a directory of them"
+    )
+    p.add_argument(
+        "--minari",
+        required=True,
+        metavar="NAME",
+        help="the Minari dataset id to write, e.g. becca/mural-v0 (under MINARI_DATASETS_PATH)",
+    )
+    p.set_defaults(func=cmd_export)
     return parser
 
 

@@ -4,8 +4,9 @@ Each video frame shows the camera frame and the pixel view side by side, scaled 
 ``height`` pixels with nearest-neighbour interpolation (so superpixels stay
 square), under a caption with the step, the reward and the attended feature.
 Logs without a camera show the view alone, and logs without a view the camera
-alone. The video is MPEG-4 part 2 (OpenCV's ``mp4v``), readable by
-``cv2.VideoCapture`` and common players.
+alone. The video is H.264 (``libx264``, ``yuv420p``) in MP4, written by the ffmpeg
+that the ``imageio-ffmpeg`` wheel ships: browsers, notebooks
+(``IPython.display.Video``), common players and ``cv2.VideoCapture`` play it.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def compose_frame(record: StepRecord, height: int = 256) -> np.ndarray:
         raise ValueError(f"step {record.step} has neither a camera frame nor a pixel view to draw")
     gap = np.full((height, GAP, 3), 128, np.uint8)
     body = panels[0] if len(panels) == 1 else np.hstack([panels[0], gap, panels[1]])
-    # mp4v wants even sizes.
+    # H.264 in yuv420p wants even sizes.
     width = body.shape[1] + body.shape[1] % 2
     frame = np.full((CAPTION + height + height % 2, width, 3), 255, np.uint8)
     frame[CAPTION : CAPTION + height, : body.shape[1]] = body
@@ -119,21 +120,36 @@ def replay_video(
                 break
             if record.step < start or getattr(record, key) is None or (record.step - start) % every:
                 continue
-            image = compose_frame(record, height)
+            image = cv2.cvtColor(compose_frame(record, height), cv2.COLOR_BGR2RGB)
             if writer is None:
-                size = (image.shape[1], image.shape[0])
-                writer = cv2.VideoWriter(
-                    str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), size
-                )
-                if not writer.isOpened():
-                    raise RuntimeError(f"OpenCV cannot write an mp4v video to {str(video_path)!r}")
-            writer.write(image)
+                writer = _h264_writer(video_path, (image.shape[1], image.shape[0]), float(fps))
+            writer.send(np.ascontiguousarray(image).tobytes())
             frames += 1
     finally:
         if writer is not None:
-            writer.release()
+            writer.close()
     if frames == 0:
         raise ValueError(
             f"{str(log_path)!r}: no frames in steps [{start}, {stop if stop is not None else 'end'}) to replay"
         )
     return frames
+
+
+def _h264_writer(path: Path, size: tuple[int, int], fps: float):
+    """A started imageio-ffmpeg writer of RGB frames of ``size`` (width, height) to an H.264 MP4."""
+    import imageio_ffmpeg
+
+    writer = imageio_ffmpeg.write_frames(
+        str(path),
+        size,
+        fps=fps,
+        codec="libx264",
+        pix_fmt_in="rgb24",
+        pix_fmt_out="yuv420p",
+        quality=8,  # imageio's 0-10 scale; 8 keeps the 5x5 view's cells sharp
+        macro_block_size=2,  # frames are padded to even sizes already; no resizing
+        ffmpeg_log_level="error",
+        output_params=["-movflags", "+faststart"],  # playable while it downloads
+    )
+    writer.send(None)  # start ffmpeg
+    return writer

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import cv2
+import imageio_ffmpeg
 import numpy as np
 import pytest
 
@@ -62,9 +63,14 @@ def test_replay_writes_a_playable_video_with_one_frame_per_step(mural_log, tmp_p
     finally:
         capture.release()
     assert len(frames) == STEPS
+    # H.264 (what browsers and notebooks play), as ffmpeg itself reads the file.
+    reader = imageio_ffmpeg.read_frames(str(video))
+    meta = next(reader)
+    reader.close()
+    assert meta["codec"].startswith("h264") and meta["size"] == (128 + 6 + 128, CAPTION + 128)
     height, width = frames[0].shape[:2]
     assert height == CAPTION + 128 and width == 128 + 6 + 128
-    # The left panel is the camera frame, the right one the 5x5 view, up to MPEG-4 compression.
+    # The left panel is the camera frame, the right one the 5x5 view, up to H.264 compression.
     episode = logs.read(path, images=True)
     for k in (0, STEPS // 2, STEPS - 1):
         left = cv2.cvtColor(frames[k][CAPTION:, :128], cv2.COLOR_BGR2RGB)

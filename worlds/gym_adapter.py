@@ -44,7 +44,8 @@ registered env whose spaces are Box or Discrete (:class:`GymWorld`):
   mappings, :data:`REWARD_DEFAULTS` (documented in docs/ecosystem.md); an option given
   overrides its default, and ``reward_defaults=False`` turns them all off;
 - episodes: when the env terminates or truncates it is reset (continuing its seeded
-  generator) and :attr:`GymWorld.episodes` counts it.
+  generator) and :attr:`GymWorld.episodes` counts it; ``state()["terminated"]`` says
+  whether the last step terminated (rather than truncated) the env's episode.
 """
 
 from __future__ import annotations
@@ -319,6 +320,8 @@ class GymWorld(World):
         self.terminal_reward = options["terminal_reward"]
         self.episodes = 0
         self.episode_steps = 0
+        #: True when the env terminated (not truncated) at the last step.
+        self.terminated = False
         self._raw = None
 
     def _make_env(self, env: str, options: dict[str, Any]) -> gymnasium.Env:
@@ -407,6 +410,7 @@ class GymWorld(World):
             self.commands.reset()
         self.episodes = 0
         self.episode_steps = 0
+        self.terminated = False
         return self._encode(observation)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
@@ -417,6 +421,7 @@ class GymWorld(World):
             else map_reward(reward, self.reward_scale, self.reward_offset)
         )
         self.episode_steps += 1
+        self.terminated = bool(terminated)
         if terminated or truncated:
             self.episodes += 1
             self.episode_steps = 0
@@ -436,6 +441,7 @@ class GymWorld(World):
         return {
             "episodes": self.episodes,
             "episode_step": self.episode_steps,
+            "terminated": self.terminated,
             "observation": np.round(raw[:16], 5).tolist(),
         }
 
