@@ -8,6 +8,9 @@ recording, plotting and checkpointing hook in without touching the loop.
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Protocol
@@ -62,7 +65,7 @@ class RunResult:
 
     Arrays have one row per completed step: ``rewards`` (steps,), ``actions``
     (steps, n_actions), ``agent_seconds`` and ``world_seconds`` (steps,).
-    ``interrupted`` is True when Ctrl-C ended the run early.
+    ``interrupted`` is True when Ctrl-C or SIGTERM ended the run early.
     """
 
     world: str
@@ -74,6 +77,15 @@ class RunResult:
     interrupted: bool = False
     error: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    torn: bool = False
+    """True when an interrupt came inside a step (a second signal, or Ctrl-C where signals
+    are not held): the agent may have taken part of a step the result does not count."""
+    stopped_by: str | None = None
+    """The signal that ended the run early (``"SIGINT"``, ``"SIGTERM"``), or None."""
+    observation: np.ndarray | None = None
+    """The world's last observation, which the agent has not seen yet (for resuming)."""
+    reward: float = 0.0
+    """The reward that came with :attr:`observation`."""
 
     @property
     def steps(self) -> int:
@@ -112,44 +124,53 @@ def run(
     seed: int | None = None,
     progress: bool = False,
     callbacks: Iterable[Callback] = (),
+    start: tuple[np.ndarray, float] | None = None,
 ) -> RunResult:
     """Run ``agent`` in ``world`` for ``steps`` steps and return a :class:`RunResult`.
 
-    The world is reset with ``seed``. The agent's first step sees the first
-    observation with reward 0. ``progress`` shows a progress bar (steps per second,
-    mean reward so far). ``callbacks`` see every step, in order; to record the run to an
-    MCAP file, pass ``callbacks=[testbed.logs.Recorder(path)]``. Ctrl-C ends the run
-    cleanly with the steps done so far.
+    The world is reset with ``seed``, and the agent's first step sees the first
+    observation with reward 0; or, with ``start`` = (observation, reward), the world is
+    taken as it is (restored from a snapshot) and the agent's first step sees those.
+    ``progress`` shows a progress bar (steps per second, mean reward so far).
+    ``callbacks`` see every step, in order; to record the run to an MCAP file, pass
+    ``callbacks=[testbed.logs.Recorder(path)]``.
+
+    Ctrl-C (SIGINT) and SIGTERM end the run at the next step boundary, never inside a
+    step or a callback (see :class:`StepBoundary`): the result, the agent and what the
+    callbacks wrote cover the same completed steps. A second signal before the
+    boundary stops at once, inside the step; the result is then marked ``torn``.
     Raises ``ValueError`` naming the world and the element when a world returns an
     observation or reward of the wrong shape or range.
     """
-    if not isinstance(steps, (int, np.integer)) or steps < 0:
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
         raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
     callbacks = list(callbacks)
     if progress:
         callbacks.append(ProgressBar())
 
-    rewards = np.zeros(steps)
-    actions = np.zeros((steps, world.n_actions))
-    agent_seconds = np.zeros(steps)
-    world_seconds = np.zeros(steps)
-    done = 0
-    interrupted = False
+    columns = _Columns(steps, world.n_actions)
     error: str | None = None
 
-    observation = check_observation(world, world.reset(seed=seed))
+    if start is None:
+        observation = check_observation(world, world.reset(seed=seed))
+        reward = 0.0
+    else:
+        observation = check_observation(world, start[0])
+        reward = check_scalar(start[1], what=f"start reward for world {world.name!r}")
     if isinstance(agent, Agent):  # its saved file records where it learned
         agent.trained_in = {
             "name": world.name,
             "n_observations": world.n_observations,
             "n_actions": world.n_actions,
         }
-    reward = 0.0
-    for callback in callbacks:
-        callback.on_start(agent, world, observation, steps, seed)
-    with single_threaded_blas():
+    with StepBoundary() as boundary, single_threaded_blas():
+        for callback in callbacks:
+            callback.on_start(agent, world, observation, steps, seed)
+        torn = False
         try:
             for index in range(steps):
+                if boundary.received:
+                    break
                 t0 = time.perf_counter()
                 action = check_vector(
                     agent.step(observation, reward),
@@ -161,40 +182,117 @@ def run(
                 t2 = time.perf_counter()
                 observation = check_observation(world, observation)
                 reward = check_scalar(reward, what=f"reward from world {world.name!r}")
-                rewards[index] = reward
-                actions[index] = action
-                agent_seconds[index] = t1 - t0
-                world_seconds[index] = t2 - t1
-                done = index + 1
+                columns.append(reward, action, t1 - t0, t2 - t1)
                 record_step = Step(index, observation, action, reward, t1 - t0, t2 - t1)
                 for callback in callbacks:
                     callback.on_step(record_step, agent, world)
         except KeyboardInterrupt:
-            interrupted = True
+            # Not held to a step boundary: a second signal, or a run outside the main thread.
+            torn = True
         except BaseException as exc:
             error = f"{type(exc).__name__}: {exc}"
-            result = _result(
-                world,
-                steps,
-                done,
-                rewards,
-                actions,
-                agent_seconds,
-                world_seconds,
-                interrupted,
-                error,
-            )
+            result = columns.result(world, steps, error=error)
             for callback in callbacks:
                 callback.on_end(result, agent, world)
             raise
-    result = _result(
-        world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error
-    )
-    if world.episodes is not None:
-        result.extra["episodes"] = int(world.episodes)
-    for callback in callbacks:
-        callback.on_end(result, agent, world)
+        result = columns.result(world, steps, error=error)
+        result.interrupted = torn or boundary.received is not None
+        result.torn = torn
+        result.stopped_by = boundary.received
+        result.observation, result.reward = observation, reward
+        if world.episodes is not None:
+            result.extra["episodes"] = int(world.episodes)
+        for callback in callbacks:
+            callback.on_end(result, agent, world)
     return result
+
+
+class StepBoundary:
+    """A context in which SIGINT and SIGTERM are held until the code checks :attr:`received`.
+
+    While it is active, the first SIGINT or SIGTERM only records its name in
+    :attr:`received`; the code inside stops at its next boundary (for :func:`run`,
+    between two steps), so no step, log record or save is cut in half. A second
+    signal raises ``KeyboardInterrupt`` at once. Signals are held only in the main
+    thread of a main process whose handlers are Python's defaults (or an outer
+    :class:`StepBoundary`): elsewhere (pool workers, threads, programs with their own
+    handlers) they behave as before. Contexts nest; an inner one passes what it
+    received to the outer one.
+    """
+
+    SIGNALS = ("SIGINT", "SIGTERM")
+
+    def __init__(self) -> None:
+        self.received: str | None = None
+        self._previous: dict[int, Any] = {}
+
+    def __enter__(self) -> StepBoundary:
+        if (
+            threading.current_thread() is not threading.main_thread()
+            or multiprocessing.parent_process() is not None
+        ):
+            return self
+        for name in self.SIGNALS:
+            number = getattr(signal, name)
+            current = signal.getsignal(number)
+            outer = getattr(current, "__self__", None)
+            ours = isinstance(outer, StepBoundary)
+            if ours and outer.received and not self.received:
+                self.received = outer.received  # a signal came before this context began
+            if ours or current in (signal.default_int_handler, signal.SIG_DFL):
+                self._previous[number] = current
+                signal.signal(number, self._hold)
+        return self
+
+    def _hold(self, number: int, frame: Any) -> None:
+        if self.received is not None:
+            raise KeyboardInterrupt
+        self.received = signal.Signals(number).name
+
+    def __exit__(self, *exc: object) -> None:
+        for number, handler in self._previous.items():
+            signal.signal(number, handler)
+            outer = getattr(handler, "__self__", None)
+            if isinstance(outer, StepBoundary) and self.received and not outer.received:
+                outer.received = self.received
+        self._previous.clear()
+
+
+class _Columns:
+    """The per-step columns of a run, grown as steps complete (a run of 10^12 steps
+    requested takes memory for the steps it does, not for the steps it might do)."""
+
+    def __init__(self, steps: int, n_actions: int) -> None:
+        capacity = min(steps, 4096)
+        self.done = 0
+        self.rewards = np.zeros(capacity)
+        self.actions = np.zeros((capacity, n_actions))
+        self.agent_seconds = np.zeros(capacity)
+        self.world_seconds = np.zeros(capacity)
+
+    def append(self, reward: float, action: np.ndarray, agent: float, world: float) -> None:
+        i = self.done
+        if i == self.rewards.shape[0]:
+            for name in ("rewards", "actions", "agent_seconds", "world_seconds"):
+                old = getattr(self, name)
+                grown = np.zeros((max(2 * i, 1),) + old.shape[1:])
+                grown[:i] = old
+                setattr(self, name, grown)
+        self.rewards[i], self.actions[i] = reward, action
+        self.agent_seconds[i], self.world_seconds[i] = agent, world
+        self.done = i + 1
+
+    def result(self, world: World, steps: int, *, error: str | None) -> RunResult:
+        n = self.done
+        return RunResult(
+            world=world.name,
+            steps_requested=steps,
+            rewards=self.rewards[:n].copy(),
+            actions=self.actions[:n].copy(),
+            agent_seconds=self.agent_seconds[:n].copy(),
+            world_seconds=self.world_seconds[:n].copy(),
+            error=error,
+        )
 
 
 def single_threaded_blas():
@@ -210,21 +308,6 @@ def single_threaded_blas():
     except ImportError:
         return contextlib.nullcontext()
     return threadpool_limits(limits=1, user_api="blas")
-
-
-def _result(
-    world, steps, done, rewards, actions, agent_seconds, world_seconds, interrupted, error
-) -> RunResult:
-    return RunResult(
-        world=world.name,
-        steps_requested=steps,
-        rewards=rewards[:done].copy(),
-        actions=actions[:done].copy(),
-        agent_seconds=agent_seconds[:done].copy(),
-        world_seconds=world_seconds[:done].copy(),
-        interrupted=interrupted,
-        error=error,
-    )
 
 
 class ProgressBar(Callback):

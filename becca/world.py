@@ -7,6 +7,7 @@ rewards to the agent and the agent's actions back to the world.
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
@@ -87,6 +88,48 @@ class World:
     def state(self) -> dict[str, Any]:
         """A small dict of the world's true state (numbers or short lists), for logs."""
         return {}
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Everything the world's future depends on, as arrays by name: its random generator
+        (see :meth:`generator_snapshot`) and its state (a position, MuJoCo's physics state).
+
+        :meth:`restore` of a world made with the same options then continues exactly as
+        this one would have: the same actions give the same observations and rewards.
+        Worlds that cannot snapshot leave this unimplemented; see :attr:`can_snapshot`.
+        """
+        raise NotImplementedError(
+            f"world {self.name!r} cannot snapshot its state; a resumed run restarts it from reset(seed)"
+        )
+
+    def restore(self, snapshot: dict[str, np.ndarray]) -> None:
+        """Continue from ``snapshot`` (from :meth:`snapshot` of a world with the same options).
+
+        Raises ``ValueError`` naming the part of the snapshot that does not fit.
+        """
+        raise NotImplementedError(
+            f"world {self.name!r} cannot snapshot its state; a resumed run restarts it from reset(seed)"
+        )
+
+    @property
+    def can_snapshot(self) -> bool:
+        """True when the world overrides :meth:`snapshot` and :meth:`restore`."""
+        return type(self).snapshot is not World.snapshot and type(self).restore is not World.restore
+
+    def generator_snapshot(self) -> dict[str, np.ndarray]:
+        """The state of :attr:`rng` as ``{"rng": JSON text}``, for :meth:`snapshot`."""
+        return {"rng": np.array(json.dumps(self.rng.bit_generator.state))}
+
+    def restore_generator(self, snapshot: dict[str, np.ndarray]) -> None:
+        """Set :attr:`rng` from :meth:`generator_snapshot`'s ``"rng"``; ``ValueError`` when it does not fit."""
+        try:
+            state = json.loads(str(snapshot["rng"]))
+            rng = np.random.default_rng()
+            rng.bit_generator.state = state
+        except (KeyError, TypeError, ValueError) as error:
+            raise ValueError(
+                f"world {self.name!r}: snapshot 'rng' is not a generator state ({error})"
+            ) from None
+        self.rng = rng
 
     def __enter__(self) -> "World":
         return self

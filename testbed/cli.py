@@ -11,16 +11,21 @@
     becca export LOG --minari NAME     write a log (or a directory of logs) as a Minari dataset
 
 Mistakes on the command line (an unknown world, a bad option, a missing file) print
-one line to stderr and exit with status 2. A run ended by Ctrl-C keeps what it did:
-the summary, the plot, the saved agent and the recording cover the completed steps,
-and the exit status is 130.
+one line to stderr and exit with status 2; every output path is checked before the
+first step. A run ended by Ctrl-C or SIGTERM stops at a step boundary and keeps what it
+did: the summary, the plot, the saved agent and the recording cover the same completed
+steps, and the exit status is 130 (SIGINT) or 143 (SIGTERM). ``--save`` stores the
+world's state beside the agent where the world can snapshot it, and ``--resume`` then
+continues the run exactly; other worlds restart from ``reset(seed)``, as the command says.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -83,18 +88,66 @@ def parse_options(pairs: Sequence[str]) -> dict[str, Any]:
     return options
 
 
-def _writable(path: str | None, what: str, *, force: bool = True) -> Path | None:
-    """Check before a run that ``path`` can be written, so a long run is not lost at the end."""
+def _writable(
+    path: str | None, what: str, *, force: bool = True, suffixes: Sequence[str] = ()
+) -> Path | None:
+    """Check before a run that ``path`` can be written, so a long run is not lost at the end.
+
+    The directory must exist and be writable, the path must be a regular file or absent
+    (never a directory, device or FIFO), and end with one of ``suffixes`` when given.
+    """
     if path is None:
         return None
     p = Path(path)
+    if suffixes and p.suffix.lower() not in suffixes:
+        found = f"{p.suffix!r}" if p.suffix else "no suffix"
+        raise UsageError(
+            f"{what} {path!r}: expected a name ending in {', '.join(suffixes)}, got {found}"
+        )
     if not p.parent.is_dir():
         raise UsageError(f"{what} {path!r}: directory {str(p.parent)!r} does not exist")
     if p.is_dir():
         raise UsageError(f"{what} {path!r} is a directory, expected a file name")
+    if p.exists() and not p.is_file():
+        raise UsageError(f"{what} {path!r} is not a regular file; only a regular file is replaced")
     if p.exists() and not force:
         raise UsageError(f"{what} {path!r} already exists; pass --force to overwrite it")
+    try:  # the real test: create a file there (access() says yes to root on a read-only mount)
+        tempfile.TemporaryFile(dir=p.parent).close()
+    except OSError as error:
+        raise UsageError(
+            f"{what} {path!r}: cannot write in {str(p.parent)!r} ({error.strerror})"
+        ) from None
+    if p.exists() and not os.access(p, os.W_OK):
+        raise UsageError(f"{what} {path!r}: not writable (permission denied)")
     return p
+
+
+def _distinct(outputs: dict[str, Path | None], inputs: dict[str, str | None]) -> None:
+    """``UsageError`` when two outputs, or an output and an input, are the same file."""
+    seen: dict[Path, str] = {}
+    for what, path in outputs.items():
+        if path is None:
+            continue
+        real = Path(os.path.realpath(path))
+        if real in seen:
+            raise UsageError(
+                f"{what} and {seen[real]} name the same file {str(path)!r}; give each its own"
+            )
+        seen[real] = what
+    for what, path in inputs.items():
+        real = None if path is None else Path(os.path.realpath(path))
+        if real in seen:
+            raise UsageError(
+                f"{seen[real]} {str(path)!r} would overwrite {what}; give it another name"
+            )
+
+
+def plot_suffixes() -> tuple[str, ...]:
+    """The file suffixes matplotlib can write (``.png``, ``.pdf``, ``.svg``, ...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return tuple(f".{kind}" for kind in sorted(FigureCanvasBase.get_supported_filetypes()))
 
 
 # becca worlds --------------------------------------------------------------------------------
@@ -189,7 +242,66 @@ def _resume(path: str, world, *, force: bool = False) -> Any:
 _STAT_NAMES = {"pairs": "model pairs"}
 
 
+def _check_steps(steps: int, world) -> None:
+    """``UsageError`` when the run's per-step record (reward, action, timings) would not fit in memory."""
+    per_step = 8 * (3 + world.n_actions)
+    try:
+        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        memory = 2**40
+    if steps * per_step > memory:
+        raise UsageError(
+            f"--steps {steps}: the run's record would take {steps * per_step / 2**30:.0f} GiB, "
+            f"more than this machine's {memory / 2**30:.0f} GiB of memory; "
+            f"at most {memory // per_step} steps here"
+        )
+
+
+_RUN_STATE = (
+    "run.observation",
+    "run.reward",
+)  # what the agent has not seen yet, saved with the world
+
+
+def _restore_world(world, agent, path: str) -> tuple[Any, float] | None:
+    """Restore ``world`` from the snapshot saved beside ``agent``; the (observation, reward) to go on from, or None."""
+    saved = agent.world_state
+    if not saved:
+        print(
+            f"becca: note: --resume {path!r} holds no world state: {world.name!r} restarts from reset(seed)",
+            file=sys.stderr,
+        )
+        return None
+    if not world.can_snapshot:
+        print(
+            f"becca: note: world {world.name!r} cannot snapshot its state: it restarts from reset(seed)",
+            file=sys.stderr,
+        )
+        return None
+    if any(key not in saved for key in _RUN_STATE):
+        raise UsageError(f"--resume {path!r}: the saved world state lacks {', '.join(_RUN_STATE)}")
+    try:
+        world.restore({k: v for k, v in saved.items() if k not in _RUN_STATE})
+    except ValueError as error:
+        raise UsageError(f"--resume {path!r}: {error}") from None
+    return saved["run.observation"], float(saved["run.reward"])
+
+
 def cmd_run(args: argparse.Namespace) -> int:
+    """``becca run``. SIGINT and SIGTERM end it at a step boundary; what it writes then covers
+    the same completed steps (see :class:`becca.runner.StepBoundary`)."""
+    from becca.runner import StepBoundary
+
+    with StepBoundary() as boundary:
+        status = _run(args)
+    if boundary.received == "SIGTERM":
+        return 128 + 15
+    return EXIT_INTERRUPTED if boundary.received else status
+
+
+def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     import becca
     import worlds
 
@@ -212,22 +324,29 @@ def cmd_run(args: argparse.Namespace) -> int:
         and Path(args.save).resolve() == Path(args.resume).resolve()
     )
     save = _writable(args.save, "--save", force=args.force or same_file)
-    plot = _writable(args.plot, "--plot")
+    plot = _writable(args.plot, "--plot", suffixes=plot_suffixes() if args.plot else ())
     record = _writable(
-        args.record, "--record"
+        args.record, "--record", suffixes=(".mcap",)
     )  # the recorder itself refuses to overwrite without --force
+    _distinct(
+        {"--save": save, "--plot": plot, "--record": record},
+        {"--resume": None if same_file else args.resume},
+    )
 
+    start = None
     if args.resume:
         world = worlds.make(args.world, **options)
         world_seed, _ = split_seed(args.seed)
         try:
             agent = _resume(args.resume, world, force=args.force)
+            start = _restore_world(world, agent, args.resume)
         except BaseException:
             world.close()
             raise
     else:
         world, agent, world_seed = make_pair(args.world, args.agent, args.seed, options=options)
     try:
+        _check_steps(args.steps, world)
         callbacks = []
         if record is not None:
             from testbed.logs import Recorder
@@ -236,8 +355,21 @@ def cmd_run(args: argparse.Namespace) -> int:
             metadata = {"agent": args.agent, "run_seed": args.seed, "resumed_from": args.resume}
             callbacks.append(Recorder(record, force=args.force, metadata=metadata))
         result = becca.run(
-            agent, world, args.steps, seed=world_seed, progress=not args.quiet, callbacks=callbacks
+            agent,
+            world,
+            args.steps,
+            seed=world_seed,
+            progress=not args.quiet,
+            callbacks=callbacks,
+            start=start,
         )
+        world_state = None
+        if save is not None and world.can_snapshot and result.observation is not None:
+            world_state = {
+                **world.snapshot(),
+                "run.observation": result.observation,
+                "run.reward": np.array(result.reward),
+            }
     finally:
         world.close()
 
@@ -245,7 +377,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     done = (
         f"{result.steps}"
         if not result.interrupted
-        else f"{result.steps} of {result.steps_requested} (interrupted)"
+        else f"{result.steps} of {result.steps_requested} (interrupted"
+        + (f" by {result.stopped_by}" if result.stopped_by else "")
+        + ")"
     )
     print(f"{args.world}: agent {args.agent}, seed {args.seed}")
     print(f"  steps           {done}")
@@ -269,9 +403,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"  plot            {plot}")
     if record is not None:
         print(f"  recording       {record}")
+    if save is not None and result.torn:
+        print(f"  saved agent     not saved: stopped inside a step ({save} keeps what it had)")
+        return EXIT_INTERRUPTED
     if save is not None:
-        agent.save(save)
+        agent.save(save, world_state=world_state)
         print(f"  saved agent     {save}")
+        print(
+            "  world state     saved with it: --resume continues exactly"
+            if world_state
+            else f"  world state     not saved: world {args.world!r} restarts on --resume"
+        )
     return EXIT_INTERRUPTED if result.interrupted else 0
 
 

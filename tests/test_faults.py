@@ -384,3 +384,227 @@ def test_resume_in_another_world_of_the_same_sizes_needs_force(tmp_path, capsys)
     )
     err = capsys.readouterr().err
     assert status == 0 and "warning: --resume" in err and "now runs in 'grid_1D_delay'" in err
+
+
+# --- Signals ---------------------------------------------------------------------------------------
+
+# Kill times (seconds after the run's log appears), drawn once from a seeded generator.
+_KILL_AFTER = np.random.default_rng(16).uniform(0.1, 1.2, size=7).round(2).tolist()
+_TRIALS = [("SIGINT", t) for t in _KILL_AFTER[:3]] + [("SIGTERM", t) for t in _KILL_AFTER[3:5]]
+
+
+def _start_run(tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, Path, Path]:
+    save, record = tmp_path / "s.npz", tmp_path / "s.mcap"
+    argv = [sys.executable, "-m", "testbed.cli", "run", "grid_2D", "--steps", "200000", "--quiet"]
+    argv += ["--record", str(record), "--force", *extra]
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return process, save, record
+
+
+def _wait_for(path: Path, process: subprocess.Popen) -> None:
+    for _ in range(600):
+        if path.exists() or process.poll() is not None:
+            return
+        import time
+
+        time.sleep(0.05)
+
+
+@pytest.mark.parametrize("name, after", _TRIALS)
+def test_sigint_and_sigterm_end_at_a_step_boundary_with_log_agent_and_summary_agreeing(
+    tmp_path, name, after
+):
+    import signal
+    import time
+    import warnings
+
+    from testbed import logs
+
+    process, save, record = _start_run(tmp_path, "--seed", "0", "--save", str(tmp_path / "s.npz"))
+    _wait_for(record, process)
+    time.sleep(after)
+    process.send_signal(getattr(signal, name))
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == (130 if name == "SIGINT" else 143), err
+    (line,) = [line for line in out.splitlines() if line.strip().startswith("steps")]
+    steps = int(line.split()[1])
+    assert f"{steps} of 200000 (interrupted by {name})" in line
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a log cut short would warn
+        episode = logs.read(record)
+    assert episode.complete and episode.end["steps"] == steps == len(episode)
+    assert episode.end["interrupted"] and episode.steps.tolist() == list(range(steps))
+    mean = float(line_value(out, "mean reward"))
+    assert episode.rewards.mean() == pytest.approx(mean, abs=5e-5)
+    agent = Agent.load(save)  # the load checks the parts against each other
+    assert agent.steps == steps == agent.feature_creator.steps
+    assert agent.world_state is not None and "run.observation" in agent.world_state
+    np.testing.assert_array_equal(agent.world_state["run.observation"], episode.observations[-1])
+    np.testing.assert_array_equal(agent.action, episode.actions[-1])
+
+
+def line_value(out: str, label: str) -> str:
+    (line,) = [line for line in out.splitlines() if line.strip().startswith(label)]
+    return line.split()[-1]
+
+
+@pytest.mark.parametrize("after", _KILL_AFTER[5:])
+def test_sigkill_leaves_the_previous_save_intact_and_the_log_readable(tmp_path, after):
+    import signal
+    import time
+
+    from testbed import logs
+
+    save = tmp_path / "s.npz"
+    from testbed.cli import main
+
+    assert (
+        main(["run", "grid_2D", "--steps", "300", "--seed", "0", "--quiet", "--save", str(save)])
+        == 0
+    )
+    before = save.read_bytes()
+    process, _, record = _start_run(tmp_path, "--resume", str(save), "--save", str(save))
+    _wait_for(record, process)
+    time.sleep(after)
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=60)
+    assert save.read_bytes() == before and Agent.load(save).steps == 300
+    with (
+        pytest.warns(RuntimeWarning, match="ends early")
+        if record.stat().st_size
+        else pytest.raises(ValueError)
+    ):
+        episode = logs.read(record)  # what was written up to the last complete chunk
+        assert not episode.complete and episode.steps.tolist() == list(range(len(episode)))
+
+
+# --- Exact resume ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("world, half", [("grid_2D", 400), ("mural", 150)])
+def test_save_then_resume_continues_exactly_as_one_run(tmp_path, capsys, world, half):
+    """The world's snapshot is saved beside the agent: the two halves earn the rewards of
+    one uninterrupted run, step for step."""
+    from testbed import logs
+    from testbed.cli import main
+
+    def run(*argv):
+        assert main(["run", world, "--quiet", *argv]) == 0
+        return capsys.readouterr()
+
+    run("--steps", str(2 * half), "--seed", "0", "--record", str(tmp_path / "whole.mcap"))
+    out = run(
+        "--steps",
+        str(half),
+        "--seed",
+        "0",
+        "--save",
+        str(tmp_path / "a.npz"),
+        "--record",
+        str(tmp_path / "first.mcap"),
+    ).out
+    assert "world state     saved with it: --resume continues exactly" in out
+    err = run(
+        "--steps",
+        str(half),
+        "--resume",
+        str(tmp_path / "a.npz"),
+        "--record",
+        str(tmp_path / "second.mcap"),
+    ).err
+    assert "restarts" not in err
+    whole, first, second = (logs.read(tmp_path / f"{n}.mcap") for n in ("whole", "first", "second"))
+    np.testing.assert_array_equal(np.concatenate([first.rewards, second.rewards]), whole.rewards)
+    np.testing.assert_array_equal(np.concatenate([first.actions, second.actions]), whole.actions)
+    assert whole.rewards.std() > 0  # a run that earns different rewards, so the check could fail
+
+
+def test_a_world_that_cannot_snapshot_says_it_restarts(tmp_path, capsys):
+    from testbed.cli import main
+
+    assert not worlds.make("gym:CartPole-v1").can_snapshot
+    with pytest.raises(
+        NotImplementedError, match="cannot snapshot its state; a resumed run restarts it"
+    ):
+        worlds.make("gym:CartPole-v1").snapshot()
+    save = tmp_path / "a.npz"
+    assert (
+        main(
+            [
+                "run",
+                "gym:CartPole-v1",
+                "--steps",
+                "20",
+                "--seed",
+                "0",
+                "--quiet",
+                "--save",
+                str(save),
+            ]
+        )
+        == 0
+    )
+    assert "not saved: world 'gym:CartPole-v1' restarts on --resume" in capsys.readouterr().out
+    assert main(["run", "gym:CartPole-v1", "--steps", "20", "--quiet", "--resume", str(save)]) == 0
+    assert (
+        "holds no world state: 'gym:CartPole-v1' restarts from reset(seed)"
+        in capsys.readouterr().err
+    )
+
+
+# --- Outputs checked before the first step ---------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--plot", "{tmp}/p.xyz"], "--plot '{tmp}/p.xyz': expected a name ending in"),
+        (["--plot", "{tmp}/p"], "--plot '{tmp}/p': expected a name ending in .avif"),
+        (["--save", "/proc/agent.npz"], "--save '/proc/agent.npz': cannot write in '/proc'"),
+        (["--record", "/proc/run.mcap"], "--record '/proc/run.mcap': cannot write in '/proc'"),
+        (
+            ["--record", "{tmp}/x.mcap", "--save", "{tmp}/x.mcap", "--force"],
+            "--record and --save name the same file",
+        ),
+        (
+            ["--plot", "{tmp}/x.png", "--record", "{tmp}/x.png"],
+            "--record '{tmp}/x.png': expected a name ending in .mcap",
+        ),
+        (["--save", "/dev/null"], "--save '/dev/null' is not a regular file"),
+        (["--save", "{tmp}"], "is a directory, expected a file name"),
+        (["--steps", "1000000000000"], "--steps 1000000000000: the run's record would take"),
+    ],
+)
+def test_bad_outputs_and_steps_are_refused_before_the_first_step(tmp_path, capsys, argv, message):
+    from testbed.cli import main
+
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    steps = [] if "--steps" in argv else ["--steps", "5"]
+    status = main(["run", "grid_2D", "--quiet", *steps, *argv])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == "", out  # no step ran: no summary
+    assert err.count("\n") == 1 and message.format(tmp=tmp_path) in err, err
+
+
+def test_a_signal_in_the_middle_of_a_step_waits_for_its_end_and_a_vast_run_grows_as_it_goes():
+    """SIGTERM sent from inside a callback (the middle of step 4999) lets that step finish,
+    then the run ends; a run of 10^12 steps requested holds arrays for the steps done."""
+    import signal
+
+    class Kill(becca.Callback):
+        def on_step(self, step, agent, world):
+            if step.index == 4999:
+                os.kill(os.getpid(), signal.SIGTERM)
+
+    seen = []
+
+    class Count(becca.Callback):
+        def on_step(self, step, agent, world):
+            seen.append(step.index)
+
+    world = worlds.make("grid_1D")
+    agent = Agent(world.n_observations, world.n_actions, seed=0)
+    result = becca.run(agent, world, 10**12, seed=0, callbacks=[Kill(), Count()])
+    assert result.interrupted and not result.torn and result.stopped_by == "SIGTERM"
+    assert result.steps == 5000 == agent.steps == len(seen) == agent.feature_creator.steps
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL  # put back after the run

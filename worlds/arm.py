@@ -21,6 +21,7 @@ from worlds import parts
 from worlds.continuous import check_magnitudes
 from worlds.encoders import PopulationCode, StepActions
 from worlds.options import check_option
+from worlds.snapshots import Snapshots
 
 __all__ = ["ArmPhysics", "ArmWorld"]
 
@@ -121,13 +122,19 @@ class ArmPhysics:
         return np.array([shoulder, elbow])
 
 
-class ArmWorld(World):
+class ArmWorld(Snapshots, World):
     """What the arm worlds share: the arm, its step actions, effort, the target schedule, rendering.
 
     Subclasses set :attr:`name` and :attr:`render_camera` (the camera :meth:`render`
     shows), and implement :meth:`build_scene`, :meth:`_new_target`, :meth:`_observe` and
     :meth:`_reward`.
     """
+
+    snapshot_attributes = ("steps",)
+    snapshot_physics = True
+
+    def _mujoco_pair(self):
+        return self.physics.model, self.physics.data
 
     render_camera: str = ""
 

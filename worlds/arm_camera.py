@@ -38,8 +38,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from worlds import parts, register
-from worlds.options import check_option
 from worlds.arm import ArmWorld
+from worlds.options import check_option
 
 # Where the patch can be: its centre slides along the wall's face in y, metres.
 PATCH_Y = (-0.4, 0.4)

@@ -17,8 +17,8 @@ from typing import Sequence
 
 import numpy as np
 
-from worlds.options import check_option
 from worlds.encoders import PopulationCode, StepActions
+from worlds.options import check_option
 
 MODES = ("levels", "increment")
 

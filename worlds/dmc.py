@@ -47,9 +47,8 @@ import numpy as np
 
 from becca.world import World
 from worlds import register_prefix
-from worlds.options import check_option
 from worlds.continuous import BoxCode, CommandActions, check_magnitudes, check_mode, map_reward
-
+from worlds.options import check_option
 
 # Longest warm-up episode, steps: short episodes show the task's spread of initial states.
 WARMUP_EPISODE = 100

@@ -60,7 +60,6 @@ from gymnasium import spaces
 import worlds
 from becca.world import World
 from worlds import register_prefix
-from worlds.options import check_option
 from worlds.continuous import (
     BoxCode,
     CommandActions,
@@ -69,6 +68,7 @@ from worlds.continuous import (
     check_mode,
     map_reward,
 )
+from worlds.options import check_option
 
 NAMESPACE = "becca"
 MAX_EPISODE_STEPS = 1000

@@ -30,9 +30,10 @@ import numpy as np
 from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts, register
-from worlds.options import check_option
 from worlds.encoders import StepActions
+from worlds.options import check_option
 from worlds.render import ensure_backend
+from worlds.snapshots import Snapshots
 
 TEXTURE_DIR = Path(__file__).resolve().parents[1] / "assets" / "textures"
 # Step sizes as fractions of the view's half-width, largest first (the original's four steps).
@@ -105,7 +106,7 @@ def resolve_texture(texture: str | Path) -> Path:
     return path.resolve()
 
 
-class Mural(World):
+class Mural(Snapshots, World):
     """Visual servoing on a wall: move the gaze of a camera head until the rewarded region is centred.
 
     One world for both tasks; ``axes=1`` is the paper's ``mural`` (pan only) and
@@ -163,6 +164,9 @@ class Mural(World):
         name: the world's name in messages and logs (default ``mural`` or ``mural_2d``);
             for worlds built on this one.
     """
+
+    snapshot_attributes = ("_target",)
+    snapshot_physics = True
 
     def __init__(
         self,

@@ -40,10 +40,11 @@ import numpy as np
 from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts, register
-from worlds.options import check_option
 from worlds.continuous import check_magnitudes
 from worlds.encoders import StepActions
+from worlds.options import check_option
 from worlds.render import ensure_backend
+from worlds.snapshots import Snapshots
 
 # The wall's face is at x = WALL_DISTANCE, metres; the disc stays in |y| <= AREA[0], |z| <= AREA[1].
 WALL_DISTANCE = 2.0
@@ -87,7 +88,7 @@ def scene(resolution: int = 48, target_size: float = 0.1):
     "tracking",
     "a camera head keeps a wandering black disc centred in its 5x5 view (50 sensors, 8 actions)",
 )
-class Tracking(World):
+class Tracking(Snapshots, World):
     """The tracking world; see the module docstring for the task.
 
     Options (validated; the error names the allowed range):
@@ -101,6 +102,9 @@ class Tracking(World):
         resolution: camera image side, pixels, [max(n_pixels, 16), 128].
         substeps: 2 ms physics steps per world step, [10, 500].
     """
+
+    snapshot_attributes = ("_target", "_heading")
+    snapshot_physics = True
 
     name = "tracking"
 

@@ -9,11 +9,11 @@ import numpy as np
 from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import register
-
 from worlds.options import check_option
+from worlds.snapshots import Snapshots
 
 
-class FruitWorld(World):
+class FruitWorld(Snapshots, World):
     """A fruit is presented; the agent eats it or discards it.
 
     Sensors (4, each 0 or 1): [large, small, yellow, purple]. A large yellow fruit
@@ -30,6 +30,8 @@ class FruitWorld(World):
         wrong_penalty: punishment for a wrong choice, in [0, 1] (0.9 in the original).
         idle_penalty: punishment for doing nothing, in [0, 1] (0.1 in the original).
     """
+
+    snapshot_attributes = ("large", "yellow")
 
     name = "fruit"
     n_observations = 4

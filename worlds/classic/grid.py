@@ -17,15 +17,15 @@ from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import register
 from worlds.encoders import StepActions
-
 from worlds.options import check_option
+from worlds.snapshots import Snapshots
 
 # Discount of the expert's value iteration: long enough a horizon that a few cheap
 # steps towards a distant reward beat standing still.
 _PLANNING_DISCOUNT = 0.95
 
 
-class GridWorld(World):
+class GridWorld(Snapshots, World):
     """A point on a grid of cells that wraps around at its edges (a ring in 1D, a torus in 2D).
 
     Each step the action moves the point by whole cells; then, with probability
@@ -56,6 +56,8 @@ class GridWorld(World):
         delay: steps by which the reward is delayed, in [0, 100].
         n_distractors: number of random distractor sensors, in [0, 1000].
     """
+
+    snapshot_attributes = ("position", "_pending")
 
     def __init__(
         self,

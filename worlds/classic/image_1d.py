@@ -15,14 +15,14 @@ from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import register
 from worlds.encoders import StepActions, pixelize, with_complements
-
 from worlds.options import check_option
+from worlds.snapshots import Snapshots
 
 # Step sizes as fractions of the mural's half-width, largest first (the original's four steps).
 _STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
 
 
-class Image1DWorld(World):
+class Image1DWorld(Snapshots, World):
     """Visual servoing: pan a square field of view along a mural to centre a black bar.
 
     The mural is ``height`` x ``2 * height`` pixels, white with one black vertical
@@ -52,6 +52,8 @@ class Image1DWorld(World):
         step_noise: relative step-size noise, in [0, 0.5].
         reward_width: width of the rewarded region as a fraction of the mural width, in [0.01, 0.5].
     """
+
+    snapshot_attributes = ("gaze",)
 
     name = "image_1D"
     n_actions = 8
