@@ -192,12 +192,19 @@ class Config:
 
     @classmethod
     def paper(cls) -> "Config":
-        """The algorithm as the paper describes it, with the MATLAB constants."""
+        """The algorithm as the paper describes it, with the MATLAB constants.
+
+        Where the text leaves room, the reading that comes closest to the paper's results on
+        mural; each reading and what it was measured against: docs/paper.md, "The audit".
+        """
         return cls(
             correlation_rate=1e-3,
             correlation_warmup=1.0,
             nucleation_threshold=0.3,
-            growth_threshold=0.2,
+            # threshold2 has no value in the paper or in MATLAB's list; 0.1 makes one group of
+            # the view, whose features are bar positions (Fig. 5d), where 0.2 split it into
+            # column groups and made twice the paper's 12 features.
+            growth_threshold=0.1,
             nucleation_interval=1,
             working_memory_decay=0.4,
             exploration=0.2,

@@ -146,3 +146,18 @@ def test_caps_bound_groups_and_features():
     for x in np.repeat(base, 4, axis=1) * rng.random((2000, 12)):
         fc.step(x)
     assert fc.n_groups <= 2 and fc.n_features <= 3
+
+
+def test_paper_preset_grows_a_group_by_an_input_whose_mean_correlation_is_above_0_1():
+    # Inputs 0 and 1 correlate 0.9; input 2 correlates 0.15 with each. The paper preset's
+    # threshold2 (0.1, docs/paper.md) takes input 2 into the group; the reading it replaced
+    # (0.2) leaves it out.
+    fixed = np.array([[0.0, 0.9, 0.15], [0.9, 0.0, 0.15], [0.15, 0.15, 0.0]])
+    members = {}
+    for threshold2 in (Config.paper().growth_threshold, 0.2):
+        fc = FeatureCreator(3, Config.paper().replace(growth_threshold=threshold2))
+        fc.steps = 10_000  # past the warm-up
+        fc.correlation = lambda inputs: fixed[np.ix_(inputs, inputs)]
+        members[threshold2] = fc.nucleate_group().tolist()
+    assert Config.paper().growth_threshold == 0.1
+    assert members == {0.1: [0, 1, 2], 0.2: [0, 1]}
