@@ -98,7 +98,7 @@ def test_the_head_moves_physically_and_settles(mural):
     mural.reset(seed=3)
     start = mural.state()["pan"]
     mural.step(RIGHT_BY_QUARTER if mural.state()["gaze_x"] < 0.5 else LEFT_BY_QUARTER)
-    target = mural._angles(mural._target)[0]
+    target = mural.physics.angles(mural._target)[0]
     assert abs(mural.state()["pan"] - start) > 0.005
     assert abs(mural.state()["pan"] - target) < 1e-6 * abs(target - start) + 1e-9
     assert np.abs(mural.data.qvel).max() < 1e-4
@@ -112,7 +112,7 @@ def test_gaze_matches_mujocos_camera_pose():
         world.reset(seed=4)
         for action in (np.eye(16)[0], np.eye(16)[9], np.eye(16)[10]):
             world.step(action)
-            camera = world._camera_id
+            camera = world.physics.camera_id
             position, axis = (
                 world.data.cam_xpos[camera],
                 -world.data.cam_xmat[camera].reshape(3, 3)[:, 2],
@@ -131,7 +131,7 @@ def test_gaze_stays_in_range_and_view_on_the_wall(mural):
     for _ in range(12):
         mural.step(np.eye(8)[0])  # keep going right
     assert mural.state()["gaze_x"] == pytest.approx(0.75, abs=1e-6)
-    corners = mural._corners(mural.state()["pan"], 0.0, mural.tan_half_fov)
+    corners = mural.physics.corners(mural.state()["pan"], 0.0, mural.physics.tan_half_fov)
     assert corners.min() >= 0 and corners.max() <= 1
     # The wall fills the whole frame: no dark background anywhere in the picture.
     assert mural.render()[:, -4:].min() > 200

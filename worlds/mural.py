@@ -21,7 +21,6 @@ fractions of the view's half-width (the paper's "half field of view").
 
 from __future__ import annotations
 
-import inspect
 from pathlib import Path
 from typing import Any
 
@@ -106,6 +105,134 @@ def resolve_texture(texture: str | Path) -> Path:
     return path.resolve()
 
 
+class MuralPhysics:
+    """The camera head facing the wall, with the quantities of its geometry named.
+
+    Wraps the compiled ``mujoco.MjModel`` of a mural scene and its ``MjData``: hinges
+    ``pan`` (and ``tilt`` for two axes) driven by position servos of the same names, a
+    camera ``eye`` and a wall geom ``wall`` at ``distance`` metres along +x. The *gaze*
+    (:meth:`gaze`) is where the camera's optical axis meets the wall, in wall units
+    (fractions of the wall's width and height from its left and bottom edges).
+
+    On construction the camera's field of view is fitted (:meth:`fit_view`) so that the
+    whole view stays on the wall for every gaze in [``gaze_low``, ``gaze_high``].
+
+    Attributes:
+        model, data: the MuJoCo model and data.
+        axes: 1 (pan) or 2 (pan and tilt).
+        wall_size: (width, height) of the wall, metres.
+        distance: from the head to the wall, metres.
+        tan_half_fov: tan of half the camera's (square) field of view.
+        gaze_low, gaze_high: the reachable gaze per axis, wall units, shape (axes,).
+        half_view: half the view's extent on the wall per axis, wall units, shape (axes,).
+        camera_id: MuJoCo id of the camera ``eye``.
+    """
+
+    def __init__(self, model, axes: int, wall_size: np.ndarray, nominal: np.ndarray) -> None:
+        import mujoco
+
+        self._mujoco = mujoco
+        self.model = model
+        self.axes = axes
+        self.wall_size = wall_size
+        self.camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
+        joints = ["pan"] if axes == 1 else ["pan", "tilt"]
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joints]
+        self._qpos = np.array([model.jnt_qposadr[j] for j in ids])
+        self._ctrl = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in joints]
+        )
+        self.distance = float(
+            model.geom_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall")][0]
+        )
+        self.tan_half_fov, self.gaze_low, self.gaze_high = self.fit_view(nominal)
+        model.cam_fovy[self.camera_id] = np.degrees(2 * np.arctan(self.tan_half_fov))
+        # A step of 1 (half-view units) moves the gaze this far, wall units per axis.
+        self.half_view = self.tan_half_fov * self.distance / self.wall_size[:axes]
+        self.data = mujoco.MjData(model)
+
+    def corners(self, pan: float, tilt: float, tan_half_fov: float) -> np.ndarray:
+        """Wall coordinates (wall units, shape (4, 2)) of the four image corners at the given joint angles."""
+        cp, sp, ct, st = np.cos(pan), np.sin(pan), np.cos(tilt), np.sin(tilt)
+        forward = np.array([ct * cp, -ct * sp, st])
+        right = np.array([-sp, -cp, 0.0])
+        up = np.array([-st * cp, st * sp, ct])
+        signs = np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]], float) * tan_half_fov
+        rays = forward + signs[:, :1] * right + signs[:, 1:] * up
+        hits = rays * (self.distance / rays[:, :1])
+        return 0.5 + np.column_stack([-hits[:, 1], hits[:, 2]]) / self.wall_size
+
+    def fit_view(self, nominal: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """The field of view (tan of half its angle) and the gaze range that keep the whole view on the wall.
+
+        ``nominal`` is the view as a fraction of the wall in each axis. The gaze may
+        range over [nominal / 2, 1 - nominal / 2] of the wall in each axis; the field of
+        view starts at the nominal view and is shrunk (by bisection, typically by under
+        1%) until the image corners stay on the wall at every extreme of that range.
+        """
+        low = nominal / 2
+        high = 1 - low
+        if self.axes == 1:
+            low, high = low[:1], high[:1]
+        nominal_tan = nominal[0] * self.wall_size[0] / (2 * self.distance)
+
+        def fits(scale: float) -> bool:
+            tan = nominal_tan * scale
+            for gaze in np.array(np.meshgrid(*zip(low, high))).reshape(self.axes, -1).T:
+                corners = self.corners(*self.angles(gaze), tan)
+                if corners.min() < 0 or corners.max() > 1:
+                    return False
+            return True
+
+        lo, hi = 0.5, 1.0
+        if fits(hi):
+            lo = hi
+        for _ in range(40):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        return nominal_tan * lo, low, high
+
+    def angles(self, gaze: np.ndarray) -> tuple[float, float]:
+        """(pan, tilt) in radians that put the optical axis on ``gaze`` (wall units); tilt is 0 for one axis."""
+        offset = (np.asarray(gaze, float) - 0.5) * self.wall_size[: len(gaze)]
+        pan = float(np.arctan(offset[0] / self.distance))
+        tilt = float(np.arctan(offset[1] * np.cos(pan) / self.distance)) if len(gaze) > 1 else 0.0
+        return pan, tilt
+
+    def gaze_of(self, pan: float, tilt: float = 0.0) -> np.ndarray:
+        """Where the optical axis meets the wall at joint angles (pan, tilt), wall units, shape (axes,)."""
+        gaze = (
+            0.5
+            + np.array([self.distance * np.tan(pan), self.distance * np.tan(tilt) / np.cos(pan)])
+            / self.wall_size
+        )
+        return gaze[: self.axes]
+
+    def joint_angles(self) -> np.ndarray:
+        """(pan[, tilt]) in radians; positive pan looks right, positive tilt up."""
+        return self.data.qpos[self._qpos].copy()
+
+    def gaze(self) -> np.ndarray:
+        """The gaze now, from the joint angles, wall units, shape (axes,)."""
+        return self.gaze_of(*self.joint_angles())
+
+    def look_at(self, gaze: np.ndarray) -> None:
+        """Place the head at rest with its optical axis on ``gaze`` (wall units), the servos holding it."""
+        self._mujoco.mj_resetData(self.model, self.data)
+        angles = np.array(self.angles(gaze))[: self.axes]
+        self.data.qpos[self._qpos] = angles
+        self.data.ctrl[self._ctrl] = angles
+        self._mujoco.mj_forward(self.model, self.data)
+
+    def servo_to(self, gaze: np.ndarray) -> None:
+        """Set the servos' targets to the joint angles of ``gaze`` (wall units)."""
+        self.data.ctrl[self._ctrl] = np.array(self.angles(gaze))[: self.axes]
+
+    def step(self, substeps: int) -> None:
+        """Advance the physics by ``substeps`` MuJoCo steps."""
+        self._mujoco.mj_step(self.model, self.data, nstep=substeps)
+
+
 class Mural(Snapshots, World):
     """Visual servoing on a wall: move the gaze of a camera head until the rewarded region is centred.
 
@@ -118,7 +245,10 @@ class Mural(Snapshots, World):
     for ``axes=2`` the wall is 1/``view`` m on each side and the view covers
     ``view`` of it in both axes. The field of view is shrunk by the fraction of a
     percent needed for the perspective view to stay on the wall at every reachable
-    gaze, and the gaze is clamped to the range that keeps it there.
+    gaze, and the gaze is clamped to the range that keeps it there. That geometry
+    (gaze and joint angles, the fitted view, placing and servoing the head) is
+    :class:`MuralPhysics`, ``self.physics``; the world holds what is observed, what is
+    rewarded and the expert.
 
     Actions (``8 * axes``, :class:`~worlds.encoders.StepActions` order, pan axis
     first): move the gaze right (up) by 1/2, 1/4, 1/8, 1/16 of the view's
@@ -222,34 +352,33 @@ class Mural(Snapshots, World):
         # The wall, in metres: the view is VIEW_SIDE square; the wall is 1/view times as
         # wide (and, for 2 axes, as high).
         view = options["view"]
-        self.wall_size = np.array([VIEW_SIDE / view, VIEW_SIDE if axes == 1 else VIEW_SIDE / view])
-        self.model, self.distance = self._build(options["model"])
+        wall_size = np.array([VIEW_SIDE / view, VIEW_SIDE if axes == 1 else VIEW_SIDE / view])
         # Nominal view as a fraction of the wall in each axis, before fitting.
         nominal = np.array([view, 1.0 if axes == 1 else view])
-        self.tan_half_fov, self.gaze_low, self.gaze_high = self._fit_view(nominal)
-        self.model.cam_fovy[self._camera_id] = np.degrees(2 * np.arctan(self.tan_half_fov))
-        # Half the view's extent on the wall, in wall units per axis: a step of 1 moves the gaze this far.
-        self.half_view = self.tan_half_fov * self.distance / self.wall_size[:axes]
+        self.physics = MuralPhysics(
+            self._build(options["model"], wall_size), axes, wall_size, nominal
+        )
+        # The physics' geometry, as the task uses it (and figures read it).
+        self.model, self.data = self.physics.model, self.physics.data
+        self.wall_size, self.distance = self.physics.wall_size, self.physics.distance
+        self.gaze_low, self.gaze_high = self.physics.gaze_low, self.physics.gaze_high
+        self.half_view = self.physics.half_view
         half_reward = options["reward_width"] / 2
         self.reward_band: tuple[float, float] | tuple[tuple[float, float], tuple[float, float]]
         band = (0.5 - half_reward, 0.5 + half_reward)
         self.reward_band = band if axes == 1 else (band, band)
         self._half_reward = half_reward
 
-        import mujoco
-
-        self._mujoco = mujoco
-        self.data = mujoco.MjData(self.model)
         self.timestep = self.substeps * float(self.model.opt.timestep)
         self._camera = parts.Eye(
-            self.model, self.data, self._camera_id, self.resolution, self.n_pixels
+            self.model, self.data, self.physics.camera_id, self.resolution, self.n_pixels
         )
         self._target = np.full(axes, 0.5)
 
     # Building ------------------------------------------------------------------------------------
 
-    def _build(self, path: str | None):
-        """Compile the scene (:func:`scene`, or the MJCF file ``path``) with this world's texture and wall size; errors name the file."""
+    def _build(self, path: str | None, wall_size: np.ndarray):
+        """Compile the scene (:func:`scene`, or the MJCF file ``path``) with this world's texture and ``wall_size``; errors name the file."""
         import mujoco
 
         if path is None:
@@ -272,7 +401,7 @@ class Mural(Snapshots, World):
             raise ValueError(f"{what} lacks what the mural world needs: {', '.join(missing)}")
         spec.texture("mural").file = str(self.texture)
         wall = spec.geom("wall")
-        wall.size = [self.wall_size[0] / 2, self.wall_size[1] / 2, wall.size[2]]
+        wall.size = [wall_size[0] / 2, wall_size[1] / 2, wall.size[2]]
         for key in ("offwidth", "offheight"):
             setattr(
                 spec.visual.global_, key, max(getattr(spec.visual.global_, key), self.resolution)
@@ -284,23 +413,6 @@ class Mural(Snapshots, World):
             model = spec.compile()
         except ValueError as error:
             raise ValueError(f"{what} does not compile: {str(error).strip()}") from None
-        self._camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
-        joints = ["pan"] if self.axes == 1 else ["pan", "tilt"]
-        self._qpos = np.array(
-            [
-                model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
-                for j in joints
-            ]
-        )
-        self._dof = np.array(
-            [
-                model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
-                for j in joints
-            ]
-        )
-        self._ctrl = np.array(
-            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in joints]
-        )
         distance = float(
             model.geom_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "wall")][0]
         )
@@ -308,76 +420,17 @@ class Mural(Snapshots, World):
             raise ValueError(
                 f"{what}: the wall must be in front of the head (x > 0), got x = {distance}"
             )
-        return model, distance
-
-    def _corners(self, pan: float, tilt: float, tan_half_fov: float) -> np.ndarray:
-        """Wall coordinates (wall units, shape (4, 2)) of the four image corners at the given joint angles."""
-        cp, sp, ct, st = np.cos(pan), np.sin(pan), np.cos(tilt), np.sin(tilt)
-        forward = np.array([ct * cp, -ct * sp, st])
-        right = np.array([-sp, -cp, 0.0])
-        up = np.array([-st * cp, st * sp, ct])
-        signs = np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]], float) * tan_half_fov
-        rays = forward + signs[:, :1] * right + signs[:, 1:] * up
-        hits = rays * (self.distance / rays[:, :1])
-        return 0.5 + np.column_stack([-hits[:, 1], hits[:, 2]]) / self.wall_size
-
-    def _fit_view(self, nominal: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        """The field of view (tan of half its angle) and the gaze range that keep the whole view on the wall.
-
-        The gaze may range over [nominal / 2, 1 - nominal / 2] of the wall in each
-        axis; the field of view starts at the nominal view and is shrunk (by
-        bisection, typically by under 1%) until the image corners stay on the wall at
-        every extreme of that range.
-        """
-        low = nominal / 2
-        high = 1 - low
-        if self.axes == 1:
-            low, high = low[:1], high[:1]
-        nominal_tan = nominal[0] * self.wall_size[0] / (2 * self.distance)
-
-        def fits(scale: float) -> bool:
-            tan = nominal_tan * scale
-            for gaze in np.array(np.meshgrid(*zip(low, high))).reshape(self.axes, -1).T:
-                corners = self._corners(*self._angles(gaze), tan)
-                if corners.min() < 0 or corners.max() > 1:
-                    return False
-            return True
-
-        lo, hi = 0.5, 1.0
-        if fits(hi):
-            lo = hi
-        for _ in range(40):
-            mid = (lo + hi) / 2
-            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
-        return nominal_tan * lo, low, high
-
-    # Gaze <-> joint angles ----------------------------------------------------------------------
-
-    def _angles(self, gaze: np.ndarray) -> tuple[float, float]:
-        """(pan, tilt) in radians that put the optical axis on ``gaze`` (wall units); tilt is 0 for one axis."""
-        offset = (np.asarray(gaze, float) - 0.5) * self.wall_size[: len(gaze)]
-        pan = float(np.arctan(offset[0] / self.distance))
-        tilt = float(np.arctan(offset[1] * np.cos(pan) / self.distance)) if len(gaze) > 1 else 0.0
-        return pan, tilt
-
-    def _gaze(self, pan: float, tilt: float = 0.0) -> np.ndarray:
-        """Where the optical axis meets the wall, wall units, shape (axes,)."""
-        gaze = (
-            0.5
-            + np.array([self.distance * np.tan(pan), self.distance * np.tan(tilt) / np.cos(pan)])
-            / self.wall_size
-        )
-        return gaze[: self.axes]
+        return model
 
     @property
     def joint_angles(self) -> np.ndarray:
         """(pan[, tilt]) in radians; positive pan looks right, positive tilt up."""
-        return self.data.qpos[self._qpos].copy()
+        return self.physics.joint_angles()
 
     @property
     def gaze(self) -> np.ndarray:
         """The gaze now, from the joint angles, wall units, shape (axes,)."""
-        return self._gaze(*self.joint_angles)
+        return self.physics.gaze()
 
     # Reward ---------------------------------------------------------------------------------------
 
@@ -416,12 +469,8 @@ class Mural(Snapshots, World):
         return self._observe()
 
     def _place(self, gaze: np.ndarray) -> None:
-        self._mujoco.mj_resetData(self.model, self.data)
         self._target = gaze
-        angles = np.array(self._angles(gaze))[: self.axes]
-        self.data.qpos[self._qpos] = angles
-        self.data.ctrl[self._ctrl] = angles
-        self._mujoco.mj_forward(self.model, self.data)
+        self.physics.look_at(gaze)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
@@ -433,8 +482,8 @@ class Mural(Snapshots, World):
             self._target = np.clip(
                 self._target + moved * self.half_view, self.gaze_low, self.gaze_high
             )
-        self.data.ctrl[self._ctrl] = np.array(self._angles(self._target))[: self.axes]
-        self._mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        self.physics.servo_to(self._target)
+        self.physics.step(self.substeps)
         observation = self._observe()
         gaze = self.gaze
         reward = (
@@ -481,29 +530,45 @@ class Mural(Snapshots, World):
             camera.close()
 
 
-def _factory(name: str, axes: int, texture: str, summary: str):
-    """The registered factory of ``name``: :class:`Mural` with ``axes`` and its options (all but ``axes`` and ``name``)."""
-
-    def factory(**options: Any) -> Mural:
-        return Mural(axes=axes, **{"texture": texture, **options}, name=name)
-
-    keep = [
-        p for p in inspect.signature(Mural).parameters.values() if p.name not in ("axes", "name")
-    ]
-    factory.__signature__ = inspect.Signature(
-        [p.replace(default=texture) if p.name == "texture" else p for p in keep],
-        return_annotation=Mural,
-    )
-    factory.__name__ = factory.__qualname__ = name
-    factory.__doc__ = f"{summary}: see :class:`Mural` with ``axes={axes}``."
-    return factory
-
-
-mural = register(
+@register(
     "mural",
     "the paper's mural task in MuJoCo: pan a camera head to centre a black bar (50 sensors, 8 actions)",
-)(_factory("mural", 1, "bar", "The paper's visual-tracking task (Fig. 4)"))
-mural_2d = register(
+)
+def mural(
+    *,
+    texture: str | Path | None = "bar",
+    resolution: int = 64,
+    n_pixels: int = 5,
+    view: float = 0.5,
+    reward_width: float = 0.125,
+    step_noise: float = 0.1,
+    jump_fraction: float = 0.0,
+    step_cost: float = 0.0,
+    substeps: int = 50,
+    model: str | Path | None = None,
+) -> Mural:
+    """The paper's visual-tracking task (Fig. 4): see :class:`Mural` with ``axes=1``."""
+    options = dict(locals())
+    return Mural(axes=1, name="mural", **options)
+
+
+@register(
     "mural_2d",
     "the mural task with pan and tilt: centre a black cross in both axes (50 sensors, 16 actions)",
-)(_factory("mural_2d", 2, "cross", "Pan and tilt over a square wall"))
+)
+def mural_2d(
+    *,
+    texture: str | Path | None = "cross",
+    resolution: int = 64,
+    n_pixels: int = 5,
+    view: float = 0.5,
+    reward_width: float = 0.125,
+    step_noise: float = 0.1,
+    jump_fraction: float = 0.0,
+    step_cost: float = 0.0,
+    substeps: int = 50,
+    model: str | Path | None = None,
+) -> Mural:
+    """Pan and tilt over a square wall: see :class:`Mural` with ``axes=2``."""
+    options = dict(locals())
+    return Mural(axes=2, name="mural_2d", **options)
