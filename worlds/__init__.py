@@ -341,7 +341,10 @@ def make(name: str, **options: Any) -> World:
 
 
 def _call(factory: Callable[..., World], name: str, options: dict[str, Any], *args: Any) -> World:
+    from worlds.options import canonical_options
+
     parameters = inspect.signature(factory).parameters
+    options, given = canonical_options(name, options, parameters)
     takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values())
     accepted = [
         p
@@ -354,7 +357,15 @@ def _call(factory: Callable[..., World], name: str, options: dict[str, Any], *ar
         raise ValueError(
             f"world {name!r} has no option {unknown[0]!r}; its options are: {', '.join(accepted) or '(none)'}"
         )
-    return factory(*args, **options)
+    try:
+        return factory(*args, **options)
+    except ValueError as error:
+        renamed = [(new, old) for new, old in given.items() if repr(new) in str(error)]
+        if not renamed:
+            raise
+        new, old = renamed[0]
+        # Name the option as it was given, and what it is called now.
+        raise ValueError(str(error).replace(repr(new), f"{old!r} (now {new!r})", 1)) from None
 
 
 from worlds.world_checker import check_world as check  # noqa: E402  (after the registry: the checker uses it)

@@ -3,7 +3,7 @@
 :class:`ArmPhysics` names the quantities of the arm in MuJoCo (joint angles, the
 held commands, the fingertip, the target) and solves its inverse kinematics;
 :class:`ArmWorld` is what :class:`worlds.reach.Reach` and
-:class:`worlds.arm_camera.ArmCamera` share: the step actions, the effort cost, the
+:class:`worlds.arm_camera.ArmCamera` share: the step actions, their energy cost (``energy_cost``), the
 target schedule and rendering. The arm itself is :func:`worlds.parts.planar_arm`.
 """
 
@@ -123,7 +123,7 @@ class ArmPhysics:
 
 
 class ArmWorld(Snapshots, World):
-    """What the arm worlds share: the arm, its step actions, effort, the target schedule, rendering.
+    """What the arm worlds share: the arm, its step actions, their energy cost, the target schedule, rendering.
 
     Subclasses set :attr:`name` and :attr:`render_camera` (the camera :meth:`render`
     shows), and implement :meth:`build_scene`, :meth:`_new_target`, :meth:`_observe` and
@@ -143,7 +143,7 @@ class ArmWorld(Snapshots, World):
         *,
         target_period: int,
         shaping: float,
-        effort: float,
+        energy_cost: float,
         magnitudes: Sequence[float],
         bins: int,
         substeps: int,
@@ -156,7 +156,7 @@ class ArmWorld(Snapshots, World):
                 name, "target_period", target_period, 0, 1_000_000, integer=True
             ),
             shaping=check_option(name, "shaping", shaping, 0.0, 1.0),
-            effort=check_option(name, "effort", effort, 0.0, 1.0),
+            energy_cost=check_option(name, "energy_cost", energy_cost, 0.0, 1.0),
             magnitudes=check_magnitudes(name, magnitudes, 0.001, 1.0, "rad"),
             bins=check_option(name, "bins", bins, 3, 25, integer=True),
             substeps=check_option(name, "substeps", substeps, 1, 50, integer=True),
@@ -166,7 +166,7 @@ class ArmWorld(Snapshots, World):
         super().__init__(**options)
         self.target_period = options["target_period"]
         self.shaping = options["shaping"]
-        self.effort = options["effort"]
+        self.energy_cost = options["energy_cost"]
         self.bins = options["bins"]
         self.render_size = options["render_size"]
         self.physics = ArmPhysics(parts.compile_model(self.build_scene()), options["substeps"])
@@ -198,7 +198,9 @@ class ArmWorld(Snapshots, World):
         displacement = self.actions.decode(action)
         self.physics.move_command(displacement)
         self.physics.step()
-        reward = self._reward() - self.effort * float(np.abs(displacement).sum()) / self._max_step
+        reward = (
+            self._reward() - self.energy_cost * float(np.abs(displacement).sum()) / self._max_step
+        )
         self.steps += 1
         if self.target_period and self.steps % self.target_period == 0:
             self._new_target()

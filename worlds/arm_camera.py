@@ -15,16 +15,16 @@ command (:class:`worlds.encoders.StepActions`).
 
 Observation, in [0, 1], in this order:
 
-- the eye's view rendered at ``view_size`` x ``view_size`` pixels, pixelized to
-  ``pixels`` x ``pixels`` superpixels (:func:`worlds.encoders.pixelize`) and followed
-  by the complements (:func:`worlds.encoders.with_complements`): 2 * pixels**2 elements;
+- the eye's view rendered at ``resolution`` x ``resolution`` pixels, pixelized to
+  ``n_pixels`` x ``n_pixels`` superpixels (:func:`worlds.encoders.pixelize`) and followed
+  by the complements (:func:`worlds.encoders.with_complements`): 2 * n_pixels**2 elements;
 - the shoulder and elbow angles, scaled from [-60, 60] degrees to [0, 1] and encoded by
   ``PopulationCode(0, 1, bins)``: 2 * bins elements.
 
 Reward, in [-1, 1]: 1 when the patch centre is within ``tolerance`` degrees of the
 optical axis (horizontally), else ``shaping * max(0, 1 - (|angle| - tolerance) / 30)``
-(falling to 0 as the patch centre leaves the view); minus the effort cost
-``effort * sum(|steps|) / max(magnitudes)``.
+(falling to 0 as the patch centre leaves the view); minus the energy cost
+``energy_cost * sum(|steps|) / max(magnitudes)``.
 
 The expert points the whole arm at the patch: shoulder at the patch's bearing from the
 shoulder, elbow straight, so the optical axis passes through the patch centre.
@@ -38,8 +38,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from worlds import parts, register
+from worlds.options import accepts_renamed_options, check_option
 from worlds.arm import ArmWorld
-from worlds.options import check_option
 
 # Where the patch can be: its centre slides along the wall's face in y, metres.
 PATCH_Y = (-0.4, 0.4)
@@ -118,25 +118,26 @@ class ArmCamera(ArmWorld):
     Options (validated; the error names the allowed range):
         patch_size: side of the black patch, metres, [0.05, 0.5].
         tolerance: half-width of the rewarded region around the optical axis, degrees, [0.5, 30].
-        pixels: superpixels per side of the observed view, [2, 16].
-        view_size: side of the rendered eye image, pixels, [pixels, 128].
-        target_period, shaping, effort, magnitudes, bins, substeps, render_size: as in
+        n_pixels: superpixels per side of the observed view, [2, 16].
+        resolution: side of the rendered eye image, pixels, [n_pixels, 128].
+        target_period, shaping, energy_cost, magnitudes, bins, substeps, render_size: as in
             :class:`worlds.reach.Reach` (render_size is the overview frame of :meth:`render`).
     """
 
     name = "arm_camera"
     render_camera = "overview"
 
+    @accepts_renamed_options
     def __init__(
         self,
         *,
         patch_size: float = 0.2,
         tolerance: float = 6.0,
-        pixels: int = 5,
-        view_size: int = 20,
+        n_pixels: int = 5,
+        resolution: int = 20,
         target_period: int = 100,
         shaping: float = 0.5,
-        effort: float = 0.1,
+        energy_cost: float = 0.1,
         magnitudes: Sequence[float] = (0.05, 0.2),
         bins: int = 7,
         substeps: int = 5,
@@ -145,16 +146,16 @@ class ArmCamera(ArmWorld):
         name = self.name
         patch_size = check_option(name, "patch_size", patch_size, 0.05, 0.5)
         tolerance = check_option(name, "tolerance", tolerance, 0.5, 30.0)
-        pixels = check_option(name, "pixels", pixels, 2, 16, integer=True)
-        view_size = check_option(name, "view_size", view_size, pixels, 128, integer=True)
+        n_pixels = check_option(name, "n_pixels", n_pixels, 2, 16, integer=True)
+        resolution = check_option(name, "resolution", resolution, n_pixels, 128, integer=True)
         super().__init__(
             patch_size=patch_size,
             tolerance=tolerance,
-            pixels=pixels,
-            view_size=view_size,
+            n_pixels=n_pixels,
+            resolution=resolution,
             target_period=target_period,
             shaping=shaping,
-            effort=effort,
+            energy_cost=energy_cost,
             magnitudes=magnitudes,
             bins=bins,
             substeps=substeps,
@@ -167,7 +168,7 @@ class ArmCamera(ArmWorld):
             patch_size / 2
         )
         self.tolerance = math.radians(tolerance)
-        self.pixels = pixels
+        self.n_pixels = n_pixels
         self.half_fov = (
             math.radians(
                 float(model.cam_fovy[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")])
@@ -175,8 +176,8 @@ class ArmCamera(ArmWorld):
             / 2
         )
         self._eye_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "eye")
-        self._eye = parts.Eye(model, self.physics.data, self._eye_id, view_size, pixels)
-        self.n_observations = 2 * pixels * pixels + 2 * self.bins
+        self._eye = parts.Eye(model, self.physics.data, self._eye_id, resolution, n_pixels)
+        self.n_observations = 2 * n_pixels * n_pixels + 2 * self.bins
 
     def build_scene(self):
         return scene()
@@ -188,7 +189,7 @@ class ArmCamera(ArmWorld):
         return np.concatenate([self._eye.look(), self.code.encode(self._joint_fractions()).ravel()])
 
     def pixel_view(self) -> np.ndarray:
-        """The last observed view, (pixels, pixels) floats in [0, 1], row 0 at the top."""
+        """The last observed view, (n_pixels, n_pixels) floats in [0, 1], row 0 at the top."""
         return self._eye.pixels.copy()
 
     def patch_angle(self) -> float:

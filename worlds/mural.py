@@ -29,8 +29,8 @@ import numpy as np
 from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts, register
+from worlds.options import accepts_renamed_options, check_option
 from worlds.encoders import StepActions
-from worlds.options import check_option
 from worlds.render import ensure_backend
 from worlds.snapshots import Snapshots
 
@@ -266,11 +266,11 @@ class Mural(Snapshots, World):
 
     Reward (:meth:`reward_function`): 1 while the gaze is within the central
     ``reward_width`` of the wall (in each axis for ``axes=2``), else 0; minus
-    ``step_cost`` x (|step| / largest single step) summed over axes; clipped to [-1, 1].
+    ``energy_cost`` x (|step| / largest single step) summed over axes; clipped to [-1, 1].
 
     Defaults are the paper's task: ±10% step noise as in the original, no random
     jumps and no step cost (the jumps and the 0.1 step cost came with later BECCA
-    versions; pass ``jump_fraction=0.1, step_cost=0.1`` for them). The camera
+    versions; pass ``jump_fraction=0.1, energy_cost=0.1`` for them). The camera
     renders 64x64 pixels: at least 40x40 so that each of the 5x5 superpixels
     averages a real patch of pixels (about 13x13 here), and well inside the 1 ms
     step budget. The paper used 200x200, which costs about 2.5 times as much per
@@ -288,7 +288,7 @@ class Mural(Snapshots, World):
         reward_width: width of the rewarded region, fraction of the wall, in [0.01, 0.5].
         step_noise: relative step-size noise, in [0, 0.5].
         jump_fraction: fraction of steps that jump to a random gaze, in [0, 1].
-        step_cost: reward charged for the largest single step, in [0, 1].
+        energy_cost: reward charged for the largest single step, in [0, 1].
         substeps: physics steps (2 ms each in the default scene) per world step, in [1, 1000].
         model: path of an MJCF scene with the names of :data:`REQUIRED` (default: :func:`scene`).
         name: the world's name in messages and logs (default ``mural`` or ``mural_2d``);
@@ -298,6 +298,7 @@ class Mural(Snapshots, World):
     snapshot_attributes = ("_target",)
     snapshot_physics = True
 
+    @accepts_renamed_options
     def __init__(
         self,
         *,
@@ -309,7 +310,7 @@ class Mural(Snapshots, World):
         reward_width: float = 0.125,
         step_noise: float = 0.1,
         jump_fraction: float = 0.0,
-        step_cost: float = 0.0,
+        energy_cost: float = 0.0,
         substeps: int = 50,
         model: str | Path | None = None,
         name: str | None = None,
@@ -330,7 +331,7 @@ class Mural(Snapshots, World):
             reward_width=check_option(name, "reward_width", reward_width, 0.01, 0.5),
             step_noise=check_option(name, "step_noise", step_noise, 0.0, 0.5),
             jump_fraction=check_option(name, "jump_fraction", jump_fraction, 0.0, 1.0),
-            step_cost=check_option(name, "step_cost", step_cost, 0.0, 1.0),
+            energy_cost=check_option(name, "energy_cost", energy_cost, 0.0, 1.0),
             substeps=check_option(name, "substeps", substeps, 1, 1000, integer=True),
             model=None if model is None else str(model),
         )
@@ -342,7 +343,7 @@ class Mural(Snapshots, World):
         self.resolution = options["resolution"]
         self.step_noise = options["step_noise"]
         self.jump_fraction = options["jump_fraction"]
-        self.step_cost = options["step_cost"]
+        self.energy_cost = options["energy_cost"]
         self.substeps = options["substeps"]
         self.n_observations = 2 * self.n_pixels**2
         self._actions = StepActions(STEP_FRACTIONS, n_axes=axes)
@@ -488,7 +489,7 @@ class Mural(Snapshots, World):
         gaze = self.gaze
         reward = (
             float(self.reward_function(*gaze))
-            - self.step_cost * float(np.abs(step).sum()) / STEP_FRACTIONS[0]
+            - self.energy_cost * float(np.abs(step).sum()) / STEP_FRACTIONS[0]
         )
         return observation, float(np.clip(reward, -1.0, 1.0))
 
@@ -543,7 +544,7 @@ def mural(
     reward_width: float = 0.125,
     step_noise: float = 0.1,
     jump_fraction: float = 0.0,
-    step_cost: float = 0.0,
+    energy_cost: float = 0.0,
     substeps: int = 50,
     model: str | Path | None = None,
 ) -> Mural:
@@ -565,7 +566,7 @@ def mural_2d(
     reward_width: float = 0.125,
     step_noise: float = 0.1,
     jump_fraction: float = 0.0,
-    step_cost: float = 0.0,
+    energy_cost: float = 0.0,
     substeps: int = 50,
     model: str | Path | None = None,
 ) -> Mural:

@@ -29,7 +29,7 @@ distance              sqrt(distance / 0.46 m), so the bins are        bins
 
 Reward, in [-1, 1]: 1 when the fingertip is within ``target_size`` of the target's
 centre, else ``shaping * max(0, 1 - (distance - target_size) / 0.24 m)``; minus
-``effort * sum(|steps|) / max(magnitudes)``, the cost of the commands issued.
+``energy_cost * sum(|steps|) / max(magnitudes)``, the cost of the commands issued.
 
 The expert solves the arm's inverse kinematics analytically (on the elbow branch
 nearer the current command) and issues the one command that brings the commands
@@ -46,7 +46,7 @@ import numpy as np
 
 from worlds import parts, register
 from worlds.arm import ArmWorld
-from worlds.options import check_option
+from worlds.options import accepts_renamed_options, check_option
 
 # Distance from the shoulder at which targets appear, metres.
 TARGET_RADII = (0.05, 0.22)
@@ -84,7 +84,7 @@ class Reach(ArmWorld):
         target_size: radius within which the reward is 1, metres, [0.005, 0.1].
         target_period: steps between target jumps, [0, 1e6]; 0 moves it only at reset.
         shaping: reward scale of the distance shaping outside the target, [0, 1].
-        effort: cost of a full-size step, [0, 1].
+        energy_cost: cost of a full-size step, [0, 1].
         magnitudes: step sizes of the commands, 1 to 6 values in [0.001, 1] rad.
         bins: population-code bins per observed quantity, [3, 25].
         substeps: 10 ms physics steps per world step, [1, 50].
@@ -94,13 +94,14 @@ class Reach(ArmWorld):
     name = "reach"
     render_camera = "top"
 
+    @accepts_renamed_options
     def __init__(
         self,
         *,
         target_size: float = 0.04,
         target_period: int = 100,
         shaping: float = 0.5,
-        effort: float = 0.1,
+        energy_cost: float = 0.1,
         magnitudes: Sequence[float] = (0.05, 0.2),
         bins: int = 7,
         substeps: int = 5,
@@ -111,7 +112,7 @@ class Reach(ArmWorld):
             target_size=target_size,
             target_period=target_period,
             shaping=shaping,
-            effort=effort,
+            energy_cost=energy_cost,
             magnitudes=magnitudes,
             bins=bins,
             substeps=substeps,

@@ -24,7 +24,7 @@ Observation (``2 * n_pixels**2``): the camera frame (``resolution`` pixels squar
 (:func:`~worlds.encoders.pixelize`, :func:`~worlds.encoders.with_complements`).
 
 Reward, in [-1, 1]: 1 while the disc's centre is within ``tolerance`` degrees of the
-optical axis, else 0; minus ``effort`` x (sum of |steps|) / largest magnitude.
+optical axis, else 0; minus ``energy_cost`` x (sum of |steps|) / largest magnitude.
 
 Expert: the servo commands that point the optical axis at the disc, approached by
 the one command that closes the remaining angle most.
@@ -40,9 +40,9 @@ import numpy as np
 from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts, register
+from worlds.options import accepts_renamed_options, check_option
 from worlds.continuous import check_magnitudes
 from worlds.encoders import StepActions
-from worlds.options import check_option
 from worlds.render import ensure_backend
 from worlds.snapshots import Snapshots
 
@@ -96,7 +96,7 @@ class Tracking(Snapshots, World):
         turn: standard deviation of the disc's turn per step, radians, [0, 3.2].
         target_size: radius of the disc, metres, [0.02, 0.3].
         tolerance: rewarded angle from the optical axis to the disc's centre, degrees, [0.5, 20].
-        effort: cost of a largest step, [0, 1].
+        energy_cost: cost of a largest step, [0, 1].
         magnitudes: servo command steps, 1 to 6 values in [0.001, 0.3] rad.
         n_pixels: superpixels per side of the view, [2, 16].
         resolution: camera image side, pixels, [max(n_pixels, 16), 128].
@@ -108,6 +108,7 @@ class Tracking(Snapshots, World):
 
     name = "tracking"
 
+    @accepts_renamed_options
     def __init__(
         self,
         *,
@@ -115,7 +116,7 @@ class Tracking(Snapshots, World):
         turn: float = 0.3,
         target_size: float = 0.1,
         tolerance: float = 4.0,
-        effort: float = 0.05,
+        energy_cost: float = 0.05,
         magnitudes: Sequence[float] = (0.02, 0.08),
         n_pixels: int = 5,
         resolution: int = 48,
@@ -128,7 +129,7 @@ class Tracking(Snapshots, World):
             turn=check_option(name, "turn", turn, 0.0, 3.2),
             target_size=check_option(name, "target_size", target_size, 0.02, 0.3),
             tolerance=check_option(name, "tolerance", tolerance, 0.5, 20.0),
-            effort=check_option(name, "effort", effort, 0.0, 1.0),
+            energy_cost=check_option(name, "energy_cost", energy_cost, 0.0, 1.0),
             magnitudes=check_magnitudes(name, magnitudes, 0.001, 0.3, "rad"),
             n_pixels=n_pixels,
             resolution=check_option(
@@ -141,7 +142,11 @@ class Tracking(Snapshots, World):
         import mujoco
 
         self._mujoco = mujoco
-        self.speed, self.turn, self.effort = options["speed"], options["turn"], options["effort"]
+        self.speed, self.turn, self.energy_cost = (
+            options["speed"],
+            options["turn"],
+            options["energy_cost"],
+        )
         self.tolerance = math.radians(options["tolerance"])
         self.n_pixels, self.substeps = n_pixels, options["substeps"]
         self.actions = StepActions(options["magnitudes"], n_axes=2)
@@ -222,7 +227,7 @@ class Tracking(Snapshots, World):
         observation = self._observe()
         reward = (
             float(self.target_angle() <= self.tolerance)
-            - self.effort * float(np.abs(displacement).sum()) / self._max_step
+            - self.energy_cost * float(np.abs(displacement).sum()) / self._max_step
         )
         return observation, float(np.clip(reward, -1.0, 1.0))
 

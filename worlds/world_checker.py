@@ -48,7 +48,7 @@ from becca.world import World
 
 from .state import flatten_state, state_fields
 
-__all__ = ["check", "CheckReport", "Problem", "SPEED_BAR_MS", "random_actions"]
+__all__ = ["check_world", "CheckReport", "Problem", "SPEED_BAR_MS", "random_actions"]
 
 SPEED_BAR_MS = 1.0
 # Steps left out of the timing at the start of a run (caches, first frames).

@@ -15,7 +15,7 @@ from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import register
 from worlds.encoders import StepActions, pixelize, with_complements
-from worlds.options import check_option
+from worlds.options import accepts_renamed_options, check_option
 from worlds.snapshots import Snapshots
 
 # Step sizes as fractions of the mural's half-width, largest first (the original's four steps).
@@ -41,14 +41,14 @@ class Image1DWorld(Snapshots, World):
     ``n_pixels`` superpixels (row-major, 1 = white) followed by their complements.
 
     Reward: 1 while the gaze is within the central ``reward_width`` of the mural
-    width, minus ``step_cost`` x |step taken| / half-width, clipped to [-1, 1].
+    width, minus ``energy_cost`` x |step taken| / half-width, clipped to [-1, 1].
 
     Args:
         height: mural height in pixels, in [10, 2000] (width is twice it).
         bar_width: bar width as a fraction of the mural width, in [0.01, 0.5].
         n_pixels: superpixels per side of the view, in [1, min(50, height)].
         jump_fraction: probability of a random jump per step, in [0, 1].
-        step_cost: cost of a step of one half-width, in [0, 1].
+        energy_cost: cost of a step of one half-width, in [0, 1].
         step_noise: relative step-size noise, in [0, 0.5].
         reward_width: width of the rewarded region as a fraction of the mural width, in [0.01, 0.5].
     """
@@ -58,6 +58,7 @@ class Image1DWorld(Snapshots, World):
     name = "image_1D"
     n_actions = 8
 
+    @accepts_renamed_options
     def __init__(
         self,
         *,
@@ -65,7 +66,7 @@ class Image1DWorld(Snapshots, World):
         bar_width: float = 0.2,
         n_pixels: int = 5,
         jump_fraction: float = 0.1,
-        step_cost: float = 0.1,
+        energy_cost: float = 0.1,
         step_noise: float = 0.1,
         reward_width: float = 0.125,
     ) -> None:
@@ -73,7 +74,7 @@ class Image1DWorld(Snapshots, World):
         bar_width = check_option(self.name, "bar_width", bar_width, 0.01, 0.5)
         n_pixels = check_option(self.name, "n_pixels", n_pixels, 1, min(50, height), integer=True)
         jump_fraction = check_option(self.name, "jump_fraction", jump_fraction, 0.0, 1.0)
-        step_cost = check_option(self.name, "step_cost", step_cost, 0.0, 1.0)
+        energy_cost = check_option(self.name, "energy_cost", energy_cost, 0.0, 1.0)
         step_noise = check_option(self.name, "step_noise", step_noise, 0.0, 0.5)
         reward_width = check_option(self.name, "reward_width", reward_width, 0.01, 0.5)
         super().__init__(
@@ -81,14 +82,14 @@ class Image1DWorld(Snapshots, World):
             bar_width=bar_width,
             n_pixels=n_pixels,
             jump_fraction=jump_fraction,
-            step_cost=step_cost,
+            energy_cost=energy_cost,
             step_noise=step_noise,
             reward_width=reward_width,
         )
         self.height, self.width = height, 2 * height
         self.n_pixels = n_pixels
         self.jump_fraction = jump_fraction
-        self.step_cost = step_cost
+        self.energy_cost = energy_cost
         self.step_noise = step_noise
         self.n_observations = 2 * n_pixels**2
 
@@ -119,7 +120,7 @@ class Image1DWorld(Snapshots, World):
         self.gaze = float(np.clip(self.gaze + shift, *self.gaze_range))
         if self.rng.random() < self.jump_fraction:
             self.gaze = float(self.rng.uniform(*self.gaze_range))
-        reward = float(self.in_zone) - self.step_cost * abs(shift) / self.half_width
+        reward = float(self.in_zone) - self.energy_cost * abs(shift) / self.half_width
         return self._observe(), float(np.clip(reward, -1.0, 1.0))
 
     def expert_action(self) -> np.ndarray:
@@ -146,7 +147,7 @@ class Image1DWorld(Snapshots, World):
         landing = np.clip(self.gaze + shifts, *self.gaze_range)
         score = (
             p_hit
-            - self.step_cost * np.abs(shifts) / self.half_width
+            - self.energy_cost * np.abs(shifts) / self.half_width
             - (1 - p_hit) * np.abs(landing - self.centre) / self.half_width
         )
         return actions[int(np.argmax(score))].copy()
@@ -209,7 +210,7 @@ def image_1d(**options: Any) -> Image1DWorld:
     """Building many pixel sensors into a few features: the reward depends on where the bar sits in the view.
 
     Defaults follow the later BECCA version (10% jumps, step cost 0.1); set
-    ``jump_fraction=0`` and ``step_cost=0`` for the paper's original task.
+    ``jump_fraction=0`` and ``energy_cost=0`` for the paper's original task.
     The options are :class:`Image1DWorld`'s.
     """
     return Image1DWorld(**options)
