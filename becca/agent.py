@@ -23,10 +23,14 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
-_CONFIG_BEFORE = {1: {"cause_action": "summed", "attend_grouped_inputs": False}, 2: {}}
+_CONFIG_BEFORE = {
+    1: {"cause_action": "summed", "attend_grouped_inputs": False, "context": "working_memory"},
+    2: {"context": "working_memory"},
+    3: {},
+}
 
 
 def agent_generator(seed: int | None) -> np.random.Generator:

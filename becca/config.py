@@ -131,6 +131,37 @@ class Config:
     """Working-memory entries that decay below this are set to zero, which keeps working memory
     sparse and the similarity computations cheap. Not in the paper; chosen."""
 
+    context: Literal["working_memory", "relevant"] = "relevant"
+    """What a cause's context is made of. ``"working_memory"`` is the paper: the whole working
+    memory, every element alike. ``"relevant"``: working memory weighted element by element by
+    each input's relevance (:mod:`becca.relevance`: whether the agent's actions change it or it
+    predicts reward, by statistical tests on experience), so that inputs that never matter drop
+    out of every similarity and of attention. Pairs keep their raw working memory and are
+    compared under the current weights, so what was learned follows as relevance is found.
+    A cause's action is always kept apart in this mode (as ``cause_action="separate"``)."""
+
+    context_center: bool = True
+    """Whether contexts are compared about each input's mean (``context="relevant"``): the
+    cosine of the deviations from the mean, a correlation, rather than of the raw values. Raw
+    images with their complements are all alike (every pair of views has a cosine near 0.9);
+    their deviations tell the views apart."""
+
+    relevance_z: float = 3.0
+    """The z-score at which an input starts to count as relevant; its weight rises linearly
+    from 0 there to 1 at twice this (``context="relevant"``). Higher is stricter. > 0."""
+
+    relevance_rate: float = 1e-3
+    """Smallest update rate of the relevance statistics: they are plain means over the first
+    1 / rate samples, then moving averages over about that many. In (0, 1]."""
+
+    relevance_interval: int = 100
+    """Steps between recomputations of the relevance weights (``context="relevant"``)."""
+
+    context_bias: float = 0.1
+    """Weight of a constant element added to every context (``context="relevant"``), so that
+    contexts with nothing relevant in them are alike (cosine 1) rather than undefined. Small
+    against an active input's 1. In [0, 1]."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -215,6 +246,7 @@ class Config:
             cause_action="summed",
             working_memory_input="attended",
             idle_action=False,
+            context="working_memory",
         )
 
     @classmethod
@@ -237,22 +269,25 @@ class Config:
             "similarity_threshold",
             "exploration",
             "working_memory_decay",
+            "context_bias",
         ]
         for name in unit:
             _check_range(name, getattr(self, name), 0.0, 1.0)
         _check_range("novelty_threshold", self.novelty_threshold, 0.0, 2.0)
-        for name in ["correlation_rate", "reward_rate", "value_rate"]:
+        for name in ["correlation_rate", "reward_rate", "value_rate", "relevance_rate"]:
             _check_range(name, getattr(self, name), 0.0, 1.0, low_open=True)
         _check_range("discount", self.discount, 0.0, 1.0, high_open=True)
         _check_range("correlation_warmup", self.correlation_warmup, 0.0, 1e6)
         _check_range("min_feature_size", self.min_feature_size, 0.0, 1e6)
         _check_range("unknown_value", self.unknown_value, -1e6, 1e6)
+        _check_range("relevance_z", self.relevance_z, 0.0, 1e6, low_open=True)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),
             ("max_features", 0),
             ("max_pairs", 1),
             ("nucleation_interval", 1),
+            ("relevance_interval", 1),
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < least:

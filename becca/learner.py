@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import Config
+from .relevance import Relevance
 
 IDLE = -1
 _INITIAL_CAPACITY = 256
@@ -58,6 +59,17 @@ class ReinforcementLearner:
         self.has_previous = False
         self.last_pair: int | None = None
         self.action_values = np.zeros(self.n_actions + 1)  # by action index + 1 (IDLE first)
+        # Relevance-weighted contexts (context="relevant"): each input's weight, the features of
+        # the previous step (for the relevance tests), and each pair's norm under the weights.
+        c = self.config
+        self.relevant = c.context == "relevant"
+        self.relevance = Relevance(
+            self.n_features, self.n_actions + 1, c.relevance_z, c.relevance_rate, c.relevance_interval
+        )
+        self.context_weights = np.zeros(self.n_features) if self.relevant else np.ones(self.n_features)
+        self.previous_features = np.zeros(self.n_features)
+        self.context_center = np.zeros(self.n_features)  # m: contexts are compared about it
+        self._centre_spread = 0.0
 
     def _allocate(self, capacity: int) -> None:
         n = self.n_pairs
@@ -67,6 +79,8 @@ class ReinforcementLearner:
             "effect": np.int64,
             "count": np.float64,
             "value": np.float64,
+            "cause_norm": np.float64,
+            "cause_centre": np.float64,
         }
         for name, dtype in fields.items():
             array = np.zeros(capacity, dtype=dtype)
@@ -95,7 +109,11 @@ class ReinforcementLearner:
         if attendable is not None:
             salient = f.copy()
             salient[: attendable.size][~attendable] = 0.0
-        self.attended = self.attend(salient)
+        if self.relevant:
+            self.update_relevance(f, reward)
+            self.attended = self.attend(salient * (self.context_weights[: self.width] + 1e-3))
+        else:
+            self.attended = self.attend(salient)
         self.update_working_memory(self.attended, salient)
         self.last_pair = None
         if self.has_previous and self.attended is not None:
@@ -111,6 +129,7 @@ class ReinforcementLearner:
             action = self.greedy(self.action_values)
         action = self.explore(action)
         self.update_reward_map(f, reward)
+        self.previous_features[: self.width] = f
         self.previous_action = action
         self.previous_working_memory[: self.width] = self.working_memory[: self.width]
         self.has_previous = True
@@ -167,6 +186,8 @@ class ReinforcementLearner:
         similarity reaches ``similarity_threshold``; otherwise a new pair is added.
         Returns the pair's index.
         """
+        if self.relevant:
+            return self._update_model_relevant(action, working_memory[: self.width], effect)
         action_weight, cause_wm = self._cause(action, working_memory[: self.width])
         n = self.n_pairs
         same_effect = self.effect[:n] == effect
@@ -189,6 +210,81 @@ class ReinforcementLearner:
                 self.count[pair] += 1
                 return pair
         return self._add_pair(action, action_weight, cause_wm, effect)
+
+    def update_relevance(self, f: np.ndarray, reward: float) -> None:
+        """Step 3.0 (``context="relevant"``): test each input's relevance on the transition just
+        seen; when the weights are recomputed, each pair's cause is measured again under them."""
+        if not self.has_previous:
+            return
+        self.relevance.update(self.previous_features[: f.size], f, self.previous_action + 1, reward)
+        if self.relevance.steps % self.relevance.interval == 0:
+            self.context_weights[:] = self.relevance.weights
+            if self.config.context_center:
+                self.context_center[:] = self.relevance.mean
+            self._refresh_causes()
+
+    def _context_similarity(self, context: np.ndarray, pairs: np.ndarray | None = None) -> np.ndarray:
+        """Cosine of the weighted ``context`` (a raw working memory) with each pair's weighted cause
+        (all pairs, or those in ``pairs``), both taken about the context centre and with the
+        constant bias element: sum_i w_i^2 (x_i - m_i)(c_i - m_i) + bias^2, over the norms.
+
+        The sum splits into a sparse part over the context's active elements and per-pair
+        terms cached by :meth:`_refresh_causes`, so a step reads only the active rows."""
+        n = context.size
+        weights2 = self.context_weights[:n] ** 2
+        centre = self.context_center[:n]
+        weighted = weights2 * context
+        across = float(weighted @ centre)  # sum w^2 x m
+        spread = self._centre_spread  # sum w^2 m^2
+        bias2 = self.config.context_bias**2
+        norm = np.sqrt(max(float(weighted @ context) - 2.0 * across + spread, 0.0) + bias2)
+        active = np.flatnonzero(weighted)
+        columns = slice(0, self.n_pairs) if pairs is None else pairs
+        if pairs is None:
+            causes = self.cause_working_memory[active, : self.n_pairs]
+        else:
+            causes = self.cause_working_memory[np.ix_(active, pairs)]
+        dot = (weighted[active].astype(np.float32) @ causes).astype(np.float64)
+        dot += spread - across - self.cause_centre[columns] + bias2
+        return dot / (norm * self.cause_norm[columns])
+
+    def _measure_cause(self, pairs: slice | np.ndarray) -> None:
+        """Cache, for ``pairs``, sum w^2 m c (``cause_centre``) and the norm of the weighted,
+        centred cause with the bias element (``cause_norm``)."""
+        width = self.width
+        weights2 = (self.context_weights[:width] ** 2).astype(np.float32)
+        causes = self.cause_working_memory[:width, pairs]
+        centre = weights2 * self.context_center[:width].astype(np.float32)
+        self.cause_centre[pairs] = centre @ causes
+        square = weights2 @ (causes * causes)
+        norm2 = square - 2.0 * self.cause_centre[pairs] + self._centre_spread
+        self.cause_norm[pairs] = np.sqrt(np.maximum(norm2, 0.0) + self.config.context_bias**2)
+
+    def _refresh_causes(self) -> None:
+        """Measure every pair's cause again under the current weights and centre."""
+        width = self.width
+        self._centre_spread = float(
+            self.context_weights[:width] ** 2 @ self.context_center[:width] ** 2
+        )
+        if self.n_pairs:
+            self._measure_cause(slice(0, self.n_pairs))
+
+    def _update_model_relevant(self, action: int, context: np.ndarray, effect: int) -> int:
+        """Steps 3.1-3.7 with relevance-weighted contexts: the nearest pair with this effect and
+        this action is incremented when its weighted cause is ``similarity_threshold`` similar;
+        otherwise the transition is a new pair, which keeps its raw working memory."""
+        n = self.n_pairs
+        matches = np.flatnonzero((self.effect[:n] == effect) & (self.cause_action[:n] == action))
+        if matches.size:
+            similarity = self._context_similarity(context, matches)
+            best = int(np.argmax(similarity))
+            if similarity[best] >= self.config.similarity_threshold:
+                pair = int(matches[best])
+                self.count[pair] += 1
+                return pair
+        pair = self._add_pair(action, 0.0, context, effect)
+        self._measure_cause(np.array([pair]))
+        return pair
 
     def _add_pair(
         self, action: int, action_weight: float, cause_wm: np.ndarray, effect: int
@@ -277,6 +373,10 @@ class ReinforcementLearner:
         values = np.full(self.n_actions + 1, self.config.unknown_value)
         if n == 0:
             return values
+        if self.relevant:
+            similarity = self._context_similarity(self.working_memory[: self.width])
+            predicting = np.flatnonzero(similarity >= self.config.similarity_threshold)
+            return self._values_of(predicting, values)
         w = self.working_memory[: self.width]
         w_norm2 = float(w @ w)
         threshold = self.config.similarity_threshold
@@ -290,6 +390,11 @@ class ReinforcementLearner:
             acting_limit = threshold * np.sqrt(1.0 + w_norm2) - self.cause_action_weight[:n]
             limit = np.where(self.cause_action[:n] != IDLE, acting_limit, idle_limit)
         predicting = np.flatnonzero(self.working_memory_similarity() >= limit)
+        return self._values_of(predicting, values)
+
+    def _values_of(self, predicting: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """Each action's count-weighted mean value over the ``predicting`` pairs, by index + 1;
+        ``values`` holds ``unknown_value`` and is filled where an action has a predicting pair."""
         slot = self.cause_action[predicting] + 1
         weight = self.count[predicting]
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
@@ -333,7 +438,15 @@ class ReinforcementLearner:
 
     # --- Saving -----------------------------------------------------------------------------------
 
-    _PAIR_FIELDS = ("cause_action", "cause_action_weight", "effect", "count", "value")
+    _PAIR_FIELDS = (
+        "cause_action",
+        "cause_action_weight",
+        "effect",
+        "count",
+        "value",
+        "cause_norm",
+        "cause_centre",
+    )
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         n = self.n_pairs
@@ -346,6 +459,9 @@ class ReinforcementLearner:
             reward_map=self.reward_map,
             previous_working_memory=self.previous_working_memory,
             action_values=self.action_values,
+            context_weights=self.context_weights,
+            previous_features=self.previous_features,
+            context_center=self.context_center,
             scalars=np.array(
                 [
                     self.previous_action,
@@ -356,6 +472,7 @@ class ReinforcementLearner:
                 ]
             ),
         )
+        arrays.update({f"relevance.{k}": v for k, v in self.relevance.state_arrays().items()})
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
@@ -367,6 +484,8 @@ class ReinforcementLearner:
         self.n_pairs = 0
         self._allocate(max(_INITIAL_CAPACITY, n))
         for name in self._PAIR_FIELDS:
+            if name in ("cause_norm", "cause_centre") and name not in arrays:  # before version 3
+                continue
             getattr(self, name)[:n] = arrays[name]
         self.cause_working_memory[:, :n] = np.asarray(arrays["cause_working_memory"]).T
         self.n_pairs = n
@@ -374,6 +493,14 @@ class ReinforcementLearner:
         self.reward_map = np.array(arrays["reward_map"], dtype=np.float64)
         self.previous_working_memory = np.array(arrays["previous_working_memory"], dtype=np.float64)
         self.action_values = np.array(arrays["action_values"], dtype=np.float64)
+        if self.relevant:  # the state of relevance-weighted contexts (file version 3 on)
+            self.context_weights = np.array(arrays["context_weights"], dtype=np.float64)
+            self.previous_features = np.array(arrays["previous_features"], dtype=np.float64)
+            self.context_center = np.array(arrays["context_center"], dtype=np.float64)
+            self._centre_spread = float(self.context_weights**2 @ self.context_center**2)
+            self.relevance.load_arrays(
+                {k[10:]: v for k, v in arrays.items() if k.startswith("relevance.")}
+            )
         previous_action, has_previous, attended, last_pair, self.width = (
             int(v) for v in arrays["scalars"]
         )

@@ -109,7 +109,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     np.testing.assert_array_equal(a, b)
     _rewrite_meta(path, version=99)
     with pytest.raises(
-        ValueError, match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2\]"
+        ValueError, match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3\]"
     ):
         Agent.load(path)
 
@@ -206,7 +206,9 @@ def test_bad_construction_arguments():
 
 
 def test_state_stays_within_the_caps_in_a_long_run():
-    config = Config(max_features=20, max_groups=5, max_pairs=300, correlation_rate=0.02)
+    config = Config(
+        max_features=20, max_groups=5, max_pairs=300, correlation_rate=0.02, context="working_memory"
+    )
     agent = Agent(10, 4, config=config, seed=0)
     rng = np.random.default_rng(0)
     for t in range(

@@ -40,7 +40,7 @@ def test_active_working_memory_adds_every_active_feature():
 
 @pytest.mark.parametrize("cause_action", ["summed", "separate"])
 def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added(cause_action):
-    rl = learner(Config(cause_action=cause_action))
+    rl = learner(Config(cause_action=cause_action, context="working_memory"))
     wm = np.array([1.0, 0.0, 0.0, 0.0])
     first = rl.update_model(0, wm, effect=2)
     assert rl.n_pairs == 1 and rl.count[first] == 1
@@ -65,7 +65,7 @@ def test_with_a_large_working_memory_a_summed_cause_hardly_tells_actions_apart(
 ):
     """normalize(action + working memory) gives the action a weight of 1/sqrt(1 + |w|^2): with 9
     features active, two causes alike but for the action are 0.9 similar and merge into one pair."""
-    rl = learner(Config(cause_action=cause_action), n_features=12)
+    rl = learner(Config(cause_action=cause_action, context="working_memory"), n_features=12)
     wm = np.r_[np.ones(9), np.zeros(3)]
     first = rl.update_model(0, wm, effect=10)
     other_action = rl.update_model(1, wm, effect=10)
@@ -182,7 +182,7 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(ca
     working memory, working memory) >= threshold ("separate"); its action's value is the
     count-weighted mean of the predicting pairs' values."""
     rng = np.random.default_rng(5)
-    rl = learner(Config(cause_action=cause_action), n_features=40, n_actions=3)
+    rl = learner(Config(cause_action=cause_action, context="working_memory"), n_features=40, n_actions=3)
     contexts = (rng.random((6, 40)) < 0.15) * rng.random((6, 40))
     for _ in range(300):
         context = contexts[rng.integers(6)] * (rng.random(40) < 0.9)

@@ -1,0 +1,146 @@
+"""Relevance: which of the learner's inputs matter, found by statistical tests on experience.
+
+The learner's context (the cause of a cause-effect pair, and what predictions are
+matched against) is its working memory. Every element of it counts alike in the
+paper, so an input that never matters (a coin-flip sensor) multiplies the contexts:
+each one halves the chance that a context repeats, and what was learned in one
+context teaches nothing in the next. In the spirit of Chapman and Kaelbling's G
+algorithm (an input bit is split on only when a statistical test says it matters),
+each input here earns a relevance weight in [0, 1] from two tests on the stream:
+
+- **controllable**: the agent's own actions change it. The mean absolute change
+  |x_i(t) - x_i(t-1)| conditional on the action taken at t-1 differs between
+  actions by more than chance allows (a one-way test of the action's effect).
+- **reward-predictive**: together with the action taken, it predicts the reward
+  that follows: its correlation with the next reward, per action, is larger than
+  chance allows.
+
+An input's test statistic is a z-score (the effect over its standard error); its
+weight rises linearly from 0 at ``relevance_z`` to 1 at twice that. Inputs that
+never vary have weight 0. The learner multiplies working memory by these weights
+before it compares contexts, so irrelevant inputs drop out of every similarity.
+
+All statistics are moving averages with rate max(1 / n, ``relevance_rate``), where n
+counts the samples: plain means at first, then a window of about 1 / rate samples, so
+relevance follows a world that drifts. Each step costs O(inputs); the weights are
+recomputed every ``relevance_interval`` steps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_MIN_SAMPLES = 10  # an action's statistics take part in a test once it was taken this often
+
+
+class Relevance:
+    """Online tests of each learner input's relevance.
+
+    Args:
+        n_inputs: the most inputs it will be given (vectors may grow up to it).
+        n_slots: number of action slots (the learner's actions, and one for idling).
+        z: the z-score at which an input starts to count (``Config.relevance_z``).
+        rate: the smallest update rate of the moving averages (``Config.relevance_rate``).
+        interval: steps between recomputations of the weights.
+    """
+
+    def __init__(self, n_inputs: int, n_slots: int, z: float, rate: float, interval: int) -> None:
+        self.n_inputs, self.n_slots = int(n_inputs), int(n_slots)
+        self.z, self.rate, self.interval = float(z), float(rate), int(interval)
+        self.steps = 0
+        shape = (self.n_slots, self.n_inputs)
+        self.count = np.zeros(self.n_slots)  # samples per action slot (capped at 1 / rate)
+        self.total = 0.0  # samples over all slots (capped at 1 / rate)
+        # Controllability: the change of each input after each action.
+        self.change_mean = np.zeros(shape)
+        self.change_all = np.zeros(self.n_inputs)
+        self.mean = np.zeros(self.n_inputs)  # each input's mean over all steps
+        self.change_square = np.zeros(self.n_inputs)
+        # Reward prediction: moments of (input before the action, reward after it) per action.
+        self.input_mean = np.zeros(shape)
+        self.input_square = np.zeros(shape)
+        self.input_reward = np.zeros(shape)
+        self.reward_mean = np.zeros(self.n_slots)
+        self.reward_square = np.zeros(self.n_slots)
+        self.weights = np.zeros(self.n_inputs)
+        self.controllable = np.zeros(self.n_inputs)  # last z-scores, for introspection
+        self.predictive = np.zeros(self.n_inputs)
+
+    def update(self, previous: np.ndarray, current: np.ndarray, slot: int, reward: float) -> None:
+        """Take one transition: inputs ``previous`` at t-1, the action ``slot`` taken then, inputs
+        ``current`` at t (both in [0, 1], the same length) and the reward received at t."""
+        n = current.size
+        self.count[slot] = min(self.count[slot] + 1.0, 1.0 / self.rate)
+        self.total = min(self.total + 1.0, 1.0 / self.rate)
+        rate, rate_all = 1.0 / self.count[slot], 1.0 / self.total
+        change = np.abs(current - previous)
+        self.change_mean[slot, :n] += rate * (change - self.change_mean[slot, :n])
+        self.change_all[:n] += rate_all * (change - self.change_all[:n])
+        self.change_square[:n] += rate_all * (change * change - self.change_square[:n])
+        self.mean[:n] += rate_all * (current - self.mean[:n])
+        self.input_mean[slot, :n] += rate * (previous - self.input_mean[slot, :n])
+        self.input_square[slot, :n] += rate * (previous * previous - self.input_square[slot, :n])
+        self.input_reward[slot, :n] += rate * (previous * reward - self.input_reward[slot, :n])
+        self.reward_mean[slot] += rate * (reward - self.reward_mean[slot])
+        self.reward_square[slot] += rate * (reward * reward - self.reward_square[slot])
+        self.steps += 1
+        if self.steps % self.interval == 0:
+            self.recompute()
+
+    def recompute(self) -> np.ndarray:
+        """The weights from the current statistics, (n_inputs,) in [0, 1]."""
+        tested = self.count >= _MIN_SAMPLES
+        if not tested.any():
+            self.weights[:] = 0.0
+            return self.weights
+        count = self.count[tested, None]
+        # Controllable: the largest difference between an action's mean change and the
+        # overall mean change, over its standard error.
+        variance = np.maximum(self.change_square - self.change_all**2, 1e-12)
+        spread = np.abs(self.change_mean[tested] - self.change_all)
+        self.controllable = np.max(spread / np.sqrt(variance / count), axis=0)
+        # Reward-predictive: the largest correlation of an input with the next reward, per
+        # action, times the square root of that action's samples (its z-score under no effect).
+        input_var = self.input_square[tested] - self.input_mean[tested] ** 2
+        reward_var = (self.reward_square - self.reward_mean**2)[tested, None]
+        covariance = self.input_reward[tested] - self.input_mean[tested] * self.reward_mean[tested, None]
+        scale = np.sqrt(np.maximum(input_var * reward_var, 0.0))
+        correlation = np.divide(covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9)
+        self.predictive = np.max(np.abs(correlation) * np.sqrt(count), axis=0)
+        statistic = np.maximum(self.controllable, self.predictive)
+        self.weights = np.clip(statistic / self.z - 1.0, 0.0, 1.0)
+        return self.weights
+
+    # --- Saving -----------------------------------------------------------------------------------
+
+    _ARRAYS = (
+        "count",
+        "change_mean",
+        "change_all",
+        "change_square",
+        "mean",
+        "input_mean",
+        "input_square",
+        "input_reward",
+        "reward_mean",
+        "reward_square",
+        "weights",
+        "controllable",
+        "predictive",
+    )
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        arrays = {name: getattr(self, name) for name in self._ARRAYS}
+        arrays["scalars"] = np.array([self.steps, self.total])
+        return arrays
+
+    def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        for name in self._ARRAYS:
+            value = np.asarray(arrays[name], dtype=np.float64)
+            if value.shape != getattr(self, name).shape:
+                raise ValueError(
+                    f"relevance.{name} has shape {value.shape}, expected {getattr(self, name).shape}"
+                )
+            setattr(self, name, value.copy())
+        steps, self.total = (float(v) for v in arrays["scalars"])
+        self.steps = int(steps)
