@@ -102,6 +102,8 @@ class Agent:
         reward = check_scalar(reward, what="Agent.step reward")
         sensed = np.concatenate([observation, self.action])
         activity = self.feature_creator.step(sensed)
+        if self.config.learner_activity == "graded":
+            activity = self.feature_creator.activity
         features = np.concatenate([observation, activity]) if self._primitive else activity
         choice = self.learner.step(features, reward, self._attendable())
         self.action = np.zeros(self.n_actions)
@@ -201,6 +203,27 @@ class Agent:
             "effect": self.learner.effect[:n].copy(),
             "count": self.learner.count[:n].copy(),
             "value": self.learner.value[:n].copy(),
+        }
+
+    def relevance(self) -> dict[str, np.ndarray]:
+        """How much each input counts in the learner's contexts, and why.
+
+        Returns a dict of arrays: ``observation`` (n_observations,) and ``features``
+        (n_features,), each weight in [0, 1] (with ``context="working_memory"`` every
+        weight is 1: the paper's contexts count everything alike; an observation the
+        learner does not see, ``learner_inputs="features"``, has weight 0); and
+        ``controllable`` and ``predictive``, the z-scores of the two tests behind the
+        weights (:mod:`becca.relevance`), for observations then features.
+        """
+        rl, p, nf = self.learner, self._primitive, self.n_features
+        weights = rl.context_weights[: p + nf]
+        observation = np.zeros(self.n_observations)
+        observation[:p] = weights[:p]
+        return {
+            "observation": observation,
+            "features": weights[p:].copy(),
+            "controllable": rl.relevance.controllable[: p + nf].copy(),
+            "predictive": rl.relevance.predictive[: p + nf].copy(),
         }
 
     def summary(self) -> dict[str, int]:

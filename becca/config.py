@@ -92,6 +92,14 @@ class Config:
     ``"observation+features"`` also treats each observation element as a primitive feature,
     so the agent can act before any group has formed."""
 
+    learner_activity: Literal["winner", "graded"] = "winner"
+    """Which feature activity the learner is given: ``"winner"``, the modified activity after
+    winner-take-all (the one feature left active in each group, the one fed back), or
+    ``"graded"``, every feature's activity before it (feature . input), which changes smoothly
+    with the input, so nearby inputs make nearby contexts. The paper's Fig. 2 and 3 send the
+    feature activity to the learner and the modified activity back to the feature creator and
+    to the reward map; the reward map here always takes the learner's input."""
+
     attend_action_features: bool = False
     """Whether the learner may attend to features that involve the agent's own previous action
     (directly or through lower features). The paper attends to every feature (True). Such

@@ -29,7 +29,10 @@ def parse_world(spec: str) -> tuple[str, dict]:
     options = {}
     for item in filter(None, rest.split(",")):
         key, value = item.split("=", 1)
-        options[key] = json.loads(value) if value[:1] in "0123456789-[{tf\"n" else value
+        try:
+            options[key] = json.loads(value)
+        except json.JSONDecodeError:
+            options[key] = value
     return name, options
 
 

@@ -1,0 +1,89 @@
+"""Relevance (becca/relevance.py, Config.context="relevant"): hand-made streams whose answer is known."""
+
+import numpy as np
+
+from becca import Agent, Config
+from becca.relevance import Relevance
+
+
+def _relevance(n_inputs, n_slots=3):
+    return Relevance(n_inputs, n_slots, z=3.0, rate=1e-3, interval=100)
+
+
+def test_the_input_that_predicts_reward_is_relevant_and_coin_flips_are_not():
+    rng = np.random.default_rng(0)
+    relevance = _relevance(21)
+    previous = rng.integers(0, 2, 21).astype(float)
+    for _ in range(3000):
+        slot = int(rng.integers(3))
+        reward = 1.0 if previous[0] == 1 and slot == 1 else 0.0  # input 0 and action 1 pay
+        current = rng.integers(0, 2, 21).astype(float)
+        relevance.update(previous, current, slot, reward)
+        previous = current
+    weights = relevance.recompute()
+    assert weights[0] == 1.0
+    assert (weights[1:] == 0.0).all(), weights[1:]
+
+
+def test_an_input_the_actions_change_is_relevant_and_one_that_changes_alone_is_not():
+    rng = np.random.default_rng(1)
+    relevance = _relevance(3)
+    previous = np.zeros(3)
+    for _ in range(3000):
+        slot = int(rng.integers(3))
+        current = previous.copy()
+        if slot == 2:  # action 2 toggles input 0; inputs 1 and 2 flip coins on their own
+            current[0] = 1.0 - current[0]
+        current[1:] = rng.integers(0, 2, 2)
+        relevance.update(previous, current, slot, 0.0)
+        previous = current
+    weights = relevance.recompute()
+    assert weights[0] == 1.0 and relevance.controllable[0] > 10 * relevance.controllable[1:].max()
+    assert (weights[1:] == 0.0).all()
+
+
+def test_inputs_that_never_vary_have_no_weight():
+    relevance = _relevance(4)
+    assert (relevance.recompute() == 0).all()  # nothing seen yet
+    for t in range(500):
+        relevance.update(np.full(4, 0.5), np.full(4, 0.5), t % 3, float(t % 2))
+    assert (relevance.recompute() == 0).all()
+
+
+def _noisy_grid(agent, steps, n_distractors, seed):
+    """A 3-cell ring, +-1 steps, the middle cell pays, plus coin-flip sensors."""
+    rng = np.random.default_rng(seed)
+    cell, reward, total = 0, 0.0, []
+    for _ in range(steps):
+        observation = np.concatenate([np.eye(3)[cell], rng.integers(0, 2, n_distractors)])
+        action = agent.step(observation, reward)
+        cell = (cell + (1 if action[0] > 0.5 else 0) - (1 if action[1] > 0.5 else 0)) % 3
+        reward = 1.0 if cell == 1 else -1.0
+        total.append(reward)
+    return np.mean(total[steps // 2 :])
+
+
+def test_an_agent_with_relevant_contexts_ignores_distractors_and_keeps_a_small_model():
+    agent = Agent(3 + 24, 2, seed=0)
+    assert _noisy_grid(agent, 4000, 24, seed=0) > 0.8
+    weights = agent.relevance()
+    assert weights["observation"][:3].min() > 0.5 and weights["observation"][3:].max() < 0.5
+    assert agent.n_pairs < 200
+    paper_context = Agent(3 + 24, 2, seed=0, config=Config(context="working_memory"))
+    assert _noisy_grid(paper_context, 4000, 24, seed=0) < 0.5
+    assert paper_context.n_pairs > 1000
+
+
+def test_relevance_state_round_trips_through_a_file(tmp_path):
+    agent = Agent(3 + 8, 2, seed=3)
+    _noisy_grid(agent, 700, 8, seed=1)
+    agent.save(tmp_path / "a.npz")
+    loaded = Agent.load(tmp_path / "a.npz")
+    np.testing.assert_array_equal(agent.learner.context_weights, loaded.learner.context_weights)
+    np.testing.assert_array_equal(agent.learner.relevance.change_mean, loaded.learner.relevance.change_mean)
+    np.testing.assert_array_equal(agent.learner.cause_norm[: agent.n_pairs], loaded.learner.cause_norm[: loaded.n_pairs])
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        o = np.concatenate([np.eye(3)[rng.integers(3)], rng.integers(0, 2, 8)])
+        r = float(rng.uniform(-1, 1))
+        np.testing.assert_array_equal(agent.step(o, r), loaded.step(o, r))
