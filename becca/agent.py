@@ -283,7 +283,9 @@ class Agent:
         with _Archive(path) as archive:
             meta = archive.meta()
             config, n_observations, n_actions = _checked_meta(path, meta)
-            arrays = archive.state(config, n_observations, n_actions, meta["steps"])
+            arrays = archive.state(
+                config, n_observations, n_actions, meta["steps"], meta["version"]
+            )
             world_state = archive.world_state()
         try:
             agent = cls(n_observations, n_actions, config=config, seed=meta["seed"])
@@ -368,6 +370,26 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.reward_map": ("f", ("L",), None),
     "rl.previous_working_memory": ("f", ("L",), None),
     "rl.action_values": ("f", ("a+1",), None),
+    # Relevance-weighted contexts (file version 3 on; see _SINCE)
+    "rl.cause_norm": ("f", ("p",), lambda z: (0, np.inf)),
+    "rl.cause_centre": ("f", ("p",), None),
+    "rl.context_weights": ("f", ("L",), lambda z: (0, 1)),
+    "rl.previous_features": ("f", ("L",), None),
+    "rl.context_center": ("f", ("L",), None),
+    "rl.relevance.count": ("f", ("a+1",), lambda z: (0, np.inf)),
+    "rl.relevance.change_mean": ("f", ("a+1", "L"), None),
+    "rl.relevance.change_all": ("f", ("L",), None),
+    "rl.relevance.change_square": ("f", ("L",), None),
+    "rl.relevance.mean": ("f", ("L",), None),
+    "rl.relevance.input_mean": ("f", ("a+1", "L"), None),
+    "rl.relevance.input_square": ("f", ("a+1", "L"), None),
+    "rl.relevance.input_reward": ("f", ("a+1", "L"), None),
+    "rl.relevance.reward_mean": ("f", ("a+1",), None),
+    "rl.relevance.reward_square": ("f", ("a+1",), None),
+    "rl.relevance.weights": ("f", ("L",), lambda z: (0, 1)),
+    "rl.relevance.controllable": ("f", ("L",), lambda z: (0, np.inf)),
+    "rl.relevance.predictive": ("f", ("L",), lambda z: (0, np.inf)),
+    "rl.relevance.scalars": ("f", (2,), lambda z: (0, np.inf)),
     # previous action, has previous, attended, last pair, width
     "rl.scalars": (
         "i",
@@ -375,6 +397,14 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
         lambda z: [(-1, z["a"] - 1), (0, 1), (-1, z["l"] - 1), (-1, z["p"] - 1), (0, z["L"])],
     ),
 }
+
+
+_SINCE = {
+    name: 3
+    for name in _ARRAYS
+    if name.startswith(("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f"))
+}
+"""The file version each array first appears in (arrays not named here are in every version)."""
 
 
 def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
@@ -532,14 +562,16 @@ class _Archive:
         return meta
 
     def state(
-        self, config: Config, n_observations: int, n_actions: int, steps: int
+        self, config: Config, n_observations: int, n_actions: int, steps: int, version: int
     ) -> dict[str, np.ndarray]:
-        """The state arrays, each checked against :data:`_ARRAYS` before and after reading."""
+        """The state arrays of a file of ``version``, each checked against :data:`_ARRAYS`
+        before and after reading."""
+        table = {name: spec for name, spec in _ARRAYS.items() if _SINCE.get(name, 1) <= version}
         q = n_observations if config.learner_inputs == "observation+features" else 0
         z = {"o": n_observations, "a": n_actions, "s": n_observations + n_actions, "q": q}
         z.update(L=q + config.max_features, steps=steps)
         z["a+1"] = n_actions + 1
-        headers = {name: self.header(name) for name in _ARRAYS}
+        headers = {name: self.header(name) for name in table}
         for size, (name, bounds) in _FREE_SIZES.items():
             shape = headers[name][0]
             value = shape[0] if shape else -1
@@ -550,7 +582,7 @@ class _Archive:
             z.update(n=z["s"] + z.get("f", 0), l=q + z.get("f", 0))
         expected = {
             name: tuple(d if isinstance(d, int) else z[d] for d in dims)
-            for name, (_, dims, _) in _ARRAYS.items()
+            for name, (_, dims, _) in table.items()
         }
         total = sum(headers[n][1].itemsize * math.prod(shape) for n, shape in expected.items())
         if total > MAX_STATE_BYTES:
@@ -561,7 +593,7 @@ class _Archive:
                 f"{MAX_STATE_BYTES / 2**20:.0f} MiB",
             )
         arrays = {}
-        for name, (kind, _, values) in _ARRAYS.items():
+        for name, (kind, _, values) in table.items():
             shape, dtype, _ = headers[name]
             if dtype.kind not in ({"f"} if kind == "f" else {"i", "u"}) or shape != expected[name]:
                 raise self.bad(

@@ -64,9 +64,15 @@ class ReinforcementLearner:
         c = self.config
         self.relevant = c.context == "relevant"
         self.relevance = Relevance(
-            self.n_features, self.n_actions + 1, c.relevance_z, c.relevance_rate, c.relevance_interval
+            self.n_features,
+            self.n_actions + 1,
+            c.relevance_z,
+            c.relevance_rate,
+            c.relevance_interval,
         )
-        self.context_weights = np.zeros(self.n_features) if self.relevant else np.ones(self.n_features)
+        self.context_weights = (
+            np.zeros(self.n_features) if self.relevant else np.ones(self.n_features)
+        )
         self.previous_features = np.zeros(self.n_features)
         self.context_center = np.zeros(self.n_features)  # m: contexts are compared about it
         self._centre_spread = 0.0
@@ -223,7 +229,9 @@ class ReinforcementLearner:
                 self.context_center[:] = self.relevance.mean
             self._refresh_causes()
 
-    def _context_similarity(self, context: np.ndarray, pairs: np.ndarray | None = None) -> np.ndarray:
+    def _context_similarity(
+        self, context: np.ndarray, pairs: np.ndarray | None = None
+    ) -> np.ndarray:
         """Cosine of the weighted ``context`` (a raw working memory) with each pair's weighted cause
         (all pairs, or those in ``pairs``), both taken about the context centre and with the
         constant bias element: sum_i w_i^2 (x_i - m_i)(c_i - m_i) + bias^2, over the norms.

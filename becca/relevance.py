@@ -103,9 +103,13 @@ class Relevance:
         # action, times the square root of that action's samples (its z-score under no effect).
         input_var = self.input_square[tested] - self.input_mean[tested] ** 2
         reward_var = (self.reward_square - self.reward_mean**2)[tested, None]
-        covariance = self.input_reward[tested] - self.input_mean[tested] * self.reward_mean[tested, None]
+        covariance = (
+            self.input_reward[tested] - self.input_mean[tested] * self.reward_mean[tested, None]
+        )
         scale = np.sqrt(np.maximum(input_var * reward_var, 0.0))
-        correlation = np.divide(covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9)
+        correlation = np.divide(
+            covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9
+        )
         self.predictive = np.max(np.abs(correlation) * np.sqrt(count), axis=0)
         statistic = np.maximum(self.controllable, self.predictive)
         self.weights = np.clip(statistic / self.z - 1.0, 0.0, 1.0)

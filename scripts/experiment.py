@@ -39,10 +39,9 @@ def parse_world(spec: str) -> tuple[str, dict]:
 def one(job):
     world, options, agent, seed, steps, config = job
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from testbed import bench
+    from testbed.cell import run_cell
 
-    cell = bench.run_cell(world, agent, seed, steps, options=options, config=config)
-    cell = cell if isinstance(cell, dict) else cell.__dict__
+    cell = run_cell(world, agent, seed, steps, options=options, config=config).as_dict()
     return job, cell["last_half_mean"], cell.get("stats", {}), cell["agent_ms_per_step"], cell["curve"]
 
 

@@ -92,14 +92,21 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     """Version 1 files predate ``cause_action`` and ``attend_grouped_inputs``: their agents had a
     summed cause and left grouped inputs to their features, and load that way."""
     stream, rewards = _stream(4, 1200)
-    old = Config(correlation_rate=0.02, cause_action="summed", attend_grouped_inputs=False)
+    old = Config(
+        correlation_rate=0.02,
+        cause_action="summed",
+        attend_grouped_inputs=False,
+        context="working_memory",
+    )
     agent = Agent(6, 4, config=old, seed=9)
     for o, r in zip(stream[:600], rewards[:600]):
         agent.step(o, r)
     path = tmp_path / "v1.npz"
     agent.save(path)
     config = {
-        k: v for k, v in old.to_dict().items() if k not in ("cause_action", "attend_grouped_inputs")
+        k: v
+        for k, v in old.to_dict().items()
+        if k not in ("cause_action", "attend_grouped_inputs", "context")
     }
     _rewrite_meta(path, version=1, config=config)
     loaded = Agent.load(path)
