@@ -83,6 +83,7 @@ class Agent:
         self.learner = ReinforcementLearner(
             primitive + self.config.max_features, self.n_actions, self.config, self.rng
         )
+        self.learner.n_primitive = primitive
         self.action = np.zeros(self.n_actions)
         self.steps = 0
         self.trained_in: dict[str, Any] | None = None

@@ -154,6 +154,16 @@ class Config:
     images with their complements are all alike (every pair of views has a cosine near 0.9);
     their deviations tell the views apart."""
 
+    feature_context_weight: float = 0.0
+    """A factor on the relevance weight of every created feature in the contexts
+    (``context="relevant"``), in [0, 1]: below 1 the observation elements count for more than
+    the features made from them; at 0 (the default) a context is made of relevant observation
+    elements alone, and created features serve attention's ties, the reward map and the
+    hierarchy. Measured in docs/experiments.md ("how much created features count in a
+    context"): their all-or-nothing winner-take-all activity fragments the contexts of
+    continuous views (mural_2d 0.04-0.12 at 1, 0.99-1.00 at 0) and changes nothing on the
+    classic worlds."""
+
     relevance_z: float = 3.0
     """The z-score at which an input starts to count as relevant; its weight rises linearly
     from 0 there to 1 at twice this (``context="relevant"``). Higher is stricter. > 0."""
@@ -278,6 +288,7 @@ class Config:
             "exploration",
             "working_memory_decay",
             "context_bias",
+            "feature_context_weight",
         ]
         for name in unit:
             _check_range(name, getattr(self, name), 0.0, 1.0)

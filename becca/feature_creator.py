@@ -8,6 +8,18 @@ each feature's activity, and lets the most active feature of each group inhibit
 the others (winner-take-all). The modified activity is fed back as input at the
 next step, so groups can form over features and make higher-level features.
 
+=========  ====================================================  ===============================
+paper      Algorithm 1                                           here
+=========  ====================================================  ===============================
+1          input = observation ++ previous modified activity     :meth:`FeatureCreator.form_input`
+2          update the correlation estimate                       :meth:`~FeatureCreator.update_correlation`
+3-9        nucleate a group from the most correlated pair,       :meth:`~FeatureCreator.nucleate_group`
+           grow it while the mean correlation is high
+10-12      a new feature when the group input is novel           :meth:`~FeatureCreator.create_features`
+13-14      feature activity = feature . input                    :meth:`~FeatureCreator.feature_activity`
+15         modified activity = winner-take-all                   :meth:`~FeatureCreator.winner_take_all`
+=========  ====================================================  ===============================
+
 Features never change once made. State grows with groups and features, within the
 caps of :class:`becca.Config`; arrays are allocated once at their caps' size.
 """

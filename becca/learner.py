@@ -7,6 +7,28 @@ feature), predicts from the model what follows the current working memory,
 selects the action whose predicted outcome is most rewarding (or, on a fraction
 alpha of steps, a random one), and updates the reward map.
 
+=========  ====================================================  ===============================
+paper      Algorithm 2                                           here
+=========  ====================================================  ===============================
+1          attended feature = max(feature activity)              :meth:`attend`
+2          decay working memory, add the attended feature        :meth:`update_working_memory`
+(3.0)      (not in the paper) which inputs matter                :meth:`update_relevance`
+3.1        cause = normalize(previous action + working memory)   :meth:`_cause`
+3.2-3.7    effect, matches, new pair or count + 1                :meth:`update_model`
+                                                                 (:meth:`_update_model_relevant`)
+4.1-4.3    weighted effects, expected effect                     :meth:`select_by_pair`
+                                                                 (value planner:
+                                                                 :meth:`predict_values`)
+5.1-5.2    expected reward, the action of the best pair          :meth:`select_by_pair`,
+                                                                 :meth:`greedy`
+5.3        random exploration on a fraction alpha of steps       :meth:`explore`
+6          update the reward map                                 :meth:`update_reward_map`
+=========  ====================================================  ===============================
+
+With ``Config.context="relevant"`` (the default) the context of a cause is working memory
+weighted by each input's relevance (:mod:`becca.relevance`) and taken about each input's
+mean; ``Config.paper()`` compares whole working memories, as the paper does.
+
 Actions are discrete: index ``a`` in 0..n_actions-1 is the one-hot action vector
 ``e_a``; ``IDLE`` (-1) is the all-zeros vector (no action).
 """
@@ -74,6 +96,7 @@ class ReinforcementLearner:
             np.zeros(self.n_features) if self.relevant else np.ones(self.n_features)
         )
         self.previous_features = np.zeros(self.n_features)
+        self.n_primitive = 0  # the first inputs are observation elements (set by the agent)
         self.context_center = np.zeros(self.n_features)  # m: contexts are compared about it
         self._centre_spread = 0.0
 
@@ -225,6 +248,7 @@ class ReinforcementLearner:
         self.relevance.update(self.previous_features[: f.size], f, self.previous_action + 1, reward)
         if self.relevance.steps % self.relevance.interval == 0:
             self.context_weights[:] = self.relevance.weights
+            self.context_weights[self.n_primitive :] *= self.config.feature_context_weight
             if self.config.context_center:
                 self.context_center[:] = self.relevance.mean
             self._refresh_causes()

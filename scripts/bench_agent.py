@@ -90,6 +90,36 @@ def measure(inputs: int, warmup: int, timed: int, preset: str) -> dict:
     }
 
 
+WORLDS = ("mural_2d", "arm_camera")
+WORLD_STEPS = 50_000
+BLOCK = 10_000
+
+
+def measure_world(world_name: str, steps: int, seed: int = 0) -> dict:
+    """The agent's own step time in a real world over a long run: the median of each block of
+    ``BLOCK`` steps (a flat cost as the model fills shows as equal medians) and of the last
+    2,000 steps, with the model's size at the end."""
+    import becca
+    import worlds
+
+    world = worlds.make(world_name)
+    try:
+        agent = becca.Agent(world.n_observations, world.n_actions, seed=seed)
+        result = becca.run(agent, world, steps, seed=seed)
+    finally:
+        world.close()
+    seconds = np.asarray(result.agent_seconds)
+    blocks = [float(np.median(seconds[i : i + BLOCK]) * 1e6) for i in range(0, seconds.size, BLOCK)]
+    return {
+        "world": world_name,
+        "steps": int(result.steps),
+        "last_2000_median_us": float(np.median(seconds[-2000:]) * 1e6),
+        "block_median_us": blocks,
+        "last_half_reward": float(result.last_half_mean),
+        **agent.summary(),
+    }
+
+
 def in_subprocess(inputs: int, warmup: int, timed: int, preset: str) -> dict:
     """Each measurement in a fresh process, so peak memory is its own."""
     code = f"import bench_agent, json; print(json.dumps(bench_agent.measure({inputs}, {warmup}, {timed}, {preset!r})))"
@@ -119,6 +149,19 @@ def main() -> None:
             rows.append(row)
             print(json.dumps(row), flush=True)
     memory = None if args.quick else in_subprocess(58, 100_000, 1, "default")
+    world_rows = []
+    for name in WORLDS:
+        steps = 5_000 if args.quick else WORLD_STEPS
+        code = f"import bench_agent, json; print(json.dumps(bench_agent.measure_world({name!r}, {steps})))"
+        out = subprocess.run(
+            [sys.executable, "-c", code],
+            cwd=Path(__file__).parent,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        world_rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        print(json.dumps(world_rows[-1]), flush=True)
     if memory:
         print(json.dumps(memory), flush=True)
     if args.quick:
@@ -147,7 +190,21 @@ def main() -> None:
         f"Peak memory (resident set, whole Python process) after 100,000 steps at 58 inputs, default config: "
         f"**{memory['peak_rss_mb']:.0f} MB** (target <= 1 GB; {memory['groups']} groups, {memory['features']} features, {memory['pairs']} pairs).",
         "For comparison, REFERENCE.md: the last public BECCA release needs 2,600 us per step on a 9-sensor world.",
+        "",
+        f"In real worlds, default config, seed 0, {WORLD_STEPS:,} steps: the agent's own time per step (the world's",
+        f"rendering and physics not included), median of each block of {BLOCK:,} steps and of the last 2,000 (target",
+        "<= 1,000 us, and flat as the model fills).",
+        "",
+        "| world | median us/step per 10,000-step block | last 2,000 steps | target | met | pairs | features | last-half reward |",
+        "|---|---|---:|---:|---|---:|---:|---:|",
     ]
+    for r in world_rows:
+        met = "yes" if r["last_2000_median_us"] <= 1000 else "**no**"
+        blocks = ", ".join(f"{b:.0f}" for b in r["block_median_us"])
+        lines.append(
+            f"| {r['world']} | {blocks} | {r['last_2000_median_us']:.0f} | <= 1,000 us | {met} | {r['pairs']} | {r['features']} | {r['last_half_reward']:.3f} |"
+        )
+    lines += [""]
     import benchdoc
 
     benchdoc.update_section("agent", "\n".join(lines))

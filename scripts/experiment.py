@@ -42,11 +42,19 @@ def one(job):
     from testbed.cell import run_cell
 
     cell = run_cell(world, agent, seed, steps, options=options, config=config).as_dict()
-    return job, cell["last_half_mean"], cell.get("stats", {}), cell["agent_ms_per_step"], cell["curve"]
+    return (
+        job,
+        cell["last_half_mean"],
+        cell.get("stats", {}),
+        cell["agent_ms_per_step"],
+        cell["curve"],
+    )
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("worlds", nargs="+")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--steps", type=int, default=20_000)
@@ -78,17 +86,24 @@ def main() -> None:
     CACHE.parent.mkdir(exist_ok=True)
     CACHE.write_text(json.dumps(cache))
     by_world: dict[str, list[float]] = {}
-    for job, score, stats, ms, curve in results[len(baseline_jobs):]:
+    for job, score, stats, ms, curve in results[len(baseline_jobs) :]:
         world, options, _, seed, steps, _ = job
         low = cache[json.dumps([world, options, "random", seed, steps], sort_keys=True)]
         key = json.dumps([world, options, "expert", seed, steps], sort_keys=True)
         high = cache.get(key)
-        norm = (score - low) / (high - low) if high is not None and abs(high - low) > 1e-12 else float("nan")
+        norm = (
+            (score - low) / (high - low)
+            if high is not None and abs(high - low) > 1e-12
+            else float("nan")
+        )
         label = f"{world} {options}" if options else world
         by_world.setdefault(label, []).append(norm if high is not None else score)
         curve_s = " ".join(f"{c:.2f}" for c in curve[:: max(1, len(curve) // 8)])
-        print(f"{label} seed {seed}: reward {score:.3f} random {low:.3f} expert {high if high is None else round(high, 3)} "
-              f"norm {norm:.2f} {stats} {ms*1e3:.0f}us curve {curve_s}", flush=True)
+        print(
+            f"{label} seed {seed}: reward {score:.3f} random {low:.3f} expert {high if high is None else round(high, 3)} "
+            f"norm {norm:.2f} {stats} {ms * 1e3:.0f}us curve {curve_s}",
+            flush=True,
+        )
     print("config:", config or "default", file=sys.stderr)
     for label, scores in by_world.items():
         print(f"MEDIAN {label}: {np.median(scores):.2f}  ({', '.join(f'{s:.2f}' for s in scores)})")

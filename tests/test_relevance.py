@@ -80,8 +80,12 @@ def test_relevance_state_round_trips_through_a_file(tmp_path):
     agent.save(tmp_path / "a.npz")
     loaded = Agent.load(tmp_path / "a.npz")
     np.testing.assert_array_equal(agent.learner.context_weights, loaded.learner.context_weights)
-    np.testing.assert_array_equal(agent.learner.relevance.change_mean, loaded.learner.relevance.change_mean)
-    np.testing.assert_array_equal(agent.learner.cause_norm[: agent.n_pairs], loaded.learner.cause_norm[: loaded.n_pairs])
+    np.testing.assert_array_equal(
+        agent.learner.relevance.change_mean, loaded.learner.relevance.change_mean
+    )
+    np.testing.assert_array_equal(
+        agent.learner.cause_norm[: agent.n_pairs], loaded.learner.cause_norm[: loaded.n_pairs]
+    )
     rng = np.random.default_rng(5)
     for _ in range(300):
         o = np.concatenate([np.eye(3)[rng.integers(3)], rng.integers(0, 2, 8)])
