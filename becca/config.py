@@ -159,10 +159,9 @@ class Config:
     (``context="relevant"``), in [0, 1]: below 1 the observation elements count for more than
     the features made from them; at 0 (the default) a context is made of relevant observation
     elements alone, and created features serve attention's ties, the reward map and the
-    hierarchy. Measured in docs/experiments.md ("how much created features count in a
-    context"): their all-or-nothing winner-take-all activity fragments the contexts of
-    continuous views (mural_2d 0.04-0.12 at 1, 0.99-1.00 at 0) and changes nothing on the
-    classic worlds."""
+    hierarchy. Their all-or-nothing winner-take-all activity fragments the contexts of
+    continuous views; measured in docs/experiments.md ("how much created features count in a
+    context")."""
 
     relevance_z: float = 3.0
     """The z-score at which an input starts to count as relevant; its weight rises linearly
