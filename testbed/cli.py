@@ -536,7 +536,7 @@ def _log(path: str) -> Path:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     log = _log(args.log)
-    video = _writable(args.video, "--video")
+    video = _writable(args.video, "--video", suffixes=(".mp4",))
     from .replay import replay_video
 
     frames = replay_video(log, video)
@@ -546,7 +546,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     log = _log(args.log)
-    out = _writable(args.out or str(log.with_suffix(".png")), "--out")
+    out = _writable(args.out or str(log.with_suffix(".png")), "--out", suffixes=plot_suffixes())
+    _distinct({"--out": out}, {"the log": str(log)})
     from .report import write_report
 
     write_report(log, out)

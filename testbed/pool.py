@@ -13,6 +13,8 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterable
 
@@ -116,10 +118,44 @@ class _StopOnEvent:
         pass
 
 
-def _init_worker(event) -> None:
+def _init_worker(event, parent: int) -> None:
     global _stop_event
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _stop_event = event
+    exit_with_parent(parent)
+
+
+_PR_SET_PDEATHSIG = 1
+_PARENT_POLL_SECONDS = 0.5
+
+
+def exit_with_parent(parent: int) -> None:
+    """End this worker process when process ``parent`` (the pool's owner) dies, even by SIGKILL.
+
+    On Linux the kernel sends SIGKILL when the process that started this one exits
+    (``prctl(PR_SET_PDEATHSIG)``); that is the forkserver, not the pool's owner, so a
+    daemon thread also checks every half second that ``parent`` is alive.
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while True:
+            time.sleep(_PARENT_POLL_SECONDS)
+            try:
+                os.kill(parent, 0)
+            except ProcessLookupError:
+                os._exit(1)
+            except PermissionError:  # the pid now belongs to another user's process
+                os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _worker_cell(spec: dict[str, Any]) -> CellResult | None:
@@ -136,7 +172,10 @@ def _run_pool(specs: list[dict[str, Any]], jobs: int, finish) -> bool:
     saved = {key: os.environ.get(key) for key in _SINGLE_THREADED}
     os.environ.update({key: value for key, value in _SINGLE_THREADED.items() if saved[key] is None})
     pool = ProcessPoolExecutor(
-        max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,)
+        max_workers=jobs,
+        mp_context=context,
+        initializer=_init_worker,
+        initargs=(stop, os.getpid()),
     )
     try:
         futures = {pool.submit(_worker_cell, spec): i for i, spec in enumerate(specs)}

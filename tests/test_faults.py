@@ -608,3 +608,222 @@ def test_a_signal_in_the_middle_of_a_step_waits_for_its_end_and_a_vast_run_grows
     assert result.interrupted and not result.torn and result.stopped_by == "SIGTERM"
     assert result.steps == 5000 == agent.steps == len(seen) == agent.feature_creator.steps
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL  # put back after the run
+
+
+# --- Sweeps ----------------------------------------------------------------------------------------
+
+
+def test_a_vast_sweep_is_refused_before_it_is_expanded(tmp_path):
+    from testbed import sweep
+
+    for text, key in [
+        ('steps = 100\nseeds = 100000000\nworlds = ["grid_1D"]\n', "seeds"),
+        ('steps = {start = 2, stop = 1000000000}\nworlds = ["grid_1D"]\n', "steps"),
+        (
+            'steps = 10\nworlds = ["grid_1D"]\n[config]\nexploration = {start = 0.0, stop = 1.0, num = 100000000}\n',
+            "config.exploration",
+        ),
+        (
+            'steps = 10\nseeds = 1000\nworlds = ["grid_1D"]\n[config]\nexploration = {start = 0.0, stop = 1.0, num = 1000}\n',
+            None,
+        ),
+    ]:
+        path = tmp_path / "vast.toml"
+        path.write_text(f'name = "vast"\n{text}')
+        peak = _peak_bytes(lambda: sweep.load(path))
+        with pytest.raises(
+            ValueError, match=r"expands to \d+ cells or values, more than the limit of 100000"
+        ) as error:
+            sweep.load(path)
+        assert peak < 2**25 and (key is None or key in str(error.value)), str(error.value)
+
+
+CONCURRENT = """
+name = "concurrent"
+steps = 300
+seeds = {seeds}
+agents = ["becca"]
+reference = false
+worlds = ["grid_1D", "fruit"]
+"""
+
+
+def test_two_sweeps_on_one_directory_keep_every_finished_cell(tmp_path):
+    """Seeds 0-3 and 4-7 into one directory at once: the second waits for the first (naming
+    it), both end well, and the table holds all 16 cells."""
+    from testbed import sweep
+
+    out = tmp_path / "out"
+    processes = []
+    for name, seeds in (("a", "[0, 1, 2, 3]"), ("b", "[4, 5, 6, 7]")):
+        (tmp_path / f"{name}.toml").write_text(CONCURRENT.format(seeds=seeds))
+        argv = [sys.executable, "-m", "testbed.cli", "sweep", str(tmp_path / f"{name}.toml")]
+        argv += ["--out", str(out), "--jobs", "1", "--quiet"]
+        processes.append(
+            subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        )
+    done = [p.communicate(timeout=300) for p in processes]
+    assert [p.returncode for p in processes] == [0, 0], done
+    assert all("8 cells: 8 run" in err for _, err in done), done
+    assert (
+        sum("is in use by process" in err and "waiting for it to end" in err for _, err in done)
+        == 1
+    )
+    rows = sweep.read_table(out / "results.csv")
+    assert sorted((r["world"], r["seed"]) for r in rows) == sorted(
+        (w, s) for w in ("grid_1D", "fruit") for s in range(8)
+    )
+    assert not list(out.glob("*.tmp"))
+
+
+def _descendants(pid: int) -> set[int]:
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found, todo = set(), [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.add(child)
+            todo.append(child)
+    return found
+
+
+def test_sweep_workers_exit_when_the_sweep_is_killed(tmp_path):
+    import signal
+    import time
+
+    (tmp_path / "long.toml").write_text(
+        'name = "long"\nsteps = 10000000\nseeds = 2\nagents = ["random"]\nreference = false\nworlds = ["grid_1D"]\n'
+    )
+    argv = [sys.executable, "-m", "testbed.cli", "sweep", str(tmp_path / "long.toml")]
+    process = subprocess.Popen(argv + ["--out", str(tmp_path / "out"), "--jobs", "2", "--quiet"])
+    workers: set[int] = set()
+    for _ in range(300):  # until the pool's two workers run
+        time.sleep(0.1)
+        workers = _descendants(process.pid)
+        if len(workers) >= 3:  # the forkserver and two workers
+            break
+    assert len(workers) >= 3, workers
+    time.sleep(0.5)
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=30)
+    for _ in range(100):
+        alive = {pid for pid in workers if Path(f"/proc/{pid}").exists() and "Z" not in _state(pid)}
+        if not alive:
+            break
+        time.sleep(0.1)
+    assert not alive, f"orphaned workers still running: {alive}"
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return "Z"
+
+
+# --- Replay and report: one line for every bad log -------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory) -> Path:
+    from testbed.cli import main
+
+    path = tmp_path_factory.mktemp("log") / "run.mcap"
+    assert (
+        main(["run", "mural", "--steps", "20", "--seed", "0", "--quiet", "--record", str(path)])
+        == 0
+    )
+    return path
+
+
+def _forged_log(
+    path: Path,
+    recorded: Path,
+    *,
+    drop: str | None = None,
+    change: dict | None = None,
+    foreign: bool = False,
+) -> Path:
+    """A log with BECCA metadata that lacks ``drop`` or has ``change``, or whose step messages are of another schema."""
+    from google.protobuf.timestamp_pb2 import Timestamp
+    from mcap_protobuf.writer import Writer
+
+    from testbed import logs
+
+    meta = logs.read_metadata(recorded)
+    meta.pop(drop, None)
+    meta.update(change or {})
+    with open(path, "wb") as f:
+        writer = Writer(f)
+        writer.add_metadata("becca", {k: json.dumps(v) for k, v in meta.items()})
+        if foreign:
+            for topic in (
+                "/observation",
+                "/action",
+                "/reward",
+                "/agent",
+                "/world/state",
+                "/camera",
+            ):
+                writer.write_message(topic, Timestamp(seconds=1), log_time=1, sequence=0)
+        writer.finish()
+    return path
+
+
+@pytest.mark.parametrize(
+    "forge, message",
+    [
+        ({"drop": "world"}, "its BECCA metadata has no 'world' (expected a world name)"),
+        ({"drop": "n_actions"}, "its BECCA metadata has no 'n_actions'"),
+        (
+            {"change": {"state_fields": 3}},
+            "its BECCA metadata 'state_fields' is 3, expected a list",
+        ),
+        (
+            {"change": {"step_ns": "fast"}},
+            "its BECCA metadata 'step_ns' is fast, expected an integer >= 1",
+        ),
+        (
+            {"change": {"camera": [1]}},
+            "its BECCA metadata 'camera' is [1], expected null or a table",
+        ),
+        (
+            {"foreign": True},
+            "the message on /observation at step 0 is a Timestamp, not what a BECCA log writes there",
+        ),
+    ],
+)
+def test_report_and_replay_give_one_line_for_a_log_they_cannot_use(
+    tmp_path, capsys, recorded, forge, message
+):
+    from testbed.cli import main
+
+    log = _forged_log(tmp_path / "forged.mcap", recorded, **forge)
+    for argv in (
+        ["report", str(log), "--out", str(tmp_path / "r.png")],
+        ["replay", str(log), "--video", str(tmp_path / "v.mp4")],
+    ):
+        status = main(argv)
+        err = capsys.readouterr().err
+        assert status == 2 and err.count("\n") == 1 and message in err, (argv, err)
+
+
+def test_replay_refuses_a_video_it_cannot_write_before_reading_the_log(tmp_path, capsys, recorded):
+    from testbed.cli import main
+
+    for video, message in [
+        (tmp_path / "video", "--video '{}': expected a name ending in .mp4, got no suffix"),
+        (Path("/proc/v.mp4"), "--video '{}': cannot write in '/proc'"),
+    ]:
+        status = main(["replay", str(recorded), "--video", str(video)])
+        err = capsys.readouterr().err
+        assert status == 2 and err.count("\n") == 1 and message.format(video) in err, err
+    status = main(["report", str(recorded), "--out", str(recorded)])
+    err = capsys.readouterr().err
+    assert status == 2 and "expected a name ending in" in err
+    assert main(["replay", str(recorded), "--video", str(tmp_path / "v.mp4")]) == 0

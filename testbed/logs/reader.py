@@ -212,9 +212,22 @@ class _Scanner:
             raise ValueError(
                 f"{name!r} is a BECCA log of format version {meta['format_version']}; this reader knows versions up to {FORMAT_VERSION}"
             )
+        _check_metadata(name, meta)
         return meta
 
     def __iter__(self) -> Iterator[tuple[str, int, int, Any]]:
+        """Each step message as (topic, step, log time, decoded message); a message that does not
+        decode as its topic's schema raises ``ValueError`` naming the file and the topic."""
+        for topic, step, log_time, message in self._messages():
+            expected = _FIELDS.get(topic)
+            if expected is not None and not all(hasattr(message, f) for f in expected):
+                raise ValueError(
+                    f"{str(self.path)!r}: the message on {topic} at step {step} is a "
+                    f"{type(message).__name__}, not what a BECCA log writes there (fields {', '.join(expected)})"
+                )
+            yield topic, step, log_time, message
+
+    def _messages(self) -> Iterator[tuple[str, int, int, Any]]:
         schemas: dict[int, Schema] = {}
         decoders: dict[int, Any] = {}
         topics: dict[int, str] = {}
@@ -242,11 +255,78 @@ class _Scanner:
                         if self.keep_attachment_data:
                             self.attachments.append(record)
                 elif isinstance(record, Metadata) and record.name == "becca.end":
-                    self.end = {k: json.loads(v) for k, v in record.metadata.items()}
+                    try:
+                        self.end = {k: json.loads(v) for k, v in record.metadata.items()}
+                    except json.JSONDecodeError:
+                        raise ValueError(
+                            f"{str(self.path)!r}: its end record ('becca.end') is not JSON"
+                        ) from None
         except _STREAM_ERRORS:
             self.truncated = True
         finally:
             self._file.close()
+
+
+# The fields the reader takes from each step topic's messages.
+_FIELDS = {
+    "/observation": ("values",),
+    "/action": ("values",),
+    "/reward": ("value",),
+    "/agent": (
+        "attended_feature",
+        "n_groups",
+        "n_features",
+        "n_pairs",
+        "active_features",
+        "activity",
+    ),
+    "/camera": ("encoding", "height", "width", "data"),
+    "/view": ("encoding", "height", "width", "data"),
+}
+
+
+def _is_int(value: Any, low: int = 0) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= low
+
+
+# What the reader, report and replay take from the start record: key -> (check, expected).
+_METADATA = {
+    "world": (lambda v: isinstance(v, str), "a world name"),
+    "seed": (lambda v: v is None or _is_int(v), "null or an integer >= 0"),
+    "n_observations": (lambda v: _is_int(v, 1), "an integer >= 1"),
+    "n_actions": (lambda v: _is_int(v, 1), "an integer >= 1"),
+    "step_ns": (lambda v: _is_int(v, 1), "an integer >= 1"),
+    "state_fields": (
+        lambda v: (
+            isinstance(v, list)
+            and all(
+                isinstance(f, dict)
+                and all(isinstance(f.get(k), str) for k in ("key", "field", "kind"))
+                and isinstance(f.get("shape"), list)
+                and all(_is_int(n) for n in f["shape"])
+                for f in v
+            )
+        ),
+        "a list of {key, field, kind, shape}",
+    ),
+    "camera": (lambda v: v is None or isinstance(v, dict), "null or a table"),
+    "view": (lambda v: v is None or isinstance(v, dict), "null or a table"),
+    "initial_observation": (
+        lambda v: isinstance(v, list) and all(isinstance(x, (int, float)) for x in v),
+        "a list of numbers",
+    ),
+}
+
+
+def _check_metadata(name: str, meta: dict[str, Any]) -> None:
+    """``ValueError`` naming the file and the key when the start record lacks what the readers use."""
+    for key, (check, expected) in _METADATA.items():
+        if key not in meta:
+            raise ValueError(f"{name!r}: its BECCA metadata has no {key!r} (expected {expected})")
+        if not check(meta[key]):
+            raise ValueError(
+                f"{name!r}: its BECCA metadata {key!r} is {str(meta[key])[:60]}, expected {expected}"
+            )
 
 
 def _vector(values) -> np.ndarray:
@@ -254,7 +334,12 @@ def _vector(values) -> np.ndarray:
 
 
 def _image(message) -> np.ndarray:
-    channels = _CHANNELS[message.encoding]
+    channels = _CHANNELS.get(message.encoding)
+    if channels is None or len(message.data) != message.height * message.width * channels:
+        raise ValueError(
+            f"an image of encoding {message.encoding!r}, {message.height}x{message.width}, "
+            f"{len(message.data)} bytes: expected {', '.join(_CHANNELS)} of that size"
+        )
     image = np.frombuffer(message.data, dtype=np.uint8).reshape(
         message.height, message.width, channels
     )

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import datetime
+import fcntl
 import json
 import os
 import re
@@ -12,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+
+from becca.files import atomic_write
 
 from .. import bench, pool
 from ..cell import CellResult
@@ -29,7 +33,31 @@ from .table import (
 )
 
 
-TABLE, PLOT, META, LOGS = "results.csv", "summary.png", "sweep.json", "logs"
+TABLE, PLOT, META, LOGS, LOCK = "results.csv", "summary.png", "sweep.json", "logs", ".sweep.lock"
+
+
+@contextlib.contextmanager
+def locked(out: Path, name: str):
+    """Hold ``out/.sweep.lock`` (an exclusive ``flock``) while a sweep writes to ``out``.
+
+    A second sweep on the same directory waits for the first, saying which process holds
+    it, then runs what is left: two sweeps never write one table at once. The lock goes
+    with the process that holds it, however it ends (even by SIGKILL).
+    """
+    with open(out / LOCK, "a+") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "another sweep"
+            print(f"sweep: {out} is in use by {holder}; waiting for it to end", file=sys.stderr)
+            fcntl.flock(f, fcntl.LOCK_EX)
+        f.seek(0)
+        f.truncate()
+        since = datetime.datetime.now().isoformat(timespec="seconds")
+        f.write(f"process {os.getpid()} (sweep {name!r}, since {since})\n")
+        f.flush()
+        yield
 
 
 @dataclass
@@ -89,6 +117,11 @@ def run(
     out = Path(out) if out is not None else default_out(sweep)
     out.mkdir(parents=True, exist_ok=True)
     out = out.resolve()  # workers (Ray workers on other nodes) see absolute paths
+    with locked(out, sweep.name):
+        return _run_locked(sweep, out, backend, address, jobs, progress, started)
+
+
+def _run_locked(sweep, out, backend, address, jobs, progress, started) -> SweepResult:
     table_path = out / TABLE
 
     rows = {row["key"]: row for row in read_table(table_path)}
@@ -182,6 +215,8 @@ def run(
     finally:
         if bar is not None:
             bar.close()
+        for row in read_table(table_path):  # a finished cell on disk is never dropped
+            rows.setdefault(row["key"], row)
         final = ordered()
         normalize(final)
         table.rewrite(final)
@@ -221,6 +256,5 @@ def _write_meta(
         "wall_seconds": result.wall_seconds, "revision": revision, "command": " ".join(["becca", *sys.argv[1:]]) if Path(sys.argv[0]).name == "becca" else None,
         "spec": sweep.spec,
     }  # fmt: skip
-    temporary = result.out / (META + ".tmp")
-    temporary.write_text(json.dumps(meta, indent=1, default=str) + "\n")
-    os.replace(temporary, result.out / META)
+    with atomic_write(result.out / META, "sweep metadata") as f:
+        f.write((json.dumps(meta, indent=1, default=str) + "\n").encode())

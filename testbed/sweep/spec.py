@@ -153,6 +153,7 @@ def parse(
     if _is_int(seeds_value):
         if seeds_value < 1:
             raise fail("seeds", f"a number of seeds must be >= 1, got {seeds_value}")
+        _check_count(seeds_value, "seeds", fail)
         seeds = list(range(seeds_value))
     else:
         seeds = _values(seeds_value, "seeds", fail, scalar=False)
@@ -191,6 +192,15 @@ def parse(
         )
     world_axes = _world_axes(data["worlds"], fail)
 
+    # Counted before anything is expanded: the settings' product can be vast.
+    config_count = math.prod(len(values) for _, values in config_axes)
+    per_world = len(steps) * len(seeds) * (len(agents) + 2 * reference)
+    per_world += len(steps) * len(seeds) * (config_count - 1) * ("becca" in agents)
+    _check_count(
+        sum(math.prod(len(v) for _, v in option_axes) for _, option_axes in world_axes) * per_world,
+        None,
+        fail,
+    )
     cells: dict[str, Cell] = {}
 
     def add(cell: Cell) -> None:
@@ -294,6 +304,7 @@ def _range(table: dict[str, Any], key: str, fail) -> list[Any]:
         count = math.ceil((stop - start) / step - 1e-9)
         if count <= 0:
             raise fail(key, f"the range from {start} to {stop} (excluded) by {step} is empty")
+        _check_count(count, key, fail)
         if integers and _is_int(step):
             return list(range(start, stop, step))
         values = [start + i * step for i in range(count)]
@@ -306,6 +317,7 @@ def _range(table: dict[str, Any], key: str, fail) -> list[Any]:
             )
         if not isinstance(log, bool):
             raise fail(f"{key}.log", f"expected true or false, got {log!r}")
+        _check_count(num, key, fail)
         if log and (start <= 0 or stop <= 0):
             raise fail(key, f"a log range needs start and stop > 0, got {start} and {stop}")
         if start == stop:
@@ -334,6 +346,7 @@ def _config_axes(table: dict[str, Any], fail) -> list[tuple[str, list[Any]]]:
             except (ValueError, TypeError) as error:
                 raise fail(key, str(error)) from None
         axes.append((name, values))
+    _check_count(math.prod(len(values) for _, values in axes), "config", fail)
     for combo in _product(axes):
         try:
             Config.from_dict(combo)
@@ -379,6 +392,16 @@ def _world_axes(value: Any, fail) -> list[tuple[str, list[tuple[str, list[Any]]]
             )
         )
     return axes
+
+
+def _check_count(count: int, key: str | None, fail) -> None:
+    """Refuse, before expanding it, a setting or a sweep of more than :data:`MAX_CELLS` cells."""
+    if count > MAX_CELLS:
+        raise fail(
+            key,
+            f"expands to {count} cells or values, more than the limit of {MAX_CELLS}; "
+            "is a range or list much longer than meant?",
+        )
 
 
 def _product(axes: Sequence[tuple[str, list[Any]]]) -> list[dict[str, Any]]:

@@ -14,6 +14,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from becca.files import atomic_write
+
 from .. import bench
 from ..cell import CellResult
 
@@ -168,15 +170,14 @@ class _Table:
         self.path, self.columns, self.file = path, list(columns), None
 
     def rewrite(self, rows: Iterable[dict[str, Any]]) -> None:
+        """Replace the file with ``rows`` atomically (a temporary of its own name, renamed over it)."""
         if self.file is not None:
             self.file.close()
-        temporary = self.path.with_name(self.path.name + ".tmp")
-        with open(temporary, "w", newline="") as f:
-            csv.writer(f, lineterminator="\n").writerow(self.columns)
-            f.writelines(_csv_line(row, self.columns) for row in rows)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(temporary, self.path)
+        text = io.StringIO(newline="")
+        csv.writer(text, lineterminator="\n").writerow(self.columns)
+        text.writelines(_csv_line(row, self.columns) for row in rows)
+        with atomic_write(self.path, "sweep table") as f:
+            f.write(text.getvalue().encode())
         self.file = open(self.path, "a", newline="")
 
     def append(self, row: dict[str, Any]) -> None:
