@@ -754,6 +754,7 @@ def _forged_log(
     from mcap_protobuf.writer import Writer
 
     from testbed import logs
+    from testbed.logs.reader import _STEP_TOPICS
 
     meta = logs.read_metadata(recorded)
     meta.pop(drop, None)
@@ -762,14 +763,7 @@ def _forged_log(
         writer = Writer(f)
         writer.add_metadata("becca", {k: json.dumps(v) for k, v in meta.items()})
         if foreign:
-            for topic in (
-                "/observation",
-                "/action",
-                "/reward",
-                "/agent",
-                "/world/state",
-                "/camera",
-            ):
+            for topic in (*_STEP_TOPICS, "/camera"):
                 writer.write_message(topic, Timestamp(seconds=1), log_time=1, sequence=0)
         writer.finish()
     return path

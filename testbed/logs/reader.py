@@ -267,19 +267,20 @@ class _Scanner:
             self._file.close()
 
 
+_AGENT_FIELDS = (
+    "attended_feature",
+    "n_groups",
+    "n_features",
+    "n_pairs",
+    "active_features",
+    "activity",
+)
 # The fields the reader takes from each step topic's messages.
 _FIELDS = {
     "/observation": ("values",),
     "/action": ("values",),
     "/reward": ("value",),
-    "/agent": (
-        "attended_feature",
-        "n_groups",
-        "n_features",
-        "n_pairs",
-        "active_features",
-        "activity",
-    ),
+    "/agent": _AGENT_FIELDS,
     "/camera": ("encoding", "height", "width", "data"),
     "/view": ("encoding", "height", "width", "data"),
 }
@@ -440,19 +441,7 @@ def read(path: str | Path, *, images: bool = False) -> Episode:
     scanner = _Scanner(path, images=images)
     meta = scanner.metadata
     columns: dict[str, list] = {
-        k: []
-        for k in (
-            "steps",
-            "observations",
-            "actions",
-            "rewards",
-            "attended_feature",
-            "n_groups",
-            "n_features",
-            "n_pairs",
-            "active_features",
-            "activity",
-        )
+        k: [] for k in ("steps", "observations", "actions", "rewards", *_AGENT_FIELDS)
     }
     states: dict[str, list] = {f.key: [] for f in scanner.state_fields}
     frames: list[np.ndarray] = []
@@ -464,14 +453,7 @@ def read(path: str | Path, *, images: bool = False) -> Episode:
         columns["observations"].append(record.observation)
         columns["actions"].append(record.action)
         columns["rewards"].append(record.reward)
-        for key in (
-            "attended_feature",
-            "n_groups",
-            "n_features",
-            "n_pairs",
-            "active_features",
-            "activity",
-        ):
+        for key in _AGENT_FIELDS:
             columns[key].append(record.agent[key])
         for key, value in record.state.items():
             states[key].append(value)
