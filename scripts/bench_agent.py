@@ -21,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from worlds.encoders import StepActions, with_complements  # noqa: E402
 
@@ -205,7 +204,7 @@ def main() -> None:
             f"| {r['world']} | {blocks} | {r['last_2000_median_us']:.0f} | <= 1,000 us | {met} | {r['pairs']} | {r['features']} | {r['last_half_reward']:.3f} |"
         )
     lines += [""]
-    import benchdoc
+    from testbed import benchdoc
 
     benchdoc.update_section("agent", "\n".join(lines))
     print("\n".join(lines))

@@ -12,11 +12,9 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from becca import Config  # noqa: E402
 from testbed import bench  # noqa: E402
@@ -117,7 +115,7 @@ def main() -> None:
     text = "\n".join(lines)
     print(text)
     if not args.no_doc:
-        import benchdoc
+        from testbed import benchdoc
 
         benchdoc.update_section("variants", text)
 

@@ -20,12 +20,10 @@ import argparse
 import os
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import benchdoc  # noqa: E402
+from testbed import benchdoc
 
 import worlds  # noqa: E402
 from worlds.render import ensure_backend  # noqa: E402

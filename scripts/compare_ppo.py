@@ -31,8 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import benchdoc  # noqa: E402
+from testbed import benchdoc
 
 WORLDS = ("mural", "reach", "grid_2D")
 

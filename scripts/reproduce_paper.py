@@ -39,8 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import benchdoc  # noqa: E402
+from testbed import benchdoc
 
 import becca  # noqa: E402
 from becca.baselines import make_agent  # noqa: E402

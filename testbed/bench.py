@@ -19,7 +19,6 @@ they exist, else against the mean of those runs over seeds.
 from __future__ import annotations
 
 import datetime
-import importlib.util
 import json
 import math
 import os
@@ -363,13 +362,6 @@ def write_outputs(bench: dict[str, Any], out_dir: str | os.PathLike) -> dict[str
     return paths
 
 
-def _benchdoc():
-    spec = importlib.util.spec_from_file_location("benchdoc", REPO / "scripts" / "benchdoc.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def write_doc(
     bench: dict[str, Any],
     *,
@@ -380,9 +372,10 @@ def write_doc(
     """Write the table into section ``section`` of ``docs/benchmarks.md`` and the plot to ``figure``.
 
     The section says how the figures were made (worlds, agents, seeds, steps, command)
-    and is stamped with the date and machine by ``scripts/benchdoc.update_section``.
+    and is stamped with the date and machine by :func:`testbed.benchdoc.update_section`.
     """
-    benchdoc = _benchdoc()
+    from . import benchdoc
+
     doc = Path(doc) if doc is not None else benchdoc.DOC
     figure = Path(figure)
     figure.parent.mkdir(parents=True, exist_ok=True)

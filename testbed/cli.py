@@ -447,9 +447,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     if args.doc:
+        from testbed import benchdoc
+
         bench.write_doc(results)
         print(
-            f"doc:     {bench._benchdoc().DOC} (section 'classic'), {bench.DOC_FIGURE}",
+            f"doc:     {benchdoc.DOC} (section 'classic'), {bench.DOC_FIGURE}",
             file=sys.stderr,
         )
     if results["meta"]["interrupted"]:

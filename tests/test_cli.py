@@ -231,11 +231,11 @@ class Interrupting(World):
 
 
 def test_ctrl_c_keeps_what_was_done(capsys, tmp_path, monkeypatch):
-    worlds._load()
+    worlds.registry._load()
     monkeypatch.setitem(
-        worlds._REGISTRY,
+        worlds.registry._REGISTRY,
         "interrupting",
-        worlds.Entry("interrupting", Interrupting, "test world", "tests"),
+        worlds.registry.Entry("interrupting", Interrupting, "test world", "tests"),
     )
     plot = tmp_path / "reward.png"
     status, out, _ = run_cli(

@@ -92,14 +92,14 @@ def site(tmp_path, monkeypatch):
 def registry(monkeypatch):
     """A copy of the registry and its problems for the test, and no world variables from the caller's environment."""
     worlds.available()
-    monkeypatch.setattr(worlds, "_REGISTRY", dict(worlds._REGISTRY))
-    monkeypatch.setattr(worlds, "_PROBLEMS", list(worlds._PROBLEMS))
+    monkeypatch.setattr(worlds.registry, "_REGISTRY", dict(worlds.registry._REGISTRY))
+    monkeypatch.setattr(worlds.registry, "_PROBLEMS", list(worlds.registry._PROBLEMS))
     monkeypatch.delenv(worlds.WORLDS_DIR_VARIABLE, raising=False)
     monkeypatch.delenv(worlds.WORLD_MODULES_VARIABLE, raising=False)
     before = set(sys.modules)
     yield
     for name in set(sys.modules) - before:
-        if name.endswith("_worlds") or name.startswith(worlds.FILE_PACKAGE + "."):
+        if name.endswith("_worlds") or name.startswith(worlds.registry.FILE_PACKAGE + "."):
             del sys.modules[name]
 
 
@@ -225,5 +225,6 @@ def test_load_file_is_idempotent_and_refuses_a_second_file_of_the_same_name(tmp_
     with pytest.raises(RuntimeError, match="late failure"):
         worlds.load_file(broken)
     assert (
-        "halfway" not in worlds.available() and f"{worlds.FILE_PACKAGE}.halfway" not in sys.modules
+        "halfway" not in worlds.available()
+        and f"{worlds.registry.FILE_PACKAGE}.halfway" not in sys.modules
     )

@@ -164,5 +164,7 @@ def test_bad_options_are_rejected_with_the_allowed_range(options, message):
 
 def test_bad_action_shape_is_rejected(reach):
     reach.reset(seed=0)
-    with pytest.raises(ValueError, match=r"action for world 'reach': expected a vector of length 8"):
+    with pytest.raises(
+        ValueError, match=r"action for world 'reach': expected a vector of length 8"
+    ):
         reach.step(np.zeros(3))

@@ -21,11 +21,11 @@ BECCA = [sys.executable, "-m", "testbed.cli"]
 def registry(monkeypatch):
     """A copy of the registry for the test: worlds it registers are gone afterwards."""
     worlds.available()
-    monkeypatch.setattr(worlds, "_REGISTRY", dict(worlds._REGISTRY))
+    monkeypatch.setattr(worlds.registry, "_REGISTRY", dict(worlds.registry._REGISTRY))
     before = set(sys.modules)
     yield
     for name in set(sys.modules) - before:
-        if name.startswith(worlds.FILE_PACKAGE + "."):
+        if name.startswith(worlds.registry.FILE_PACKAGE + "."):
             del sys.modules[name]
 
 

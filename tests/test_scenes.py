@@ -1,8 +1,5 @@
 """assets/scenes/*.xml: the worlds' scenes as plain MJCF, kept equal to the code that composes them."""
 
-import importlib.util
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
@@ -10,13 +7,7 @@ import pytest
 import worlds
 from helpers import random_one_hot_actions, rollout
 from worlds import parts
-
-REPO = Path(__file__).resolve().parents[1]
-spec = importlib.util.spec_from_file_location(
-    "export_scenes", REPO / "scripts" / "export_scenes.py"
-)
-export_scenes = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(export_scenes)
+from worlds import scenes as export_scenes
 
 
 @pytest.mark.parametrize("world", sorted(export_scenes.WORLDS))

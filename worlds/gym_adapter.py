@@ -57,9 +57,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-import worlds
 from becca.world import World
-from worlds import register_prefix
+from worlds import registry
+from worlds.registry import register_prefix
 from worlds.continuous import (
     BoxCode,
     CommandActions,
@@ -102,7 +102,7 @@ class BeccaEnv(gymnasium.Env):
         render_mode: None or ``"rgb_array"``.
         action_type: ``"discrete"`` (Discrete(n_actions + 1), 0 = no action),
             ``"multibinary"`` (MultiBinary(n_actions)) or ``"box"`` (Box(0, 1, (n_actions,))).
-        world_options: options for ``worlds.make(world, **world_options)``.
+        world_options: options for ``registry.make(world, **world_options)``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
@@ -122,7 +122,7 @@ class BeccaEnv(gymnasium.Env):
             raise ValueError(
                 f"BeccaEnv: action_type must be one of {', '.join(ACTION_TYPES)}, got {action_type!r}"
             )
-        self.world = worlds.make(world, **dict(world_options or {}))
+        self.world = registry.make(world, **dict(world_options or {}))
         self.render_mode = render_mode
         self.action_type = action_type
         n = self.world.n_actions
@@ -202,10 +202,10 @@ def register_envs() -> list[str]:
     """
     # The built-in modules (some may not be loaded yet when worlds imports this one), and
     # whatever else is registered by now; plugins are not loaded from here.
-    for module in worlds._MODULES:
+    for module in registry._MODULES:
         importlib.import_module(module)
     ids = []
-    for entry in list(worlds._REGISTRY.values()):
+    for entry in list(registry._REGISTRY.values()):
         ids.append(env_id(entry.name))
         if ids[-1] not in gymnasium.registry:
             gymnasium.register(

@@ -422,9 +422,9 @@ def check_world(
     check_scalar(bar_ms, what="check: bar_ms", low=1e-6, high=np.inf)
     owned = isinstance(world, str)
     if owned:
-        import worlds
+        from worlds import registry
 
-        world = worlds.make(world, **(options or {}))
+        world = registry.make(world, **(options or {}))
     elif options:
         raise ValueError("check: options are for a world given by name; this one is already made")
     report = CheckReport(
