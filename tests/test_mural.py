@@ -15,6 +15,7 @@ import multiprocessing
 import numpy as np
 import pytest
 
+import becca
 import worlds
 from worlds.mural import Mural, textures
 
@@ -406,17 +407,66 @@ def test_reproduce_paper_runs_end_to_end(tmp_path):
         timeout=300,
     )
     assert done.returncode == 0, done.stderr
-    for name in ("fig4_mural.png", "fig5_features.png"):
+    for name in (
+        "fig4_mural.png",
+        "fig5_features.png",
+        "fig4_mural_paper.png",
+        "fig5_features_paper.png",
+        "fig_stages.png",
+    ):
         assert (tmp_path / name).stat().st_size > 10_000
-    assert "Normalized score" in done.stdout and "| becca |" in done.stdout
+    for config in ("default", "paper"):
+        numbers = json.loads((tmp_path / f"paper_runs_{config}.json").read_text())
+        assert numbers["steps"] == 150 and numbers["config"] == config
+        assert [run["seed"] for run in numbers["becca"]] == [0]
+        assert (
+            len(numbers["becca"][0]["stages"]["feature_steps"]) == numbers["becca"][0]["n_features"]
+        )
+    assert "| Config.paper() (1 seeds)" in done.stdout and "BECCA against random" in done.stdout
 
 
-def test_feature_images_expand_lower_features():
+def _reproduce_paper():
     sys.path.insert(0, str(SCRIPTS))
     try:
         import reproduce_paper
     finally:
         sys.path.remove(str(SCRIPTS))
+    return reproduce_paper
+
+
+def test_the_model_predicts_well_from_when_its_accuracy_nears_its_final_level():
+    rp = _reproduce_paper()
+    hits = np.full(6000, np.nan)  # no prediction until step 1000
+    hits[1000:3000] = np.arange(2000) % 5 == 0  # 20% right
+    hits[3000:] = np.arange(3000) % 5 != 0  # 80% right from step 3000
+    step, final = rp.predicts_well_step(hits)
+    assert final == pytest.approx(0.8)
+    assert 3000 <= step <= 3000 + rp.ACCURACY_WINDOW
+    assert rp.predicts_well_step(np.zeros(6000)) == (None, 0.0)
+    assert rp.predicts_well_step(np.full(6000, np.nan))[0] is None
+
+
+def test_the_models_prediction_is_the_heaviest_effect_of_pairs_with_the_chosen_action():
+    rp = _reproduce_paper()
+    agent = becca.Agent(3, 2, seed=0)  # default config: the 3 observations are primitive features
+    learner = agent.learner
+    learner.width = 3
+    here, elsewhere = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    for _ in range(3):
+        learner.update_model(0, here, effect=1)
+    learner.update_model(0, here, effect=2)
+    learner.update_model(1, here, effect=0)
+    learner.working_memory[:3] = here
+    learner.previous_action = 0
+    assert rp.predicted_effect(agent) == 1
+    learner.previous_action = 1
+    assert rp.predicted_effect(agent) == 0
+    learner.working_memory[:3] = elsewhere  # no cause like it
+    assert rp.predicted_effect(agent) is None
+
+
+def test_feature_images_expand_lower_features():
+    reproduce_paper = _reproduce_paper()
     low = np.zeros(58 + 2)
     low[0] = 1.0  # pixel 0 bright
     high = np.zeros(58 + 2)
