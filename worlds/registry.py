@@ -80,6 +80,7 @@ _MODULES = [
     "worlds.tracking",
     "worlds.dmc",
     "worlds.gym_adapter",
+    "worlds.distracted",
 ]
 _loaded = False
 _AFTER_LOAD: list[Callable[[], Any]] = []
