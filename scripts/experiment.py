@@ -4,7 +4,7 @@ Runs BECCA with Config changes on worlds with options, over seeds, in parallel, 
 prints each run's normalized score (against the same seed's random and expert runs,
 cached in out/experiment-cache.json) and the median.
 
-    python scripts/experiment.py grid_1D_noise:n_distractors=16 --seeds 3 --steps 20000 \
+    python scripts/experiment.py grid_1D_noise@n_distractors=16 --seeds 3 --steps 20000 \
         --config relevance=\"value\" --config similarity_threshold=0.8
 """
 
@@ -23,9 +23,8 @@ CACHE = Path(__file__).resolve().parents[1] / "out" / "experiment-cache.json"
 
 
 def parse_world(spec: str) -> tuple[str, dict]:
-    name, _, rest = spec.partition(":") if not spec.startswith(("gym:", "dmc:")) else (spec, "", "")
-    if spec.startswith(("gym:", "dmc:")) and "@" in spec:
-        name, rest = spec.split("@", 1)
+    """``name@key=value,key=value`` (values in JSON, else strings) -> (name, options)."""
+    name, _, rest = spec.partition("@")
     options = {}
     for item in filter(None, rest.split(",")):
         key, value = item.split("=", 1)
