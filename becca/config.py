@@ -163,6 +163,22 @@ class Config:
     continuous views; measured in docs/experiments.md ("how much created features count in a
     context")."""
 
+    prediction: Literal["threshold", "kernel"] = "threshold"
+    """How the value planner predicts from the model (``context="relevant"``). ``"threshold"``:
+    the pairs whose cause is at least ``similarity_threshold`` similar to the context predict,
+    and an action with none is worth ``unknown_value``. ``"kernel"``: every pair more similar
+    than ``kernel_floor`` predicts, weighted by its count and by how similar it is, and
+    ``unknown_value`` counts as ``prior_count`` pairs, so nearby experience generalizes and
+    optimism fades with evidence."""
+
+    kernel_floor: float = 0.5
+    """Similarity at or below which a pair says nothing about a context (``prediction="kernel"``),
+    in [0, 1), below ``similarity_threshold``."""
+
+    prior_count: float = 0.1
+    """How many pairs' weight ``unknown_value`` has among the pairs that predict
+    (``prediction="kernel"``), > 0."""
+
     relevance_z: float = 3.0
     """The z-score at which an input starts to count as relevant; its weight rises linearly
     from 0 there to 1 at twice this (``context="relevant"``). Higher is stricter. > 0."""
@@ -299,6 +315,8 @@ class Config:
         _check_range("min_feature_size", self.min_feature_size, 0.0, 1e6)
         _check_range("unknown_value", self.unknown_value, -1e6, 1e6)
         _check_range("relevance_z", self.relevance_z, 0.0, 1e6, low_open=True)
+        _check_range("prior_count", self.prior_count, 0.0, 1e6, low_open=True)
+        _check_range("kernel_floor", self.kernel_floor, 0.0, 1.0, high_open=True)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),

@@ -407,6 +407,8 @@ class ReinforcementLearner:
             return values
         if self.relevant:
             similarity = self._context_similarity(self.working_memory[: self.width])
+            if self.config.prediction == "kernel":
+                return self._kernel_values(similarity)
             predicting = np.flatnonzero(similarity >= self.config.similarity_threshold)
             return self._values_of(predicting, values)
         w = self.working_memory[: self.width]
@@ -436,6 +438,25 @@ class ReinforcementLearner:
         known = total > 0
         values[known] = weighted[known] / total[known]
         return values
+
+    def _kernel_values(self, similarity: np.ndarray) -> np.ndarray:
+        """Each action's value from every pair that resembles the context (``prediction="kernel"``).
+
+        A pair weighs its count times a kernel of its similarity: 1 at or above
+        ``similarity_threshold``, falling linearly to 0 at ``kernel_floor``. The value is
+        the weighted mean of the pairs' values and of ``unknown_value`` counted
+        ``prior_count`` times, so optimism about an action fades as evidence near the
+        context grows instead of holding until an exact match exists. Returns
+        (n_actions + 1,) by index + 1."""
+        c = self.config
+        floor, top = c.kernel_floor, c.similarity_threshold
+        kernel = np.clip((similarity - floor) / max(top - floor, 1e-9), 0.0, 1.0)
+        near = np.flatnonzero(kernel)
+        weight = self.count[near] * kernel[near]
+        slot = self.cause_action[near] + 1
+        total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
+        weighted = np.bincount(slot, weights=weight * self.value[near], minlength=self.n_actions + 1)
+        return (weighted + c.prior_count * c.unknown_value) / (total + c.prior_count)
 
     def update_value(self, pair: int, reward: float, action_values: np.ndarray) -> None:
         """Temporal-difference update of the pair just observed: toward reward + discount x best value."""
