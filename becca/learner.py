@@ -455,7 +455,9 @@ class ReinforcementLearner:
         weight = self.count[near] * kernel[near]
         slot = self.cause_action[near] + 1
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
-        weighted = np.bincount(slot, weights=weight * self.value[near], minlength=self.n_actions + 1)
+        weighted = np.bincount(
+            slot, weights=weight * self.value[near], minlength=self.n_actions + 1
+        )
         return (weighted + c.prior_count * c.unknown_value) / (total + c.prior_count)
 
     def update_value(self, pair: int, reward: float, action_values: np.ndarray) -> None:

@@ -13,7 +13,11 @@ each input here earns a relevance weight in [0, 1] from two tests on the stream:
   actions by more than chance allows (a one-way test of the action's effect).
 - **reward-predictive**: together with the action taken, it predicts the reward
   that follows: its correlation with the next reward, per action, is larger than
-  chance allows.
+  chance allows. Two slowly varying series correlate by chance far more often than
+  independent samples would (a drifting sensor and a reward that stays high for a
+  while), so the samples are counted as n (1 - a b) / (1 + a b), with a and b the
+  lag-1 autocorrelations of the input and of the reward (the effective sample size of
+  two AR(1) series).
 
 An input's test statistic is a z-score (the effect over its standard error); its
 weight rises linearly from 0 at ``relevance_z`` to 1 at twice that. Inputs that
@@ -55,6 +59,9 @@ class Relevance:
         self.change_mean = np.zeros(shape)
         self.change_all = np.zeros(self.n_inputs)
         self.mean = np.zeros(self.n_inputs)  # each input's mean over all steps
+        self.square = np.zeros(self.n_inputs)
+        self.lag = np.zeros(self.n_inputs)  # mean of x(t) x(t-1)
+        self.reward_moments = np.zeros(4)  # mean r, r^2, r(t) r(t-1), and the last reward
         self.change_square = np.zeros(self.n_inputs)
         # Reward prediction: moments of (input before the action, reward after it) per action.
         self.input_mean = np.zeros(shape)
@@ -78,6 +85,11 @@ class Relevance:
         self.change_all[:n] += rate_all * (change - self.change_all[:n])
         self.change_square[:n] += rate_all * (change * change - self.change_square[:n])
         self.mean[:n] += rate_all * (current - self.mean[:n])
+        self.square[:n] += rate_all * (current * current - self.square[:n])
+        self.lag[:n] += rate_all * (current * previous - self.lag[:n])
+        m = self.reward_moments
+        m[:3] += rate_all * (np.array([reward, reward * reward, reward * m[3]]) - m[:3])
+        m[3] = reward
         self.input_mean[slot, :n] += rate * (previous - self.input_mean[slot, :n])
         self.input_square[slot, :n] += rate * (previous * previous - self.input_square[slot, :n])
         self.input_reward[slot, :n] += rate * (previous * reward - self.input_reward[slot, :n])
@@ -110,10 +122,22 @@ class Relevance:
         correlation = np.divide(
             covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9
         )
-        self.predictive = np.max(np.abs(correlation) * np.sqrt(count), axis=0)
+        self.predictive = np.max(np.abs(correlation) * np.sqrt(count * self.independence()), axis=0)
         statistic = np.maximum(self.controllable, self.predictive)
         self.weights = np.clip(statistic / self.z - 1.0, 0.0, 1.0)
         return self.weights
+
+    def independence(self) -> np.ndarray:
+        """Per input, the fraction of its samples that count as independent in the reward test:
+        (1 - a b) / (1 + a b) for lag-1 autocorrelations a (input) and b (reward), in (0, 1]."""
+        variance = self.square - self.mean**2
+        a = np.divide(
+            self.lag - self.mean**2, variance, out=np.zeros_like(variance), where=variance > 1e-9
+        )
+        r, r2, r_lag, _ = self.reward_moments
+        b = (r_lag - r * r) / (r2 - r * r) if r2 - r * r > 1e-9 else 0.0
+        ab = np.clip(a * b, 0.0, 0.999)
+        return (1.0 - ab) / (1.0 + ab)
 
     # --- Saving -----------------------------------------------------------------------------------
 
@@ -123,6 +147,9 @@ class Relevance:
         "change_all",
         "change_square",
         "mean",
+        "square",
+        "lag",
+        "reward_moments",
         "input_mean",
         "input_square",
         "input_reward",

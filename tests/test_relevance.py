@@ -91,3 +91,22 @@ def test_relevance_state_round_trips_through_a_file(tmp_path):
         o = np.concatenate([np.eye(3)[rng.integers(3)], rng.integers(0, 2, 8)])
         r = float(rng.uniform(-1, 1))
         np.testing.assert_array_equal(agent.step(o, r), loaded.step(o, r))
+
+
+def test_a_drifting_sensor_is_not_taken_for_a_predictor_of_a_slowly_varying_reward():
+    """Two random walks correlate by chance far beyond what independent samples allow; the
+    test counts their samples as the effective sample size of two autocorrelated series."""
+    rng = np.random.default_rng(4)
+    relevance = _relevance(2)
+    drift, reward_level, previous = 0.5, 0.0, np.array([0.5, 0.0])
+    hits = 0
+    for t in range(20_000):
+        drift = float(np.clip(drift + rng.normal(0, 0.02), 0, 1))
+        reward_level = float(np.clip(reward_level + rng.normal(0, 0.02), -1, 1))
+        current = np.array([drift, float(rng.integers(2))])
+        relevance.update(previous, current, int(rng.integers(3)), reward_level)
+        previous = current
+        if t % 100 == 99:
+            hits += relevance.recompute()[0] > 0
+    assert relevance.independence()[0] < 0.1
+    assert hits <= 10, f"the drifting sensor counted as relevant at {hits} of 200 recomputations"
