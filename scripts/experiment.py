@@ -72,7 +72,7 @@ def main() -> None:
         for seed in range(args.seeds):
             jobs.append((world, options, args.agent, seed, args.steps, config or None))
             for kind in ("random", "expert"):
-                if kind == "expert" and ":" in world:
+                if kind == "expert" and world.startswith(("gym:", "dmc:")):
                     continue
                 key = json.dumps([world, options, kind, seed, args.steps], sort_keys=True)
                 if key not in cache:
