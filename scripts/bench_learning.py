@@ -49,7 +49,9 @@ AGENTS = ("becca", "random", "qlearning", "expert")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--groups", nargs="+", default=["irrelevant", "vision", "arms", "harder"])
     parser.add_argument("--jobs", type=int, default=None)
@@ -59,7 +61,15 @@ def main() -> None:
     for group, label, world, options, steps, _ in rows:
         for agent in AGENTS:
             for seed in range(args.seeds):
-                specs.append({"world": world, "agent": agent, "seed": seed, "steps": steps, "options": options})
+                specs.append(
+                    {
+                        "world": world,
+                        "agent": agent,
+                        "seed": seed,
+                        "steps": steps,
+                        "options": options,
+                    }
+                )
                 labels.append(label)
     cells, _ = run_cells(specs, jobs=args.jobs, progress=True)
     cells = [c.as_dict() for c in cells]
@@ -81,7 +91,9 @@ def main() -> None:
         "|---|---|---:|---|---:|---:|---|---:|",
     ]
     for group, label, world, options, steps, target in rows:
-        mine = [(s, c) for s, c in zip(scores, cells) if c["world"] == label and c["agent"] == "becca"]
+        mine = [
+            (s, c) for s, c in zip(scores, cells) if c["world"] == label and c["agent"] == "becca"
+        ]
         q = [s for s, c in zip(scores, cells) if c["world"] == label and c["agent"] == "qlearning"]
         values = [s for s, _ in mine]
         median = float(np.median(values)) if values else math.nan

@@ -72,6 +72,56 @@ def _bands(band: Any, keys: list[str]) -> dict[str, tuple[float, float]]:
     return {}
 
 
+def snapshot_agent(episode: Episode, log_path: str | Path):
+    """The BECCA agent of the log's last snapshot, or (None, why not)."""
+    meta = episode.metadata
+    if not episode.snapshots:
+        return None, "the log holds no agent snapshot"
+    if not str(meta.get("agent_class", "")).startswith("becca.agent."):
+        return None, f"agent {meta.get('agent_class')} is not BECCA"
+    import becca
+
+    with tempfile.TemporaryDirectory(prefix="becca-report-") as tmp:
+        return becca.Agent.load(load_snapshot(log_path, out=Path(tmp) / "agent")), None
+
+
+def relevance_panel(fig: Figure, cell, episode: Episode, log_path: str | Path) -> None:
+    """Draw in ``cell`` how much each observation element counts in the agent's contexts
+    (:meth:`becca.Agent.relevance`, from the last snapshot): for a pixel view, the weight of
+    each pixel (the larger of a pixel's and its complement's), else one bar per element."""
+    agent, reason = snapshot_agent(episode, log_path)
+    ax = fig.add_subplot(cell)
+    if agent is None:
+        ax.axis("off")
+        ax.text(0.5, 0.5, f"no relevance: {reason}", ha="center", va="center", fontsize=9)
+        return
+    relevance = agent.relevance()
+    weights = relevance["observation"]
+    view = episode.metadata.get("view")
+    counted = int((relevance["features"] > 0).sum())
+    title = (
+        f"relevance, 0 to 1: {int((weights > 0).sum())}/{weights.size}\n"
+        f"observations, {counted}/{relevance['features'].size} features"
+    )
+    if view is not None and weights.size >= int(view["height"]) * int(view["width"]):
+        h, w = int(view["height"]), int(view["width"])
+        image = weights[: h * w]
+        if weights.size >= 2 * h * w:
+            image = np.maximum(image, weights[h * w : 2 * h * w])
+        shown = ax.imshow(
+            image.reshape(h, w), cmap="viridis", vmin=0, vmax=1, interpolation="nearest"
+        )
+        fig.colorbar(shown, ax=ax, fraction=0.08, shrink=0.8)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    else:
+        ax.bar(np.arange(weights.size), weights, color="C2", width=1.0)
+        ax.set_ylim(0, 1.05)
+        ax.set_xlabel("observation element", fontsize=8)
+        ax.tick_params(labelsize=7)
+    ax.set_title(title, fontsize=8, loc="left")
+
+
 def feature_images(
     episode: Episode, log_path: str | Path
 ) -> tuple[list[tuple[int, np.ndarray]], str | None]:
@@ -87,14 +137,9 @@ def feature_images(
     view = meta.get("view")
     if view is None:
         return [], "the observation is not pixels"
-    if not episode.snapshots:
-        return [], "the log holds no agent snapshot"
-    if not str(meta.get("agent_class", "")).startswith("becca.agent."):
-        return [], f"agent {meta.get('agent_class')} is not BECCA and has no features"
-    import becca
-
-    with tempfile.TemporaryDirectory(prefix="becca-report-") as tmp:
-        agent = becca.Agent.load(load_snapshot(log_path, out=Path(tmp) / "agent"))
+    agent, reason = snapshot_agent(episode, log_path)
+    if agent is None:
+        return [], reason
     vectors = agent.feature_vectors()
     if not vectors:
         return [], "the agent had made no features"
@@ -139,7 +184,7 @@ def write_report(
 
     fig = Figure(figsize=(13, 8.5), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(3, 2, width_ratios=[2.3, 1])
+    grid = fig.add_gridspec(3, 3, width_ratios=[2.3, 0.5, 0.5])
     ax_reward = fig.add_subplot(grid[0, 0])
     ax_state = fig.add_subplot(grid[1, 0], sharex=ax_reward)
     ax_agent = fig.add_subplot(grid[2, 0], sharex=ax_reward)
@@ -210,7 +255,7 @@ def write_report(
 
     # Features.
     features, reason = feature_images(episode, log_path)
-    cell = grid[0:2, 1]
+    cell = grid[0:2, 1:3]
     if features:
         attended = agent["attended_feature"]
         share = np.bincount(attended[attended >= 0], minlength=len(features)) / max(T, 1)
@@ -237,8 +282,9 @@ def write_report(
         ax.axis("off")
         ax.text(0.5, 0.5, f"no feature images:\n{reason}", ha="center", va="center", fontsize=9)
 
-    # Summary.
-    ax = fig.add_subplot(grid[2, 1])
+    # Relevance, and a summary.
+    relevance_panel(fig, grid[2, 1], episode, log_path)
+    ax = fig.add_subplot(grid[2, 2])
     ax.axis("off")
     lines = [
         f"world      {meta['world']}",

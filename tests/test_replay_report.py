@@ -153,3 +153,19 @@ def test_moving_average_and_reward_bands():
     }
     assert _bands({"x": [1, 2]}, ["x", "y"]) == {"x": (1.0, 2.0)}
     assert _bands(None, ["x"]) == {}
+
+
+def test_report_draws_the_relevance_of_the_snapshot_agent(tmp_path):
+    """The relevance panel reads the log's last agent: real sensors count, coin flips do not."""
+    world = worlds.make("grid_1D_noise", n_distractors=12)
+    agent = becca.Agent(world.n_observations, world.n_actions, seed=0)
+    path = tmp_path / "noise.mcap"
+    becca.run(agent, world, 3000, seed=0, callbacks=[logs.Recorder(path, snapshot_every=1000)])
+    from testbed.report import snapshot_agent
+
+    loaded, reason = snapshot_agent(logs.read(path), path)
+    assert reason is None
+    weights = loaded.relevance()["observation"]
+    assert weights[:3].min() > 0.5 and weights[3:].max() == 0.0
+    out = write_report(path, tmp_path / "noise.png")
+    assert out.stat().st_size > 10_000
