@@ -883,9 +883,19 @@ def run_config(config: str, steps: int, seeds: int, workers: int) -> dict:
         for future in futures:
             run = future.result()
             runs[run["kind"]].append(run)
+            stages = run.get("stages")
+            learned = (
+                f"; first group at step {_list(stages['group_steps'][:1])}, "
+                f"{len(stages['feature_steps'])} features made at steps "
+                f"{_list(stages['feature_steps'])}, model predicts well from step "
+                f"{_list([stages['predicts_well']])}"
+                if stages
+                else ""
+            )
             print(
                 f"{config:7s} {run['kind']:7s} seed {run['seed']}: mean reward "
-                f"{run['rewards'].mean():.3f}, {run['ms_per_step']:.2f} ms/step, {run['seconds']:.0f} s",
+                f"{run['rewards'].mean():.3f}, {run['ms_per_step']:.2f} ms/step, "
+                f"{run['seconds']:.0f} s{learned}",
                 flush=True,
             )
     for kind in KINDS:
