@@ -41,7 +41,15 @@ VARIANTS = {
     ),
     "random exploration on 2% of steps (alpha 0.02)": DEFAULT.replace(exploration=0.02),
     "paper's exploration (alpha 0.2)": DEFAULT.replace(exploration=0.2),
+    # The readings Config.paper() replaced (docs/paper.md), one at a time.
+    "paper preset, steps 4.3-5.2 read per pair (its reading before 2026-12-15)": Config.paper().replace(
+        expected_reward="per_pair"
+    ),
+    "paper preset, threshold2 0.2 (its value before 2026-12-15)": Config.paper().replace(
+        growth_threshold=0.2
+    ),
 }
+PAPER_ROWS = 2  # the last rows change the paper preset, not the default
 WORLDS = ("grid_1D", "grid_1D_ms", "grid_2D", "grid_2D_dc", "fruit", "image_1D", "mural")
 
 
@@ -102,7 +110,9 @@ def main() -> None:
         f"Normalized score (agent - random) / (expert - random) over the second half of {args.steps:,}-step runs, "
         f"mean over {args.seeds} seeds (random and expert of the same world and seed); "
         f"{len(cells)} runs, {(time.perf_counter() - started) / 60:.1f} min on {args.jobs or 'all'} cores. "
-        "Each row below the first two changes one thing of the default back toward the paper.",
+        "Each row below the first two changes one thing of the default back toward the paper; "
+        f"the last {PAPER_ROWS} change one reading of `Config.paper()` back to the one it replaced "
+        "([docs/paper.md](paper.md)).",
         "",
         header,
         "|---|" + "---:|" * (len(args.worlds) + 1),
