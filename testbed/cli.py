@@ -12,16 +12,22 @@
 
 Mistakes on the command line (an unknown world, a bad option, a missing file) print
 one line to stderr and exit with status 2; every output path is checked before the
-first step. A run ended by Ctrl-C or SIGTERM stops at a step boundary and keeps what it
-did: the summary, the plot, the saved agent and the recording cover the same completed
-steps, and the exit status is 130 (SIGINT) or 143 (SIGTERM). ``--save`` stores the
-world's state beside the agent where the world can snapshot it, and ``--resume`` then
-continues the run exactly; other worlds restart from ``reset(seed)``, as the command says.
+first step. ``becca run --json`` and ``becca check-world --json`` print one JSON object
+instead of the text summary, for scripts. When stdout is a pipe whose reader has gone
+(``becca run ... | head -1``), further output is dropped quietly and the command still
+finishes its work (the plot, the saved agent, the recording). A run ended by Ctrl-C or
+SIGTERM stops at a step boundary and keeps what it did: the summary, the plot, the saved
+agent and the recording cover the same completed steps, and the exit status is 130
+(SIGINT) or 143 (SIGTERM). ``--save`` stores the world's state beside the agent where the
+world can snapshot it, and ``--resume`` then continues the run exactly; other worlds
+restart from ``reset(seed)``, as the command says. ``becca run`` without ``--seed``
+draws a seed, prints it and records it, so that ``--seed N`` repeats the run.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import sys
@@ -35,6 +41,65 @@ EXIT_INTERRUPTED = 130
 
 class UsageError(Exception):
     """A mistake on the command line: reported on one line, exit status 2."""
+
+
+def _version() -> str:
+    """The installed distribution's version (``becca-testbed``), else the agent package's."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("becca-testbed")
+    except metadata.PackageNotFoundError:
+        from becca import __version__
+
+        return __version__
+
+
+class _PipeSafeStdout(io.TextIOBase):
+    """stdout that, once its reader has gone (``becca run ... | head -1``), drops what follows quietly."""
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.broken = False
+
+    def writable(self) -> bool:
+        return True
+
+    def isatty(self) -> bool:
+        return self.stream.isatty()
+
+    def fileno(self) -> int:
+        return self.stream.fileno()
+
+    @property
+    def encoding(self) -> str:
+        return getattr(self.stream, "encoding", "utf-8")
+
+    def write(self, text: str) -> int:
+        if not self.broken:
+            try:
+                self.stream.write(text)
+                if "\n" in text:
+                    self.stream.flush()  # find a closed pipe now, not at exit
+            except BrokenPipeError:
+                self._drop()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.broken:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self._drop()
+
+    def _drop(self) -> None:
+        self.broken = True
+        try:  # so that the interpreter's last flush at exit finds nothing to complain about
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self.stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, io.UnsupportedOperation):
+            pass
 
 
 class _Parser(argparse.ArgumentParser):
@@ -334,6 +399,10 @@ def _run(args: argparse.Namespace) -> int:
     )
 
     start = None
+    if args.seed is None:
+        # Drawn here so that the log, the summary and the plot can name it: a run is reproduced with --seed.
+        args.seed = int.from_bytes(os.urandom(4), "little") >> 1
+        args.seed_drawn = True
     if args.resume:
         world = worlds.make(args.world, **options)
         world_seed, _ = split_seed(args.seed)
@@ -352,7 +421,12 @@ def _run(args: argparse.Namespace) -> int:
             from testbed.logs import Recorder
 
             # The recorder logs the world's seed and options itself; add what only the command line knows.
-            metadata = {"agent": args.agent, "run_seed": args.seed, "resumed_from": args.resume}
+            metadata = {
+                "agent": args.agent,
+                "run_seed": args.seed,
+                "run_seed_drawn": getattr(args, "seed_drawn", False),
+                "resumed_from": args.resume,
+            }
             callbacks.append(Recorder(record, force=args.force, metadata=metadata))
         result = becca.run(
             agent,
@@ -374,6 +448,34 @@ def _run(args: argparse.Namespace) -> int:
         world.close()
 
     stats = agent_stats(agent)
+    drawn = getattr(args, "seed_drawn", False)
+    # The work first, so that nothing is lost when stdout goes away while printing.
+    if plot is not None and result.steps:
+        plot_rewards(result.rewards, plot, f"{args.world}, {args.agent}, seed {args.seed}")
+    saved = save is not None and not result.torn  # a run stopped inside a step saves nothing
+    if saved:
+        agent.save(save, world_state=world_state)
+    if args.json:
+        summary = {
+            "world": args.world,
+            "agent": args.agent,
+            "seed": args.seed,
+            "seed_drawn": drawn,
+            "steps": result.steps,
+            "steps_requested": result.steps_requested,
+            "interrupted": result.interrupted,
+            "mean_reward": result.mean_reward if result.steps else None,
+            "last_half_mean": result.last_half_mean if result.steps else None,
+            "ms_per_step": result.ms_per_step if result.steps else None,
+            "agent_stats": stats,
+            "episodes": result.extra.get("episodes"),
+            "plot": None if plot is None or not result.steps else str(plot),
+            "recording": None if record is None else str(record),
+            "saved_agent": str(save) if saved else None,
+            "world_state_saved": bool(saved and world_state),
+        }
+        print(json.dumps(summary))
+        return EXIT_INTERRUPTED if result.interrupted else 0
     done = (
         f"{result.steps}"
         if not result.interrupted
@@ -381,7 +483,8 @@ def _run(args: argparse.Namespace) -> int:
         + (f" by {result.stopped_by}" if result.stopped_by else "")
         + ")"
     )
-    print(f"{args.world}: agent {args.agent}, seed {args.seed}")
+    seed_note = f" (drawn; --seed {args.seed} repeats this run)" if drawn else ""
+    print(f"{args.world}: agent {args.agent}, seed {args.seed}{seed_note}")
     print(f"  steps           {done}")
     print(f"  mean reward     {result.mean_reward:+.4f}")
     print(f"  last-half mean  {result.last_half_mean:+.4f}")
@@ -399,7 +502,6 @@ def _run(args: argparse.Namespace) -> int:
     if "episodes" in result.extra:
         print(f"  episodes        {result.extra['episodes']}")
     if plot is not None and result.steps:
-        plot_rewards(result.rewards, plot, f"{args.world}, {args.agent}, seed {args.seed}")
         print(f"  plot            {plot}")
     if record is not None:
         print(f"  recording       {record}")
@@ -407,7 +509,6 @@ def _run(args: argparse.Namespace) -> int:
         print(f"  saved agent     not saved: stopped inside a step ({save} keeps what it had)")
         return EXIT_INTERRUPTED
     if save is not None:
-        agent.save(save, world_state=world_state)
         print(f"  saved agent     {save}")
         print(
             "  world state     saved with it: --resume continues exactly"
@@ -522,7 +623,22 @@ def cmd_check_world(args: argparse.Namespace) -> int:
     report = worlds.check(
         args.world, options=parse_options(args.option), steps=args.steps, seed=args.seed, **bar
     )
-    print(report.format())
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "world": report.world,
+                    "ok": report.ok,
+                    "steps": report.steps,
+                    "seed": report.seed,
+                    "problems": [{"check": p.check, "message": p.message} for p in report.problems],
+                    "notes": report.notes,
+                    "measured": report.measured,
+                }
+            )
+        )
+    else:
+        print(report.format())
     return 0 if report.ok else 1
 
 
@@ -583,6 +699,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="becca",
         description="BECCA and its testbed: run agents in worlds, benchmark, replay and report.",
     )
+    parser.add_argument("--version", action="version", version=f"becca {_version()}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
 
@@ -598,7 +715,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--seed",
         type=seed_value,
         default=None,
-        help="seed of the world and the agent (default: fresh randomness)",
+        help="seed of the world and the agent (default: one drawn at random, printed and recorded)",
     )
     p.add_argument("--agent", choices=AGENTS, default="becca", help="agent kind (default becca)")
     p.add_argument("--plot", metavar="PNG", help="write the reward's moving average to this PNG")
@@ -620,6 +737,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="world option; repeatable; values are int, float, true/false, JSON or text",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--json", action="store_true", help="print the summary as one JSON object (for scripts)"
+    )
     p.set_defaults(func=cmd_run)
 
     p = commands.add_parser(
@@ -738,6 +858,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="world option; repeatable",
     )
+    p.add_argument(
+        "--json", action="store_true", help="print the report as one JSON object (for scripts)"
+    )
     p.set_defaults(func=cmd_check_world)
 
     p = commands.add_parser("replay", help="render a recorded run to a video")
@@ -770,6 +893,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    stdout = sys.stdout = _PipeSafeStdout(sys.stdout)
+    try:
+        return _main(argv)
+    finally:
+        sys.stdout = stdout.stream
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)

@@ -162,6 +162,15 @@ def feature_images(
     return [(i, image.reshape(h, w)) for i, image in enumerate(images)], None
 
 
+def report_title(episode) -> str:
+    """The report's title: world, the run's seed as the user gave it (or as ``becca run`` drew it), steps."""
+    meta = episode.metadata
+    # The run seed, not the world's seed derived from it (the log's "seed").
+    seed = meta.get("run_seed", meta["seed"])
+    cut = "" if episode.complete else ", log cut off"
+    return f"{meta['world']}  (seed {seed}, {len(episode)} steps{cut})"
+
+
 def write_report(
     log_path: str | Path, out_png: str | Path, *, window: int | None = None, max_features: int = 36
 ) -> Path:
@@ -188,8 +197,7 @@ def write_report(
     ax_reward = fig.add_subplot(grid[0, 0])
     ax_state = fig.add_subplot(grid[1, 0], sharex=ax_reward)
     ax_agent = fig.add_subplot(grid[2, 0], sharex=ax_reward)
-    title = f"{meta['world']}  (seed {meta['seed']}, {T} steps{'' if episode.complete else ', log cut off'})"
-    fig.suptitle(title, fontsize=13)
+    fig.suptitle(report_title(episode), fontsize=13)
 
     # Reward.
     if T:
