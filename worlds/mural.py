@@ -31,10 +31,12 @@ from becca.world import World
 from worlds import parts, register
 from worlds.options import accepts_renamed_options, check_option
 from worlds.encoders import StepActions
+from worlds.data import TEXTURES
 from worlds.render import ensure_backend
 from worlds.snapshots import Snapshots
 
-TEXTURE_DIR = Path(__file__).resolve().parents[1] / "assets" / "textures"
+# The named textures: the installed package's copy, or the repository's assets/textures.
+TEXTURE_DIR = TEXTURES
 # Step sizes as fractions of the view's half-width, largest first (the original's four steps).
 STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
 # Side of the (square) view on the wall at zero pan and tilt, metres; the wall is sized around it.

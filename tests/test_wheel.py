@@ -1,0 +1,137 @@
+"""The built wheel works outside the repository: a fresh venv, the wheel, and the commands a new user runs.
+
+Builds the wheel (``pip wheel --no-deps --no-build-isolation``, with the dev extra's
+setuptools), installs it into a new venv, and from a directory outside the checkout runs
+``becca run mural``, ``becca new-world w --from mural`` with that world's test, and
+``becca check-world mural``: all of them need the textures and scenes, which must come
+from the installed package, not from the repository.
+
+To stay within about a minute, the new venv does not download the dependencies again:
+it sees the dev environment's installed packages through a ``.pth`` path entry (so not
+the dev environment's editable install of this project, whose import hook only a site
+directory's own ``.pth`` files would start), the wheel is installed into it from the
+local file only (``--no-index``), and ``pip check`` verifies that every requirement the
+wheel declares is met.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tarfile
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+# What a copy of the checkout leaves out: environments, caches, outputs, earlier builds.
+NOT_SOURCE = (
+    ".git",
+    ".venv",
+    "__pycache__",
+    "*.egg-info",
+    "build",
+    "dist",
+    "out",
+    ".pytest_cache",
+    "*.mcap",
+)
+
+
+def run(command: list[str], cwd: Path, env: dict[str, str], timeout: float = 600):
+    done = subprocess.run(
+        command, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
+    assert done.returncode == 0, f"{' '.join(command)}\n{done.stdout}\n{done.stderr}"
+    return done
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    """(venv bin directory, wheel, a working directory outside the repository, environment)."""
+    tmp = tmp_path_factory.mktemp("wheel")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "BECCA_WORLDS_DIR")}
+    pip = [sys.executable, "-m", "pip"]
+    # The sdist from a copy of the checkout (so the build leaves nothing in it), the wheel from the sdist.
+    source = tmp / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(*NOT_SOURCE))
+    build_sdist = "from setuptools import build_meta; print(build_meta.build_sdist('../dist'))"
+    sdist = tmp / "dist" / run([sys.executable, "-c", build_sdist], source, env).stdout.split()[-1]
+    wheel_from_sdist = ["wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp / "dist")]
+    run(pip + wheel_from_sdist + [str(sdist)], tmp, env)
+    (wheel,) = (tmp / "dist").glob("becca_testbed-*.whl")
+    run([sys.executable, "-m", "venv", "--without-pip", str(tmp / "venv")], tmp, env)
+    python = tmp / "venv" / "bin" / "python"
+    site = Path(
+        run(
+            [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            tmp,
+            env,
+        ).stdout.strip()
+    )
+    (site / "_dev_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    run(
+        pip + ["--python", str(python), "install", "-q", "--no-index", "--no-deps", str(wheel)],
+        tmp,
+        env,
+    )
+    run(pip + ["--python", str(python), "check"], tmp, env)
+    work = tmp / "user"
+    work.mkdir()
+    env["PATH"] = f"{python.parent}{os.pathsep}{env.get('PATH', '')}"
+    return python.parent, wheel, work, env
+
+
+def test_the_sdist_and_the_wheel_hold_the_assets_and_the_type_markers(installed):
+    _, wheel, _, _ = installed
+    (sdist,) = wheel.parent.glob("becca_testbed-*.tar.gz")
+    with tarfile.open(sdist) as archive:
+        in_sdist = {name.split("/", 1)[1] for name in archive.getnames() if "/" in name}
+    assert {"assets/textures/bar.png", "assets/scenes/mural.xml", "setup.py"} <= in_sdist
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for name in (
+        "worlds/assets/textures/bar.png",
+        "worlds/assets/textures/natural.png",
+        "worlds/assets/scenes/mural.xml",
+        "testbed/templates/mural.py.tmpl",
+        "becca/py.typed",
+        "worlds/py.typed",
+        "testbed/py.typed",
+    ):
+        assert name in names, name
+    assert not any(name.startswith(("scripts/", "tests/", "assets/")) for name in names)
+
+
+def test_installed_commands_run_outside_the_repository(installed):
+    bin_dir, _, work, env = installed
+    becca = str(bin_dir / "becca")
+    where = run(
+        [
+            str(bin_dir / "python"),
+            "-c",
+            "import becca, testbed, worlds, worlds.data as d; "
+            "print(d.TEXTURES, worlds.__file__, testbed.__file__, becca.__file__)",
+        ],
+        work,
+        env,
+    )
+    # Everything from the venv's own site-packages, nothing from the checkout.
+    assert where.stdout.count(str(bin_dir.parent)) == 4 and str(ROOT) not in where.stdout
+    assert run([becca, "--version"], work, env).stdout.strip() == "becca 0.1.0"
+
+    ran = run([becca, "run", "mural", "--steps", "200", "--quiet", "--seed", "0"], work, env)
+    assert "steps           200" in ran.stdout
+
+    run([becca, "new-world", "w", "--from", "mural"], work, env)
+    tested = run(
+        [str(bin_dir / "python"), "-m", "pytest", "-q", "becca_worlds/test_w.py"], work, env
+    )
+    assert " passed" in tested.stdout and "failed" not in tested.stdout
+
+    # A generous step-cost bar: this test is about the package, not about the machine's speed.
+    checked = run([becca, "check-world", "mural", "--bar", "1000"], work, env)
+    assert "OK: no problems found" in checked.stdout
