@@ -65,8 +65,15 @@ class _PipeSafeStdout(io.TextIOBase):
     def writable(self) -> bool:
         return True
 
+    @property
+    def closed(self) -> bool:
+        return getattr(self.stream, "closed", False)
+
     def isatty(self) -> bool:
-        return self.stream.isatty()
+        try:
+            return self.stream.isatty()
+        except ValueError:  # the stream was closed (e.g. a test's capture, read at exit)
+            return False
 
     def fileno(self) -> int:
         return self.stream.fileno()
