@@ -73,6 +73,24 @@ class World:
         """
         return None
 
+    def camera_pose(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where the world's camera (the agent's eye) is and how it is turned, in the world frame.
+
+        ``(position, rotation)``: position (3,) in metres and rotation a unit quaternion
+        (w, x, y, z) of the camera's frame (MuJoCo's camera axes: it looks along -z, +y
+        up). Logs publish it as a ``foxglove.FrameTransform``. None (the default) for
+        worlds without a camera.
+        """
+        return None
+
+    def observation_names(self) -> list[str]:
+        """A name for each observation element, for logs, e.g. ``pixel[0,2]``; default ``observation[i]``."""
+        return [f"observation[{i}]" for i in range(self.n_observations)]
+
+    def action_names(self) -> list[str]:
+        """A name for each action element, for logs; default ``action[i]``."""
+        return [f"action[{i}]" for i in range(self.n_actions)]
+
     def expert_action(self) -> np.ndarray:
         """A hand-written controller's action for the current state (may use privileged state).
 

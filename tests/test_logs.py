@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -268,12 +269,15 @@ def test_schemas_are_valid_and_images_have_foxglove_fields(slider_log):
             schema = summary.schemas[topics[topic].schema_id]
             assert schema.name == "foxglove.RawImage"
         counts = {}
+        # Log times: the run's wall-clock start, plus the simulated time after the step.
+        start_ns = json.loads(next(reader.iter_metadata()).metadata["start_ns"])
+        assert abs(start_ns / 1e9 - time.time()) < 3600
         for _, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             assert (
                 decoded.timestamp.ToNanoseconds()
                 == message.log_time
-                == (message.sequence + 1) * 50_000_000
+                == start_ns + (message.sequence + 1) * 50_000_000
             )
             if channel.topic in ("/camera", "/view"):
                 fields = [f.name for f in decoded.DESCRIPTOR.fields]

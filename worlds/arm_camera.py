@@ -188,6 +188,17 @@ class ArmCamera(ArmWorld):
     def _observe(self) -> np.ndarray:
         return np.concatenate([self._eye.look(), self.code.encode(self._joint_fractions()).ravel()])
 
+    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The eye's position and rotation in the world frame (see ``World.camera_pose``)."""
+        return self._eye.pose()
+
+    def observation_names(self) -> list[str]:
+        """``pixel[r,c]`` for the view's superpixels, then ``complement[r,c]``, then each joint's bins."""
+        joints = [
+            f"joint[{j}].bin[{k}]" for j in range(2) for k in range(self.bins)
+        ]  # shoulder, elbow
+        return self._eye.names() + joints
+
     def pixel_view(self) -> np.ndarray:
         """The last observed view, (n_pixels, n_pixels) floats in [0, 1], row 0 at the top."""
         return self._eye.pixels.copy()

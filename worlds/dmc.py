@@ -284,6 +284,11 @@ class DmcWorld(World):
         self._time_step = time_step
         return self.code.encode(self._flatten(time_step.observation)), reward
 
+    def observation_names(self) -> list[str]:
+        """Each encoded element's bins: ``position[0].bin[0]``, ... (see :attr:`element_names`)."""
+        bins = self.code.code.n_bins
+        return [f"{element}.bin[{k}]" for element in self.element_names for k in range(bins)]
+
     def state(self) -> dict[str, Any]:
         physics = self.env.physics
         return {

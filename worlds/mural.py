@@ -511,6 +511,14 @@ class Mural(Snapshots, World):
             return np.zeros(self.n_actions)
         return self._actions.encode(error)
 
+    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The eye's position and rotation in the world frame (see ``World.camera_pose``)."""
+        return self._camera.pose()
+
+    def observation_names(self) -> list[str]:
+        """``pixel[r,c]`` for the view's superpixels, then ``complement[r,c]``."""
+        return self._camera.names()
+
     def pixel_view(self) -> np.ndarray:
         """The last pixelized view, (n_pixels, n_pixels) floats in [0, 1], row 0 at the top, 1 = white."""
         return self._camera.pixels.copy()

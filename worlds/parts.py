@@ -503,6 +503,7 @@ class Eye:
         from worlds.render import OffscreenCamera
 
         self.camera = OffscreenCamera(model, data, camera, resolution, resolution)
+        self.camera_id = self.camera.camera_id
         self.n_pixels = int(n_pixels)
         self.frame = np.zeros((resolution, resolution, 3), np.uint8)
         self.pixels = np.zeros((self.n_pixels, self.n_pixels))
@@ -512,6 +513,20 @@ class Eye:
         self.frame = self.camera.frame()
         self.pixels = pixelize(self.frame, self.n_pixels)
         return with_complements(self.pixels)
+
+    def names(self) -> list[str]:
+        """The names of :meth:`look`'s elements: ``pixel[r,c]`` row by row, then ``complement[r,c]``."""
+        cells = [f"{r},{c}" for r in range(self.n_pixels) for c in range(self.n_pixels)]
+        return [f"pixel[{cell}]" for cell in cells] + [f"complement[{cell}]" for cell in cells]
+
+    def pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The camera's position (3,), metres, and rotation (w, x, y, z) in the world frame now (see ``World.camera_pose``)."""
+        import mujoco
+
+        data = self.camera.data
+        rotation = np.empty(4)
+        mujoco.mju_mat2Quat(rotation, np.asarray(data.cam_xmat[self.camera_id], dtype=np.float64))
+        return np.array(data.cam_xpos[self.camera_id], dtype=np.float64), rotation
 
     @property
     def closed(self) -> bool:

@@ -207,7 +207,7 @@ class OffscreenCamera:
         self.height, self.width = int(height), int(width)
         self.backend = ensure_backend()
         self._mujoco = mujoco
-        self._camera_id = camera_id
+        self.camera_id = camera_id
         self._closed = False
         # The process that made the OpenGL context (None until the first frame).
         self._pid: int | None = None
@@ -236,7 +236,7 @@ class OffscreenCamera:
         self._option = mujoco.MjvOption()
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = self._camera_id
+        self._camera.fixedcamid = self.camera_id
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self._buffer = np.empty((self.height, self.width, 3), dtype=np.uint8)
         _open.add(self)

@@ -240,6 +240,14 @@ class Tracking(Snapshots, World):
             return np.zeros(self.n_actions)
         return self.actions.encode(self.aim() - self.data.ctrl[:2])
 
+    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The eye's position and rotation in the world frame (see ``World.camera_pose``)."""
+        return self._eye.pose()
+
+    def observation_names(self) -> list[str]:
+        """``pixel[r,c]`` for the view's superpixels, then ``complement[r,c]``."""
+        return self._eye.names()
+
     def pixel_view(self) -> np.ndarray:
         """The last pixelized view, (n_pixels, n_pixels) in [0, 1], row 0 at the top, 1 = white."""
         return self._eye.pixels.copy()

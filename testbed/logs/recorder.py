@@ -13,17 +13,25 @@ topic                     schema                  content
 ``/world/state``          ``becca.WorldState``    ``world.state()``, one field per key
 ``/camera``               ``foxglove.RawImage``   ``world.render()`` (worlds that render)
 ``/view``                 ``foxglove.RawImage``   ``world.pixel_view()`` as mono8 (pixel worlds)
+``/tf``                   ``foxglove.FrameTransform``  ``world.camera_pose()``: frame ``camera`` in
+                                                  ``world`` (worlds with a camera)
 ========================  ======================  ==============================================
 
-Every message of step ``i`` (0-based) has MCAP sequence number ``i`` and log time
-``(i + 1) * step_ns``: the simulated time after the step when the world has a clock
-(``step_ns`` = ``world.timestep`` in ns), else the step count at
-:data:`STEP_RATE_HZ`. A metadata record ``becca`` written before the first message
-holds the world, its options, the seed, the agent's config, package versions,
-the command line and the observation ``world.reset`` returned; a record
-``becca.end`` written at the end holds how the run ended. In Foxglove, plot e.g.
-``/reward.value``, ``/world/state.gaze_x`` or ``/observation.values[3]``, and show
-``/camera`` and ``/view`` in Image panels. Agent snapshots (``agent.save``) are attachments named
+Every message of step ``i`` (0-based) has MCAP sequence number ``i``, and the
+``becca.*`` messages also a field ``step`` = ``i``. Its log time is
+``start_ns + (i + 1) * step_ns``: the wall clock at the run's start (``start_ns``, ns
+since the Unix epoch, in the metadata), so Foxglove's timeline shows when the run was
+made, plus the simulated time after the step when the world has a clock (``step_ns``
+= ``world.timestep`` in ns), else the step count at :data:`STEP_RATE_HZ`. A metadata
+record ``becca`` written before the first message holds the world, its options, the
+seed, the agent's config, package versions, the command line, the observation
+``world.reset`` returned and the names of the observation and action elements
+(``observation_names``, ``action_names``: ``world.observation_names()``, e.g.
+``pixel[r,c]`` then ``complement[r,c]``, and ``action[i]``); a record ``becca.end``
+written at the end holds how the run ended. In Foxglove, plot e.g.
+``/reward.value``, ``/world/state.gaze_x`` or ``/observation.values[3]``, show
+``/camera`` and ``/view`` in Image panels and ``/tf`` in a 3D panel (where the camera
+looks). Agent snapshots (``agent.save``) are attachments named
 ``snapshot/<steps done>/<file name>``.
 
 Crash safety: the writer closes a chunk every :data:`STEPS_PER_CHUNK` steps (or at
@@ -76,7 +84,10 @@ _RESERVED = {
     "format_version",
     "state_fields",
     "step_ns",
+    "start_ns",
     "time_base",
+    "observation_names",
+    "action_names",
     "camera",
     "view",
     "initial_observation",
@@ -122,6 +133,27 @@ def stamp(log_time: int) -> dict[str, int]:
     """A google.protobuf.Timestamp initializer for ``log_time`` ns (a dict, so it fits every descriptor pool)."""
     seconds, nanos = divmod(log_time, 1_000_000_000)
     return {"seconds": seconds, "nanos": nanos}
+
+
+def element_names(names, size: int, what: str) -> list[str]:
+    """``names`` as a list of ``size`` strings; ``ValueError`` naming ``what`` otherwise."""
+    names = [str(name) for name in names]
+    if len(names) != size:
+        raise ValueError(f"{what} gave {len(names)} names for {size} elements")
+    return names
+
+
+def pose_message(pose, time_stamp: dict[str, int]):
+    """A foxglove.FrameTransform of the frame ``camera`` in ``world`` from ``(position, rotation (w, x, y, z))``."""
+    position, rotation = (np.asarray(v, dtype=np.float64).ravel() for v in pose)
+    w, x, y, z = rotation
+    return schemas.FrameTransform(
+        timestamp=time_stamp,
+        parent_frame_id="world",
+        child_frame_id="camera",
+        translation={"x": position[0], "y": position[1], "z": position[2]},
+        rotation={"x": x, "y": y, "z": z, "w": w},
+    )
 
 
 def image_message(image: np.ndarray, frame_id: str, log_time: int, what: str):
@@ -240,7 +272,7 @@ class Recorder(Callback):
         if self._writer is None:
             return
         index = step.index
-        log_time = (index + 1) * self.step_ns
+        log_time = self.start_ns + (index + 1) * self.step_ns
         write = self._write
 
         time_stamp = stamp(log_time)
@@ -281,6 +313,8 @@ class Recorder(Callback):
                 log_time,
                 index,
             )
+        if self._pose:
+            write("/tf", pose_message(world.camera_pose(), time_stamp), log_time, index)
 
         done = index + 1
         if done % STEPS_PER_CHUNK == 0:
@@ -295,7 +329,7 @@ class Recorder(Callback):
             done = result.steps
             if self.snapshot_every != 0 and done != self._last_snapshot:
                 try:
-                    self._snapshot(agent, done, done * self.step_ns)
+                    self._snapshot(agent, done, self.start_ns + done * self.step_ns)
                 except Exception as error:  # the log itself must still be finished
                     warnings.warn(
                         f"{self.path}: no final agent snapshot, agent.save failed ({type(error).__name__}: {error})",
@@ -327,6 +361,16 @@ class Recorder(Callback):
             raise ValueError(
                 f"world {world.name!r}: timestep {timestep!r} s is too small to log (need >= 1 ns)"
             )
+        self.start_ns = time.time_ns()
+        observation_names = element_names(
+            world.observation_names(),
+            world.n_observations,
+            f"world {world.name!r}: observation_names()",
+        )
+        action_names = element_names(
+            world.action_names(), world.n_actions, f"world {world.name!r}: action_names()"
+        )
+        self._pose = world.camera_pose() is not None
 
         self._camera = None
         if self.camera_every:
@@ -373,8 +417,12 @@ class Recorder(Callback):
             "n_observations": int(world.n_observations),
             "n_actions": int(world.n_actions),
             "timestep": timestep,
+            # What the offset from start_ns counts: simulated time, or steps at a fixed rate.
             "time_base": "simulation" if timestep else f"step index at {STEP_RATE_HZ:g} Hz",
             "step_ns": self.step_ns,
+            "start_ns": self.start_ns,
+            "observation_names": observation_names,
+            "action_names": action_names,
             "agent_class": f"{type(agent).__module__}.{type(agent).__qualname__}",
             "agent_config": dataclasses.asdict(config)
             if dataclasses.is_dataclass(config) and not isinstance(config, type)
@@ -406,6 +454,8 @@ class Recorder(Callback):
             classes["/camera"] = schemas.RawImage
         if self._view is not None:
             classes["/view"] = schemas.RawImage
+        if self._pose:
+            classes["/tf"] = schemas.FrameTransform
         schema_ids: dict[Any, int] = {}
         self._channels = {}
         for topic, cls in classes.items():

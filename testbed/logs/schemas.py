@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from typing import Iterable
 
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.RawImage_pb2 import RawImage
 from google.protobuf import descriptor_pb2, descriptor_pool, timestamp_pb2
 from google.protobuf.message_factory import GetMessageClass
@@ -26,6 +27,7 @@ __all__ = [
     "Scalar",
     "AgentState",
     "RawImage",
+    "FrameTransform",
     "StateField",
     "flatten_state",
     "state_fields",
