@@ -36,6 +36,8 @@ def test_reacher_shapes_and_encoding(reacher):
         "velocity[1]",
     ]
     assert reacher.n_observations == 6 * 7
+    assert reacher.observation_names()[:2] == ["position[0].bin[0]", "position[0].bin[1]"]
+    assert len(reacher.observation_names()) == 42
     assert reacher.n_actions == 2 * 2 * 2  # two actuators, two magnitudes, both directions
     assert reacher.timestep == pytest.approx(0.02)
     assert not reacher.has_expert

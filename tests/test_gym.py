@@ -237,6 +237,16 @@ def test_discrete_actions_default_when_none_is_issued():
         assert world._env_action(np.array([0.2, 0.4])) == 1
 
 
+def test_observation_elements_are_named():
+    with worlds.make("gym:CartPole-v1") as world:
+        names = world.observation_names()
+        assert len(names) == world.n_observations == 28
+        assert names[:2] == ["observation[0].bin[0]", "observation[0].bin[1]"]
+        assert names[-1] == "observation[3].bin[6]"
+    with worlds.make("gym:FrozenLake-v1") as world:
+        assert world.observation_names()[15] == "state[15]"
+
+
 def test_discrete_observations_are_one_hot():
     with worlds.make("gym:FrozenLake-v1") as world:
         assert world.n_observations == 16 and world.n_actions == 4

@@ -430,6 +430,15 @@ class GymWorld(World):
             observation, _ = self.env.reset()
         return self._encode(observation), float(reward)
 
+    def observation_names(self) -> list[str]:
+        """``state[i]`` for a Discrete env's one-hot; ``observation[i].bin[k]`` for a Box env's bins."""
+        if self.code is None:
+            return [f"state[{i}]" for i in range(self.n_observations)]
+        bins = self.code.code.n_bins
+        return [
+            f"observation[{i}].bin[{k}]" for i in range(self.code.low.size) for k in range(bins)
+        ]
+
     def render(self) -> np.ndarray | None:
         """The env's rgb_array frame when made with ``render=True``, else None."""
         if not self.options["render"]:
