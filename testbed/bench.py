@@ -32,6 +32,7 @@ import numpy as np
 
 from becca.baselines import KINDS as AGENTS
 
+from . import benchdoc
 from .cell import (  # noqa: F401  (the benchmark's API: one cell, run and scored)
     CURVE_POINTS,
     CellResult,
@@ -72,7 +73,8 @@ PUBLISHED_0_6_2 = {
 }
 
 REPO = Path(__file__).resolve().parents[1]
-DOC_FIGURE = REPO / "docs" / "figures" / "bench_classic.png"
+# Beside the benchmarks page: the checkout's docs/, or ./docs for an installed package.
+DOC_FIGURE = benchdoc.DOC.parent / "figures" / "bench_classic.png"
 
 
 def revision() -> str | None:
@@ -374,7 +376,6 @@ def write_doc(
     The section says how the figures were made (worlds, agents, seeds, steps, command)
     and is stamped with the date and machine by :func:`testbed.benchdoc.update_section`.
     """
-    from . import benchdoc
 
     doc = Path(doc) if doc is not None else benchdoc.DOC
     figure = Path(figure)

@@ -13,7 +13,20 @@ import platform
 import re
 from pathlib import Path
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md"
+
+def docs_dir() -> Path:
+    """The ``docs/`` the benchmarks write to: the checkout's this module runs from, else ``./docs``.
+
+    An installed package (a wheel in site-packages) has no docs of its own, so there
+    ``becca bench --doc`` writes ``docs/benchmarks.md`` under the current directory.
+    """
+    checkout = Path(__file__).resolve().parents[1]
+    if (checkout / "pyproject.toml").is_file() and (checkout / "docs").is_dir():
+        return checkout / "docs"
+    return Path.cwd() / "docs"
+
+
+DOC = docs_dir() / "benchmarks.md"
 HEADER = "# Benchmarks\n\nEvery figure here was produced by the script named in its section, on the machine and date stated there.\n"
 
 

@@ -132,6 +132,30 @@ def test_installed_commands_run_outside_the_repository(installed):
     )
     assert " passed" in tested.stdout and "failed" not in tested.stdout
 
+    # --doc writes the benchmarks page under the current directory, not into site-packages.
+    run(
+        [
+            becca,
+            "bench",
+            "--worlds",
+            "grid_1D",
+            "--agents",
+            "random",
+            "--seeds",
+            "1",
+            "--steps",
+            "50",
+            "--jobs",
+            "1",
+            "--doc",
+        ],
+        work,
+        env,
+    )
+    page = (work / "docs" / "benchmarks.md").read_text()
+    assert "<!-- BEGIN classic -->" in page and "| grid_1D | random |" in page
+    assert (work / "docs" / "figures" / "bench_classic.png").is_file()
+
     # A generous step-cost bar: this test is about the package, not about the machine's speed.
     checked = run([becca, "check-world", "mural", "--bar", "1000"], work, env)
     assert "OK: no problems found" in checked.stdout
