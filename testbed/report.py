@@ -177,7 +177,9 @@ def write_report(
     """Plot the log at ``log_path`` to the PNG ``out_png`` (overwritten; its directory is created) and return its path.
 
     ``window`` is the moving-average window in steps (default: a twentieth of the
-    run, 1 to 1000); ``max_features`` caps the feature images drawn (1 to 400).
+    run, 1 to 1000); ``max_features`` caps the feature images drawn (1 to 400). The
+    page has six panels, each drawn by its own function: reward, world state and
+    agent model down the left; learned features, relevance and a summary on the right.
     """
     if window is not None and (not isinstance(window, (int, np.integer)) or window < 1):
         raise ValueError(f"write_report: window must be an integer >= 1 (steps), got {window!r}")
@@ -187,7 +189,6 @@ def write_report(
         )
     episode = read(log_path)
     meta = episode.metadata
-    steps = episode.steps + 1  # steps done
     T = len(episode)
     window = window or int(np.clip(T // 20, 1, 1000))
 
@@ -199,100 +200,111 @@ def write_report(
     ax_agent = fig.add_subplot(grid[2, 0], sharex=ax_reward)
     fig.suptitle(report_title(episode), fontsize=13)
 
-    # Reward.
+    _reward_panel(ax_reward, episode, window)
+    _state_panel(ax_state, episode)
+    _agent_panel(ax_agent, episode)
+    _features_panel(fig, grid[0:2, 1:3], episode, log_path, max_features)
+    relevance_panel(fig, grid[2, 1], episode, log_path)
+    _summary_panel(fig.add_subplot(grid[2, 2]), episode)
+
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, format="png")
+    return out
+
+
+def _message(ax, text: str) -> None:
+    """``text`` in the middle of ``ax``, for a panel with nothing to plot."""
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes)
+
+
+def _reward_panel(ax, episode: Episode, window: int) -> None:
+    """The reward per step (runs up to 1,000 steps) and its moving average over ``window`` steps."""
+    steps, T = episode.steps + 1, len(episode)
     if T:
         if T <= 1000:  # longer runs show only the average: the raw trace would be a solid block
-            ax_reward.plot(steps, episode.rewards, color="0.75", lw=0.5, label="reward")
+            ax.plot(steps, episode.rewards, color="0.75", lw=0.5, label="reward")
         average = moving_average(episode.rewards, window)
-        ax_reward.plot(
+        ax.plot(
             steps[window - 1 :],
             average,
             color="C0",
             lw=1.8,
             label=f"moving average ({window} steps)",
         )
-        ax_reward.legend(loc="lower right", fontsize=8)
-    ax_reward.set_ylabel("reward")
-    ax_reward.set_title("reward", fontsize=10, loc="left")
+        ax.legend(loc="lower right", fontsize=8)
+    ax.set_ylabel("reward")
+    ax.set_title("reward", fontsize=10, loc="left")
 
-    # World state.
+
+def _state_panel(ax, episode: Episode) -> None:
+    """The world's numeric state over the run, with the rewarded band of each key that has one."""
+    steps = episode.steps + 1
     series = _numeric_state(episode)
-    bands = _bands(meta.get("reward_band"), list(series))
+    bands = _bands(episode.metadata.get("reward_band"), list(series))
     for n, (key, values) in enumerate(series.items()):
         color = f"C{n}"
-        ax_state.plot(steps, values, color=color, lw=0.7, label=key)
+        ax.plot(steps, values, color=color, lw=0.7, label=key)
         if key in bands:
             low, high = bands[key]
-            ax_state.axhspan(
-                low, high, color=color, alpha=0.15, lw=0, label=f"rewarded band ({key})"
-            )
+            ax.axhspan(low, high, color=color, alpha=0.15, lw=0, label=f"rewarded band ({key})")
     if series:
-        ax_state.legend(loc="upper right", fontsize=8, ncol=2)
+        ax.legend(loc="upper right", fontsize=8, ncol=2)
     else:
-        ax_state.text(
-            0.5,
-            0.5,
-            "the world records no numeric state",
-            ha="center",
-            va="center",
-            transform=ax_state.transAxes,
-        )
-    ax_state.set_title("world state", fontsize=10, loc="left")
+        _message(ax, "the world records no numeric state")
+    ax.set_title("world state", fontsize=10, loc="left")
 
-    # Agent.
-    agent = episode.agent
-    if T and agent["n_features"].any():
-        ax_agent.plot(steps, agent["n_features"], color="C0", label="features")
-        ax_agent.plot(steps, agent["n_groups"], color="C1", label="groups")
-        ax_agent.set_ylabel("features, groups")
-        pairs = ax_agent.twinx()
+
+def _agent_panel(ax, episode: Episode) -> None:
+    """The agent's model over the run: features and groups, and model pairs on a second axis."""
+    steps, agent = episode.steps + 1, episode.agent
+    if len(episode) and agent["n_features"].any():
+        ax.plot(steps, agent["n_features"], color="C0", label="features")
+        ax.plot(steps, agent["n_groups"], color="C1", label="groups")
+        ax.set_ylabel("features, groups")
+        pairs = ax.twinx()
         pairs.plot(steps, agent["n_pairs"], color="C2", lw=1, label="model pairs")
         pairs.set_ylabel("model pairs", color="C2")
-        ax_agent.legend(loc="upper left", fontsize=8)
+        ax.legend(loc="upper left", fontsize=8)
     else:
-        ax_agent.text(
-            0.5,
-            0.5,
-            "the agent reports no features",
-            ha="center",
-            va="center",
-            transform=ax_agent.transAxes,
-        )
-    ax_agent.set_title("agent model", fontsize=10, loc="left")
-    ax_agent.set_xlabel("step")
+        _message(ax, "the agent reports no features")
+    ax.set_title("agent model", fontsize=10, loc="left")
+    ax.set_xlabel("step")
 
-    # Features.
+
+def _features_panel(fig, cell, episode: Episode, log_path, max_features: int) -> None:
+    """The learned features as images (:func:`feature_images`), most attended first, in the grid ``cell``."""
     features, reason = feature_images(episode, log_path)
-    cell = grid[0:2, 1:3]
-    if features:
-        attended = agent["attended_feature"]
-        share = np.bincount(attended[attended >= 0], minlength=len(features)) / max(T, 1)
-        order = sorted(range(len(features)), key=lambda i: (-share[i], i))  # most attended first
-        shown = [features[i] for i in order[:max_features]]
-        cols = math.ceil(math.sqrt(len(shown)))
-        rows = math.ceil(len(shown) / cols)
-        sub = cell.subgridspec(rows + 1, cols, height_ratios=[0.25] + [1] * rows)
-        head = fig.add_subplot(sub[0, :])
-        head.axis("off")
-        head.set_title(
-            f"learned features: {len(shown)} of {len(features)}, most attended first\n(index: % of steps attended)",
-            fontsize=10,
-        )
-        for k, (index, image) in enumerate(shown):
-            ax = fig.add_subplot(sub[1 + k // cols, k % cols])
-            scale = float(np.abs(image).max()) or 1.0
-            ax.imshow(image, cmap="gray", vmin=-scale, vmax=scale, interpolation="nearest")
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.set_title(f"{index}: {100 * share[index]:.0f}%", fontsize=7, pad=2)
-    else:
+    if not features:
         ax = fig.add_subplot(cell)
         ax.axis("off")
         ax.text(0.5, 0.5, f"no feature images:\n{reason}", ha="center", va="center", fontsize=9)
+        return
+    attended = episode.agent["attended_feature"]
+    share = np.bincount(attended[attended >= 0], minlength=len(features)) / max(len(episode), 1)
+    order = sorted(range(len(features)), key=lambda i: (-share[i], i))  # most attended first
+    shown = [features[i] for i in order[:max_features]]
+    cols = math.ceil(math.sqrt(len(shown)))
+    rows = math.ceil(len(shown) / cols)
+    sub = cell.subgridspec(rows + 1, cols, height_ratios=[0.25] + [1] * rows)
+    head = fig.add_subplot(sub[0, :])
+    head.axis("off")
+    head.set_title(
+        f"learned features: {len(shown)} of {len(features)}, most attended first\n(index: % of steps attended)",
+        fontsize=10,
+    )
+    for k, (index, image) in enumerate(shown):
+        ax = fig.add_subplot(sub[1 + k // cols, k % cols])
+        scale = float(np.abs(image).max()) or 1.0
+        ax.imshow(image, cmap="gray", vmin=-scale, vmax=scale, interpolation="nearest")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"{index}: {100 * share[index]:.0f}%", fontsize=7, pad=2)
 
-    # Relevance, and a summary.
-    relevance_panel(fig, grid[2, 1], episode, log_path)
-    ax = fig.add_subplot(grid[2, 2])
+
+def _summary_panel(ax, episode: Episode) -> None:
+    """The run in a few lines of text: world, agent, steps, how it ended, rewards, final model."""
+    meta, agent, T = episode.metadata, episode.agent, len(episode)
     ax.axis("off")
     lines = [
         f"world      {meta['world']}",
@@ -321,11 +333,6 @@ def write_report(
         fontsize=8.5,
         transform=ax.transAxes,
     )
-
-    out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, format="png")
-    return out
 
 
 def _ending(episode: Episode) -> str:
