@@ -318,7 +318,13 @@ class ProgressBar(Callback):
         self.total = 0.0
 
     def on_start(self, agent, world, observation, steps, seed) -> None:
-        from tqdm import tqdm
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            raise ImportError(
+                "becca.run(progress=True) needs tqdm, which is not installed: pip install tqdm "
+                "(or install the project with its testbed extra, pip install '.[testbed]')"
+            ) from None
 
         self.bar = tqdm(total=steps, desc=world.name, unit="step", dynamic_ncols=True)
         self.total = 0.0

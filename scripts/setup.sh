@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up everything the project needs on a fresh Debian machine; safe to run twice.
 # - Debian packages for headless rendering (EGL through Mesa, OSMesa) when missing
-# - a virtual environment in .venv with the project installed (editable) and its dev extra
+# - a virtual environment in .venv with the project installed (editable) with its testbed and dev extras
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -23,6 +23,6 @@ stamp=.venv/.installed-$(sha1sum pyproject.toml | cut -c1-12)
 if [ ! -f "$stamp" ]; then
   echo "setup: installing the project into .venv"
   .venv/bin/python -m pip install -q --upgrade pip
-  .venv/bin/python -m pip install -q -e ".[dev]"
+  .venv/bin/python -m pip install -q -e ".[testbed,dev]"
   rm -f .venv/.installed-* && touch "$stamp"
 fi
