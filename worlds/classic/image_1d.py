@@ -5,7 +5,6 @@ No MuJoCo and no image files: the mural is drawn with numpy, so the task runs an
 
 from __future__ import annotations
 
-import inspect
 import itertools
 from typing import Any
 
@@ -22,8 +21,16 @@ from worlds.snapshots import Snapshots
 _STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
 
 
+@register(
+    "image_1D",
+    "the paper's mural task: centre a black bar in a 5x5-pixel view (50 sensors, 8 actions)",
+)
 class Image1DWorld(Snapshots, World):
     """Visual servoing: pan a square field of view along a mural to centre a black bar.
+
+    Building many pixel sensors into a few features: the reward depends on where the
+    bar sits in the view. Defaults follow the later BECCA version (10% jumps, energy
+    cost 0.1); set ``jump_fraction=0`` and ``energy_cost=0`` for the paper's original task.
 
     The mural is ``height`` x ``2 * height`` pixels, white with one black vertical
     bar ``bar_width`` of the mural wide at its centre. The field of view is the full
@@ -200,21 +207,3 @@ class Image1DWorld(Snapshots, World):
                     actions.append(action)
         actions = np.array(actions)
         return actions @ table, actions
-
-
-@register(
-    "image_1D",
-    "the paper's mural task: centre a black bar in a 5x5-pixel view (50 sensors, 8 actions)",
-)
-def image_1d(**options: Any) -> Image1DWorld:
-    """Building many pixel sensors into a few features: the reward depends on where the bar sits in the view.
-
-    Defaults follow the later BECCA version (10% jumps, step cost 0.1); set
-    ``jump_fraction=0`` and ``energy_cost=0`` for the paper's original task.
-    The options are :class:`Image1DWorld`'s.
-    """
-    return Image1DWorld(**options)
-
-
-# The registry reads a factory's signature to check and list its options: give it the class's.
-image_1d.__signature__ = inspect.signature(Image1DWorld).replace(return_annotation=Image1DWorld)
