@@ -13,10 +13,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from worlds import arm_camera, mural, parts, reach, tracking
+from worlds.data import ASSETS, SCENES, TEXTURES
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
-SCENES = ASSETS / "scenes"
-TEXTURES = ASSETS / "textures"
+__all__ = ["ASSETS", "SCENES", "TEXTURES", "WORLDS", "scene_xml", "export"]
 WORLDS = {"mural": mural, "reach": reach, "arm_camera": arm_camera, "tracking": tracking}
 """The world modules whose ``scene()`` has a file in :data:`SCENES`."""
 
