@@ -27,11 +27,14 @@ draws a seed, prints it and records it, so that ``--seed N`` repeats the run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import json
 import os
+import signal
 import sys
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -525,6 +528,24 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_INTERRUPTED if result.interrupted else 0
 
 
+@contextlib.contextmanager
+def sigterm_as_ctrl_c():
+    """SIGTERM raises ``KeyboardInterrupt`` inside: a benchmark or sweep ends as on Ctrl-C
+    (finished cells kept, running ones stopped) instead of dying with its table half written."""
+
+    def interrupt(number, frame):
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 # becca bench ---------------------------------------------------------------------------------
 
 
@@ -540,14 +561,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {args.out!r} is a file, expected a directory")
-    results = bench.run_bench(
-        args.worlds,
-        args.agents,
-        range(args.seeds),
-        args.steps,
-        jobs=args.jobs,
-        progress=not args.quiet,
-    )
+    with sigterm_as_ctrl_c():
+        results = bench.run_bench(
+            args.worlds,
+            args.agents,
+            range(args.seeds),
+            args.steps,
+            jobs=args.jobs,
+            progress=not args.quiet,
+        )
     print(bench.table_markdown(results["cells"]))
     paths = bench.write_outputs(results, out)
     print(
@@ -586,14 +608,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out!r} is a file, expected a directory")
     spec = sweep.load(args.file)  # a SweepFileError (ValueError) names the file and key: exit 2
-    result = sweep.run(
-        spec,
-        args.out,
-        backend=args.backend,
-        address=args.address,
-        jobs=args.jobs,
-        progress=not args.quiet,
-    )
+    with sigterm_as_ctrl_c():
+        result = sweep.run(
+            spec,
+            args.out,
+            backend=args.backend,
+            address=args.address,
+            jobs=args.jobs,
+            progress=not args.quiet,
+        )
     print(sweep.summary_markdown(result.rows))
     done = f"{len(spec)} cells: {result.ran} run, {result.skipped} already done, {result.failed} failed"
     if result.interrupted:

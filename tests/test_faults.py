@@ -821,3 +821,39 @@ def test_replay_refuses_a_video_it_cannot_write_before_reading_the_log(tmp_path,
     err = capsys.readouterr().err
     assert status == 2 and "expected a name ending in" in err
     assert main(["replay", str(recorded), "--video", str(tmp_path / "v.mp4")]) == 0
+
+
+def test_sigterm_ends_a_sweep_as_ctrl_c_keeping_the_finished_cells(tmp_path):
+    import signal
+    import time
+
+    from testbed import sweep
+
+    (tmp_path / "s.toml").write_text(
+        'name = "s"\nsteps = [300, 10000000]\nseeds = 2\nagents = ["random"]\nreference = false\nworlds = ["grid_1D"]\n'
+    )
+    out = tmp_path / "out"
+    argv = [
+        sys.executable,
+        "-m",
+        "testbed.cli",
+        "sweep",
+        str(tmp_path / "s.toml"),
+        "--out",
+        str(out),
+    ]
+    process = subprocess.Popen(
+        argv + ["--jobs", "1", "--quiet"], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
+    for _ in range(600):
+        time.sleep(0.05)
+        if (out / "results.csv").exists() and len(sweep.read_table(out / "results.csv")) == 2:
+            break
+    time.sleep(0.3)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert (
+        "4 cells: 2 run, 0 already done, 0 failed, 2 not run (interrupted: rerun to go on)" in err
+    )
+    assert [r["steps"] for r in sweep.read_table(out / "results.csv")] == [300, 300]

@@ -45,6 +45,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from becca.checks import check_seed
 from becca.world import World
 from worlds import register_prefix
 from worlds.continuous import BoxCode, CommandActions, check_magnitudes, check_mode, map_reward
@@ -265,7 +266,7 @@ class DmcWorld(World):
         return np.array(samples)
 
     def reset(self, seed: int | None = None) -> np.ndarray:
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         self.env.task.random.seed(int(self.rng.integers(2**31)))
         self.episodes = 0
         self.actions.reset()

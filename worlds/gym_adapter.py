@@ -57,6 +57,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from becca.checks import check_seed
 from becca.world import World
 from worlds import registry
 from worlds.registry import register_prefix
@@ -403,7 +404,7 @@ class GymWorld(World):
         return int(self.env.action_space.start) + choice
 
     def reset(self, seed: int | None = None) -> np.ndarray:
-        self.rng = np.random.default_rng(seed)
+        self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         observation, _ = self.env.reset(seed=int(self.rng.integers(2**31)))
         self.env.action_space.seed(int(self.rng.integers(2**31)))
         if self.commands is not None:
