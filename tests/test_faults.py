@@ -857,3 +857,42 @@ def test_sigterm_ends_a_sweep_as_ctrl_c_keeping_the_finished_cells(tmp_path):
         "4 cells: 2 run, 0 already done, 0 failed, 2 not run (interrupted: rerun to go on)" in err
     )
     assert [r["steps"] for r in sweep.read_table(out / "results.csv")] == [300, 300]
+
+
+def test_an_interrupt_inside_a_step_saves_no_torn_agent(tmp_path, capsys, monkeypatch):
+    """Ctrl-C that is not held to a boundary (here raised inside the world's step, after the
+    agent took its part of the step): the agent is not saved, the previous file stays."""
+    from test_cli import Interrupting
+
+    from testbed.cli import main
+
+    worlds._load()
+    monkeypatch.setitem(
+        worlds._REGISTRY,
+        "interrupting",
+        worlds.Entry("interrupting", Interrupting, "test", "tests"),
+    )
+    save = tmp_path / "a.npz"
+    assert (
+        main(
+            ["run", "interrupting", "--steps", "20", "--seed", "0", "--quiet", "--save", str(save)]
+        )
+        == 0
+    )
+    before = save.read_bytes()
+    capsys.readouterr()
+    argv = [
+        "run",
+        "interrupting",
+        "--steps",
+        "1000",
+        "--quiet",
+        "--resume",
+        str(save),
+        "--save",
+        str(save),
+    ]
+    assert main([*argv, "--option", "at=50"]) == 130
+    out = capsys.readouterr().out
+    assert "49 of 1000 (interrupted)" in out and "not saved: stopped inside a step" in out
+    assert save.read_bytes() == before
