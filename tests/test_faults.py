@@ -896,3 +896,18 @@ def test_an_interrupt_inside_a_step_saves_no_torn_agent(tmp_path, capsys, monkey
     out = capsys.readouterr().out
     assert "49 of 1000 (interrupted)" in out and "not saved: stopped inside a step" in out
     assert save.read_bytes() == before
+
+
+def test_the_world_checker_catches_a_snapshot_that_misses_state():
+    from worlds.classic.grid import GridWorld
+
+    world = worlds.make("grid_2D")
+    assert worlds.check(world, steps=40, bar_ms=1e3).ok
+
+    class Forgetful(type(world)):
+        snapshot_attributes = ()  # forgets where the point is
+
+    world.__class__ = Forgetful
+    report = worlds.check(world, steps=40, bar_ms=1e3)
+    assert isinstance(world, GridWorld) and report.checks_failed() == {"snapshot"}
+    assert "the snapshot misses part of its state" in report.format()

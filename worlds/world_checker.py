@@ -18,6 +18,8 @@ value that broke it:
 - ``render``: ``render()`` is None or a uint8 RGB image, ``pixel_view()`` None or a
   2-D array in [0, 1];
 - ``expert``: a world with an expert earns more per step with it than with random actions;
+- ``snapshot``: a world that can snapshot (:meth:`becca.World.snapshot`) continues from
+  ``restore(snapshot())`` exactly as it did the first time, step for step;
 - ``speed``: the median wall-clock cost of ``world.step`` is within the bar
   (:data:`SPEED_BAR_MS`, 1 ms: what keeps 10,000-step runs of every world quick).
   This is a measurement on the machine at hand: a busy machine inflates it, so the
@@ -382,6 +384,37 @@ def _expert(rules: _Rules, report: CheckReport, world: World, steps: int, seed: 
         )
 
 
+SNAPSHOT_STEPS = 40  # random steps of the snapshot check: half before the snapshot, half after
+
+
+def _snapshot(rules: _Rules, world: World, actions: np.ndarray, seed: int) -> None:
+    """Step, snapshot, step on; restore the snapshot and step on again: the two continuations agree."""
+    if not world.can_snapshot:
+        return
+    half = len(actions) // 2
+    try:
+        world.reset(seed=seed)
+        for action in actions[:half]:
+            world.step(action)
+        snapshot = world.snapshot()
+        runs = []
+        for attempt in range(2):
+            if attempt:
+                world.restore(snapshot)
+            runs.append([world.step(action) for action in actions[half:]])
+    except Exception as error:
+        rules.add("snapshot", f"snapshot() or restore() raised {type(error).__name__}: {error}")
+        return
+    for index, ((o1, r1), (o2, r2)) in enumerate(zip(*runs)):
+        if not (np.array_equal(np.asarray(o1), np.asarray(o2)) and r1 == r2):
+            rules.add(
+                "snapshot",
+                f"after restore(snapshot()) the world differs from its first continuation at step "
+                f"{half + index} (reward {r1!r} then {r2!r}): the snapshot misses part of its state",
+            )
+            return
+
+
 def _refuses_bad_action(rules: _Rules, world: World, seed: int) -> None:
     wrong = np.full(world.n_actions + 1, 0.5)
     try:
@@ -501,4 +534,5 @@ def _run_checks(
         _expert(rules, report, world, steps, seed)
     else:
         report.notes.append("no expert_action(): the benchmark has no expert row for this world")
+    _snapshot(rules, world, actions[:SNAPSHOT_STEPS], seed)
     _refuses_bad_action(rules, world, seed)
