@@ -866,11 +866,11 @@ def test_an_interrupt_inside_a_step_saves_no_torn_agent(tmp_path, capsys, monkey
 
     from testbed.cli import main
 
-    worlds._load()
+    worlds.registry._load()
     monkeypatch.setitem(
-        worlds._REGISTRY,
+        worlds.registry._REGISTRY,
         "interrupting",
-        worlds.Entry("interrupting", Interrupting, "test", "tests"),
+        worlds.registry.Entry("interrupting", Interrupting, "test", "tests"),
     )
     save = tmp_path / "a.npz"
     assert (
