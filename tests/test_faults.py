@@ -649,26 +649,39 @@ worlds = ["grid_1D", "fruit"]
 
 
 def test_two_sweeps_on_one_directory_keep_every_finished_cell(tmp_path):
-    """Seeds 0-3 and 4-7 into one directory at once: the second waits for the first (naming
-    it), both end well, and the table holds all 16 cells."""
+    """Seeds 0-3 and 4-7 into one directory at once. The test holds the directory's lock until
+    both sweeps are waiting for it (each names the holder), then lets go: both end well, one
+    after the other, and the table holds all 16 cells."""
+    import time
+
     from testbed import sweep
+    from testbed.sweep.runner import locked
 
     out = tmp_path / "out"
-    processes = []
-    for name, seeds in (("a", "[0, 1, 2, 3]"), ("b", "[4, 5, 6, 7]")):
-        (tmp_path / f"{name}.toml").write_text(CONCURRENT.format(seeds=seeds))
-        argv = [sys.executable, "-m", "testbed.cli", "sweep", str(tmp_path / f"{name}.toml")]
-        argv += ["--out", str(out), "--jobs", "1", "--quiet"]
-        processes.append(
-            subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        )
-    done = [p.communicate(timeout=300) for p in processes]
-    assert [p.returncode for p in processes] == [0, 0], done
-    assert all("8 cells: 8 run" in err for _, err in done), done
-    assert (
-        sum("is in use by process" in err and "waiting for it to end" in err for _, err in done)
-        == 1
-    )
+    out.mkdir()
+    processes, errors = [], []
+    with locked(out, "held by the test"):
+        for name, seeds in (("a", "[0, 1, 2, 3]"), ("b", "[4, 5, 6, 7]")):
+            (tmp_path / f"{name}.toml").write_text(CONCURRENT.format(seeds=seeds))
+            argv = [sys.executable, "-m", "testbed.cli", "sweep", str(tmp_path / f"{name}.toml")]
+            errors.append(tmp_path / f"{name}.err")
+            with open(errors[-1], "w") as err:
+                processes.append(
+                    subprocess.Popen(
+                        [*argv, "--out", str(out), "--jobs", "1", "--quiet"],
+                        stdout=subprocess.DEVNULL,
+                        stderr=err,
+                    )
+                )
+        for _ in range(1200):
+            if all("waiting for it to end" in e.read_text() for e in errors):
+                break
+            time.sleep(0.1)
+        for e in errors:
+            assert f"is in use by process {os.getpid()} (sweep 'held by the test'" in e.read_text()
+        assert not (out / "results.csv").exists()
+    assert [p.wait(timeout=300) for p in processes] == [0, 0], [e.read_text() for e in errors]
+    assert all("8 cells: 8 run" in e.read_text() for e in errors)
     rows = sweep.read_table(out / "results.csv")
     assert sorted((r["world"], r["seed"]) for r in rows) == sorted(
         (w, s) for w in ("grid_1D", "fruit") for s in range(8)
