@@ -11,7 +11,8 @@ it sees the dev environment's installed packages through a ``.pth`` path entry (
 the dev environment's editable install of this project, whose import hook only a site
 directory's own ``.pth`` files would start), the wheel is installed into it from the
 local file only (``--no-index``), and ``pip check`` verifies that every requirement the
-wheel declares is met.
+wheel declares is met. With ``BECCA_WHEEL_TEST_FULL_INSTALL=1`` the venv gets the
+dependencies from the package index instead, as a user's would (a few minutes).
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+# Set to 1 to install the dependencies from the package index rather than from the dev environment.
+FULL_INSTALL = "BECCA_WHEEL_TEST_FULL_INSTALL"
 # What a copy of the checkout leaves out: environments, caches, outputs, earlier builds.
 NOT_SOURCE = (
     ".git",
@@ -73,12 +76,13 @@ def installed(tmp_path_factory):
             env,
         ).stdout.strip()
     )
-    (site / "_dev_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    run(
-        pip + ["--python", str(python), "install", "-q", "--no-index", "--no-deps", str(wheel)],
-        tmp,
-        env,
-    )
+    if os.environ.get(FULL_INSTALL) == "1":
+        # Everything from the package index (pip's cache helps): minutes, not for every run.
+        run(pip + ["--python", str(python), "install", "-q", str(wheel), "pytest"], tmp, env)
+    else:
+        (site / "_dev_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+        install = ["install", "-q", "--no-index", "--no-deps", str(wheel)]
+        run(pip + ["--python", str(python)] + install, tmp, env)
     run(pip + ["--python", str(python), "check"], tmp, env)
     work = tmp / "user"
     work.mkdir()
