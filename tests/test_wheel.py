@@ -45,6 +45,27 @@ NOT_SOURCE = (
 )
 
 
+# Run in the new venv: every requirement of the extras the commands need is installed.
+CHECK_EXTRAS = """
+import importlib.metadata as metadata
+from packaging.requirements import Requirement
+missing = []
+for text in metadata.requires("becca-testbed") or []:
+    requirement = Requirement(text)
+    wanted = requirement.marker is None or any(
+        requirement.marker.evaluate({"extra": extra}) for extra in ("worlds", "testbed")
+    )
+    if not wanted or requirement.name == "becca-testbed":
+        continue
+    try:
+        if metadata.version(requirement.name) not in requirement.specifier:
+            missing.append(text)
+    except metadata.PackageNotFoundError:
+        missing.append(text)
+assert not missing, missing
+"""
+
+
 def run(command: list[str], cwd: Path, env: dict[str, str], timeout: float = 600):
     done = subprocess.run(
         command, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
@@ -78,12 +99,18 @@ def installed(tmp_path_factory):
     )
     if os.environ.get(FULL_INSTALL) == "1":
         # Everything from the package index (pip's cache helps): minutes, not for every run.
-        run(pip + ["--python", str(python), "install", "-q", str(wheel), "pytest"], tmp, env)
+        run(
+            pip + ["--python", str(python), "install", "-q", f"{wheel}[testbed]", "pytest"],
+            tmp,
+            env,
+        )
     else:
         (site / "_dev_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
         install = ["install", "-q", "--no-index", "--no-deps", str(wheel)]
         run(pip + ["--python", str(python)] + install, tmp, env)
     run(pip + ["--python", str(python), "check"], tmp, env)
+    # pip check does not look at extras: the testbed extra's requirements must be met too.
+    run([str(python), "-c", CHECK_EXTRAS], tmp, env)
     work = tmp / "user"
     work.mkdir()
     env["PATH"] = f"{python.parent}{os.pathsep}{env.get('PATH', '')}"
