@@ -31,41 +31,11 @@ from __future__ import annotations
 
 import importlib.util
 
-from becca.world import World
 from worlds import registry
-from worlds.registry import (
-    DEFAULT_WORLDS_DIR,
-    ENTRY_POINT_GROUP,
-    WORLD_MODULES_VARIABLE,
-    WORLDS_DIR_VARIABLE,
-    available,
-    entries,
-    load_file,
-    load_problems,
-    make,
-    refresh,
-    register,
-    register_prefix,
-)
+from worlds.registry import *  # noqa: F403  (the registry's public names: make, register, ...)
 from worlds.world_checker import check_world as check
 
-__all__ = [
-    "World",
-    "make",
-    "available",
-    "register",
-    "register_prefix",
-    "entries",
-    "load_file",
-    "load_problems",
-    "refresh",
-    "check",
-    "registry",
-    "ENTRY_POINT_GROUP",
-    "WORLDS_DIR_VARIABLE",
-    "WORLD_MODULES_VARIABLE",
-    "DEFAULT_WORLDS_DIR",
-]
+__all__ = [*registry.__all__, "check", "registry"]
 
 # After `import worlds`, gymnasium.make("becca/<name>-v0") works for the built-in worlds; plugin
 # and file worlds are registered too once the registry has loaded them (first use, or refresh()).
