@@ -32,7 +32,7 @@ ROWS = [
     ("vision", "mural natural, jumps", "mural", {"texture": "natural", "jump_fraction": 0.1}, 20_000, 0.8),
     *[
         ("vision", f"mural {t}, jumps, energy cost", "mural", {"texture": t, **JUMPS}, 20_000, 0.8)
-        for t in ("bar", "bars", "cross", "natural")
+        for t in ("bar", "bars", "cross")
     ],
     ("vision", "mural_2d", "mural_2d", {}, 20_000, 0.8),
     ("vision", "tracking", "tracking", {}, 20_000, 0.8),
