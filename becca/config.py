@@ -23,7 +23,10 @@ comment says so and what was chosen.
 (see docs/benchmarks.md, "Agent variants" and "Config defaults"): the learner also sees the raw
 observation as primitive features (grouped or not), plans with learned values instead
 of the immediate reward of the next feature, holds the present alone in working memory,
-keeps a cause's action apart from its working memory, and estimates correlations faster.
+keeps a cause's action apart from its working memory, estimates correlations faster, and
+makes a cause's context of what matters: working memory weighted by each input's relevance
+(:mod:`becca.relevance`: do the agent's actions change it, does it predict reward) and
+compared about each input's mean (docs/experiments.md).
 """
 
 from __future__ import annotations
