@@ -1,4 +1,4 @@
-"""PPO beside BECCA at the same step counts, written to docs/benchmarks.md section "ppo".
+"""PPO and DQN beside BECCA at the same step counts, written to docs/benchmarks.md section "ppo".
 
 Both learn online from the first step, and both are scored the way ``becca bench``
 scores a run: the mean reward per step over the second half of the run
@@ -12,12 +12,16 @@ bookkeeping only, and PPO bootstraps through it). The reward of every step PPO t
 while learning is recorded, so the two columns measure the same thing: reward earned
 while learning. PPO uses stable-baselines3's defaults except ``n_steps`` (rollout
 length, default 1024 here so a 10,000-step run makes ten updates), on one CPU thread.
+DQN (``--algorithms ppo dqn``) is stable-baselines3's ``DQN("MlpPolicy")`` with its defaults
+except ``learning_starts`` (1,000 steps, so that a short run learns). Tabular Q-learning
+(``becca.baselines``) runs beside them.
 
 Needs the optional extra ``ppo`` (stable-baselines3, which needs torch: install the
 CPU build first, ``pip install torch==2.13.0``, then ``pip install -e '.[ppo]'``).
 Not part of the test suite.
 
     python scripts/compare_ppo.py                                # mural, reach, grid_2D; 10,000 steps; 2 seeds
+    python scripts/compare_ppo.py --worlds mural_2d tracking arm_camera --algorithms ppo dqn --steps 20000
     python scripts/compare_ppo.py --worlds reach --steps 2000 --seeds 1 --no-doc
 """
 
@@ -36,11 +40,12 @@ from testbed import benchdoc
 WORLDS = ("mural", "reach", "grid_2D")
 
 
-def run_ppo(world: str, seed: int, steps: int, n_steps: int) -> dict:
-    """PPO learning for ``steps`` steps in ``world``; the reward of each step it took, scored like a bench cell."""
+def run_ppo(world: str, seed: int, steps: int, n_steps: int, algorithm: str = "ppo") -> dict:
+    """PPO (or DQN) learning for ``steps`` steps in ``world``; the reward of each step it took,
+    scored like a bench cell."""
     import gymnasium
     import torch
-    from stable_baselines3 import PPO
+    from stable_baselines3 import DQN, PPO
 
     from testbed.bench import split_seed
     from worlds.gym_adapter import MAX_EPISODE_STEPS, BeccaEnv
@@ -63,14 +68,19 @@ def run_ppo(world: str, seed: int, steps: int, n_steps: int) -> dict:
     env = Record(gymnasium.wrappers.TimeLimit(BeccaEnv(world), MAX_EPISODE_STEPS))
     env.reset(seed=world_seed)
     started = time.perf_counter()
-    model = PPO("MlpPolicy", env, n_steps=n_steps, seed=agent_seed, device="cpu", verbose=0)
+    if algorithm == "dqn":
+        model = DQN(
+            "MlpPolicy", env, learning_starts=1000, seed=agent_seed, device="cpu", verbose=0
+        )
+    else:
+        model = PPO("MlpPolicy", env, n_steps=n_steps, seed=agent_seed, device="cpu", verbose=0)
     model.learn(total_timesteps=steps)
     wall = time.perf_counter() - started
     env.close()
     earned = np.asarray(rewards[:steps])
     return {
         "world": world,
-        "agent": "ppo",
+        "agent": algorithm,
         "seed": seed,
         "steps": int(earned.size),
         "last_half_mean": float(earned[earned.size // 2 :].mean()),
@@ -80,13 +90,15 @@ def run_ppo(world: str, seed: int, steps: int, n_steps: int) -> dict:
     }
 
 
-def run_all(worlds: list[str], seeds: int, steps: int, n_steps: int) -> list[dict]:
+def run_all(
+    worlds: list[str], seeds: int, steps: int, n_steps: int, algorithms: tuple[str, ...] = ("ppo",)
+) -> list[dict]:
     from testbed.bench import run_cell
 
     cells = []
     for world in worlds:
         for seed in range(seeds):
-            for agent in ("random", "becca"):
+            for agent in ("random", "becca", "qlearning"):
                 started = time.perf_counter()
                 cell = run_cell(world, agent, seed, steps).as_dict()
                 cell["ms_per_step"] = (time.perf_counter() - started) / max(1, cell["steps"]) * 1e3
@@ -108,11 +120,12 @@ def run_all(worlds: list[str], seeds: int, steps: int, n_steps: int) -> list[dic
                     f"{world:10s} {agent:6s} seed {seed}: last-half {cell['last_half_mean']:+.3f}",
                     file=sys.stderr,
                 )
-            cells.append(run_ppo(world, seed, steps, n_steps))
-            print(
-                f"{world:10s} ppo    seed {seed}: last-half {cells[-1]['last_half_mean']:+.3f}",
-                file=sys.stderr,
-            )
+            for algorithm in algorithms:
+                cells.append(run_ppo(world, seed, steps, n_steps, algorithm))
+                print(
+                    f"{world:10s} {algorithm:6s} seed {seed}: last-half {cells[-1]['last_half_mean']:+.3f}",
+                    file=sys.stderr,
+                )
     return cells
 
 
@@ -126,7 +139,11 @@ def _mean_std(values: list[float]) -> str:
 def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
     from testbed.bench import revision
 
-    agents = ("random", "becca", "ppo")
+    agents = tuple(
+        a
+        for a in ("random", "becca", "qlearning", "ppo", "dqn")
+        if any(c["agent"] == a for c in cells)
+    )
     at = revision()
     lines = [
         f"Reward earned while learning, {steps:,} steps per run, {seeds} seed(s) per world "
@@ -153,7 +170,7 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
         ]
         row += [
             f"{np.median(pick('becca', 'ms_per_step')):.2f}",
-            f"{np.median(pick('ppo', 'ms_per_step')):.2f}",
+            f"{np.median(pick('ppo', 'ms_per_step')):.2f}" if pick("ppo", "ms_per_step") else "",
         ]
         lines.append(f"| {world} | " + " | ".join(row) + " |")
     return "\n".join(lines)
@@ -178,6 +195,16 @@ def main(argv: list[str] | None = None) -> int:
         "--json", type=Path, default=None, help="also write the cells to this JSON file"
     )
     parser.add_argument(
+        "--section", default="ppo", help="the docs/benchmarks.md section to write (default: ppo)"
+    )
+    parser.add_argument(
+        "--algorithms",
+        nargs="+",
+        choices=("ppo", "dqn"),
+        default=["ppo"],
+        help="stable-baselines3 algorithms to run (default: ppo)",
+    )
+    parser.add_argument(
         "--no-doc",
         action="store_true",
         help="print the table only; do not write docs/benchmarks.md",
@@ -191,15 +218,20 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(
             "stable-baselines3 is not installed: pip install torch==2.13.0, then pip install -e '.[ppo]'"
         )
-    cells = run_all(args.worlds, args.seeds, args.steps, args.n_steps)
+    cells = run_all(args.worlds, args.seeds, args.steps, args.n_steps, tuple(args.algorithms))
     markdown = table(cells, args.steps, args.seeds, args.n_steps)
     print(markdown)
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(cells, indent=1))
     if not args.no_doc:
-        benchdoc.update_section("ppo", "## PPO beside BECCA\n\n" + markdown)
-        print(f"written to {benchdoc.DOC} (section 'ppo')", file=sys.stderr)
+        title = (
+            "PPO beside BECCA"
+            if args.section == "ppo"
+            else f"Peers beside BECCA ({args.steps:,} steps)"
+        )
+        benchdoc.update_section(args.section, f"## {title}\n\n" + markdown)
+        print(f"written to {benchdoc.DOC} (section {args.section!r})", file=sys.stderr)
     return 0
 
 
