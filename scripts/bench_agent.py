@@ -121,7 +121,12 @@ def measure_world(world_name: str, steps: int, seed: int = 0) -> dict:
 
 def in_subprocess(inputs: int, warmup: int, timed: int, preset: str) -> dict:
     """Each measurement in a fresh process, so peak memory is its own."""
-    code = f"import bench_agent, json; print(json.dumps(bench_agent.measure({inputs}, {warmup}, {timed}, {preset!r})))"
+    return _call(f"measure({inputs}, {warmup}, {timed}, {preset!r})")
+
+
+def _call(expression: str) -> dict:
+    """``bench_agent.<expression>`` evaluated in a fresh Python process; its JSON result."""
+    code = f"import bench_agent, json; print(json.dumps(bench_agent.{expression}))"
     out = subprocess.run(
         [sys.executable, "-c", code],
         cwd=Path(__file__).parent,
@@ -151,15 +156,7 @@ def main() -> None:
     world_rows = []
     for name in WORLDS:
         steps = 5_000 if args.quick else WORLD_STEPS
-        code = f"import bench_agent, json; print(json.dumps(bench_agent.measure_world({name!r}, {steps})))"
-        out = subprocess.run(
-            [sys.executable, "-c", code],
-            cwd=Path(__file__).parent,
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        world_rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        world_rows.append(_call(f"measure_world({name!r}, {steps})"))
         print(json.dumps(world_rows[-1]), flush=True)
     if memory:
         print(json.dumps(memory), flush=True)
