@@ -110,3 +110,69 @@ def test_a_drifting_sensor_is_not_taken_for_a_predictor_of_a_slowly_varying_rewa
             hits += relevance.recompute()[0] > 0
     assert relevance.independence()[0] < 0.1
     assert hits <= 10, f"the drifting sensor counted as relevant at {hits} of 200 recomputations"
+
+
+def _relevant_learner(**changes):
+    from becca.learner import ReinforcementLearner
+
+    rl = ReinforcementLearner(6, 2, Config(**changes), np.random.default_rng(0))
+    rl.width = 6
+    rl.context_weights[:] = 1.0
+    return rl
+
+
+def _centre(rl, centre):
+    rl.context_center[:] = centre
+    rl._refresh_causes()
+
+
+def test_centring_tells_apart_two_views_that_raw_cosine_calls_the_same():
+    """Pixels with their complements: two different views are 0.9+ alike raw, unlike centred."""
+    a = np.array([0.9, 0.6, 0.3, 0.1, 0.4, 0.7])  # three pixels, then their complements
+    b = np.array([0.6, 0.9, 0.3, 0.4, 0.1, 0.7])
+    assert a @ b / (np.linalg.norm(a) * np.linalg.norm(b)) > 0.9
+    for centred, expected_pairs in ((True, 2), (False, 1)):
+        rl = _relevant_learner(context_center=centred)
+        _centre(rl, np.full(6, 0.5) if centred else np.zeros(6))
+        rl.update_model(0, a, effect=0)
+        rl.update_model(0, b, effect=0)
+        assert rl.n_pairs == expected_pairs, centred
+
+
+def test_the_kernel_lets_a_somewhat_similar_pair_predict_and_fades_optimism():
+    context = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    near = np.array([1.0, 0.75, 0.0, 0.0, 0.0, 0.0])  # cosine 0.8 with the context: below 0.9
+    for prediction in ("threshold", "kernel"):
+        rl = _relevant_learner(prediction=prediction, context_bias=0.0, context_center=False)
+        _centre(rl, np.zeros(6))
+        pair = rl.update_model(1, near, effect=0)
+        rl.value[pair], rl.count[pair] = 2.0, 50.0
+        rl.working_memory[:] = context
+        values = rl.predict_values()
+        if prediction == "threshold":
+            assert values[2] == Config().unknown_value  # action 1: no pair is similar enough
+        else:  # weight 50 x (0.8 - 0.5) / 0.4 against the optimistic prior's 0.1
+            expected = (37.5 * 2.0 + 0.1 * Config().unknown_value) / (37.5 + 0.1)
+            assert abs(values[2] - expected) < 1e-3
+        assert values[1] == Config().unknown_value  # action 0 was never tried anywhere
+
+
+def test_created_features_count_in_contexts_by_their_factor():
+    """A stream with a pair of always-equal coin sensors, so that the feature creator groups
+    them and makes features; their weight in the contexts is the factor x their relevance."""
+    rng = np.random.default_rng(2)
+    for factor in (0.0, 1.0):
+        agent = Agent(
+            5, 2, seed=2, config=Config(feature_context_weight=factor, correlation_rate=0.02)
+        )
+        reward = 0.0
+        for _ in range(2000):
+            coin = float(rng.integers(2))
+            action = agent.step(np.array([coin, coin, 1 - coin, 1 - coin, 0.5]), reward)
+            reward = 1.0 if action[0] == coin else 0.0  # the coins say which action pays
+        rl, p, nf = agent.learner, agent._primitive, agent.n_features
+        assert nf > 0
+        np.testing.assert_allclose(
+            rl.context_weights[p : p + nf], factor * rl.relevance.weights[p : p + nf]
+        )
+        assert factor == 0.0 or rl.context_weights[p : p + nf].max() > 0
