@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from testbed import bench
+from testbed import bench, benchdoc
 from testbed.pool import run_cells
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -55,8 +55,15 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--groups", nargs="+", default=["irrelevant", "vision", "arms", "harder"])
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument(
+        "--from-json", action="store_true", help=f"write the doc from {OUT.name} without running"
+    )
     args = parser.parse_args()
     rows = [r for r in ROWS if r[0] in args.groups]
+    if args.from_json:
+        cells = json.loads(OUT.read_text())
+        write(rows, cells, args.seeds)
+        return
     specs, labels = [], []
     for group, label, world, options, steps, _ in rows:
         for agent in AGENTS:
@@ -77,14 +84,19 @@ def main() -> None:
         cell["world"] = label  # so that scores pair each row's own random and expert runs
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(json.dumps(cells))
+    write(rows, cells, args.seeds)
+
+
+def write(rows, cells, seeds: int) -> None:
+    """The table of ``rows`` from ``cells`` into docs/benchmarks.md section "learning", and the curves."""
     scores = bench.normalized_scores(cells)
     lines = [
         "## Learning what matters (`scripts/bench_learning.py`)",
         "",
         f"Issue 12's target worlds and our own harder ones: BECCA (default config), random, tabular Q-learning and",
-        f"the expert, seeds 0-{args.seeds - 1}; normalized = (agent - random) / (expert - random) over the second half of each",
+        f"the expert, seeds 0-{seeds - 1}; normalized = (agent - random) / (expert - random) over the second half of each",
         "run, per seed against the same seed's random and expert; the table shows the median over seeds (and every seed).",
-        f"Made with `python scripts/bench_learning.py --seeds {args.seeds}` at revision `{bench.revision()}`.",
+        f"Made with `python scripts/bench_learning.py --seeds {seeds}` at revision `{bench.revision()}`.",
         "Learning curves: [figures/bench_learning.png](figures/bench_learning.png).",
         "",
         "| group | world and options | steps | BECCA normalized (median; seeds) | Q-learning | target | met | BECCA pairs |",
@@ -103,8 +115,6 @@ def main() -> None:
             f"| {group} | {label} | {steps:,} | {median:.2f} ({', '.join(f'{v:.2f}' for v in values)}) | "
             f"{np.median(q):.2f} | {'' if target is None else f'>= {target}'} | {met} | {int(np.median(pairs))} |"
         )
-    import benchdoc
-
     bench.plot_curves(cells, FIGURE)
     benchdoc.update_section("learning", "\n".join(lines))
     print("\n".join(lines))
