@@ -144,11 +144,16 @@ def main() -> None:
     parser.add_argument(
         "--quick", action="store_true", help="1,000 warm-up steps, no long-run memory test, no doc"
     )
+    parser.add_argument(
+        "--targets-only",
+        action="store_true",
+        help="only the rows with a target: 58 inputs, memory, and the real worlds",
+    )
     args = parser.parse_args()
     warmup, timed = (1000, 500) if args.quick else (10_000, 2_000)
     rows = []
     for preset in ("default", "paper"):
-        for inputs in (58, 50, 200, 1000, 2000):
+        for inputs in (58,) if args.targets_only else (58, 50, 200, 1000, 2000):
             row = in_subprocess(inputs, warmup, timed, preset)
             rows.append(row)
             print(json.dumps(row), flush=True)
