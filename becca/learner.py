@@ -283,10 +283,13 @@ class ReinforcementLearner:
     def _measure_cause(self, pairs: slice | np.ndarray) -> None:
         """Cache, for ``pairs``, sum w^2 m c (``cause_centre``) and the norm of the weighted,
         centred cause with the bias element (``cause_norm``)."""
-        width = self.width
-        weights2 = (self.context_weights[:width] ** 2).astype(np.float32)
-        causes = self.cause_working_memory[:width, pairs]
-        centre = weights2 * self.context_center[:width].astype(np.float32)
+        rows = np.flatnonzero(self.context_weights[: self.width])  # the others weigh nothing
+        weights2 = (self.context_weights[rows] ** 2).astype(np.float32)
+        if isinstance(pairs, slice):
+            causes = self.cause_working_memory[rows, pairs]
+        else:
+            causes = self.cause_working_memory[np.ix_(rows, pairs)]
+        centre = weights2 * self.context_center[rows].astype(np.float32)
         self.cause_centre[pairs] = centre @ causes
         square = weights2 @ (causes * causes)
         norm2 = square - 2.0 * self.cause_centre[pairs] + self._centre_spread
