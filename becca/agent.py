@@ -17,19 +17,26 @@ from pathlib import Path
 import numpy as np
 
 from .checks import check_scalar, check_vector
+from .coarse_value import CoarseValue
 from .config import Config
 from .feature_creator import FeatureCreator
 from .files import atomic_write
-from .learner import IDLE, ReinforcementLearner
+from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _CONFIG_BEFORE = {
-    1: {"cause_action": "summed", "attend_grouped_inputs": False, "context": "working_memory"},
-    2: {"context": "working_memory"},
-    3: {},
+    1: {
+        "cause_action": "summed",
+        "attend_grouped_inputs": False,
+        "context": "working_memory",
+        "coarse_weight": 0.0,
+    },
+    2: {"context": "working_memory", "coarse_weight": 0.0},
+    3: {"coarse_weight": 0.0},
+    4: {},
 }
 
 
@@ -83,7 +90,7 @@ class Agent:
         self.learner = ReinforcementLearner(
             primitive + self.config.max_features, self.n_actions, self.config, self.rng
         )
-        self.learner.n_primitive = primitive
+        self.learner.set_primitive(primitive)
         self.action = np.zeros(self.n_actions)
         self.steps = 0
         self.trained_in: dict[str, Any] | None = None
@@ -394,6 +401,11 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.relevance.controllable": ("f", ("L",), lambda z: (0, np.inf)),
     "rl.relevance.predictive": ("f", ("L",), lambda z: (0, np.inf)),
     "rl.relevance.scalars": ("f", (2,), lambda z: (0, np.inf)),
+    # The coarse-coded value (file version 4 on): C = action slots and D = code length, both
+    # 0 when it is off.
+    "rl.coarse.theta": ("f", ("C", "D"), None),
+    "rl.coarse.previous_phi": ("f", ("D",), None),
+    "rl.coarse.scalars": ("f", (2,), lambda z: [(-1, 1), (0, 1)]),  # best reward, has phi
     # previous action, has previous, attended, last pair, width
     "rl.scalars": (
         "i",
@@ -404,9 +416,11 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
 
 
 _SINCE = {
-    name: 3
+    name: 4 if name.startswith("rl.coarse.") else 3
     for name in _ARRAYS
-    if name.startswith(("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f"))
+    if name.startswith(
+        ("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f", "rl.coarse.")
+    )
 }
 """The file version each array first appears in (arrays not named here are in every version)."""
 
@@ -418,12 +432,19 @@ def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
     learner = (n_observations if config.learner_inputs == "observation+features" else 0) + (
         config.max_features
     )
-    return 4 * (
-        inputs * inputs  # coactivity (float32)
-        + config.nucleation_interval * inputs  # pending
-        + config.max_features * (inputs + sensed)  # features, footprint
-        + learner * 256  # the learner's causes, first allocation
-    ) + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
+    return (
+        4
+        * (
+            inputs * inputs  # coactivity (float32)
+            + config.nucleation_interval * inputs  # pending
+            + config.max_features * (inputs + sensed)  # features, footprint
+            + learner * 256  # the learner's causes, first allocation
+        )
+        + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
+        + 8
+        * (n_actions + 2)
+        * (CoarseValue.size(n_observations) if uses_coarse_value(config, n_observations) else 0)
+    )  # the coarse-coded value's weights and code
 
 
 def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:
@@ -575,6 +596,8 @@ class _Archive:
         z = {"o": n_observations, "a": n_actions, "s": n_observations + n_actions, "q": q}
         z.update(L=q + config.max_features, steps=steps)
         z["a+1"] = n_actions + 1
+        coarse = uses_coarse_value(config, q)
+        z.update(C=n_actions + 1 if coarse else 0, D=CoarseValue.size(q) if coarse else 0)
         headers = {name: self.header(name) for name in table}
         for size, (name, bounds) in _FREE_SIZES.items():
             shape = headers[name][0]

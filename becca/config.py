@@ -175,7 +175,8 @@ class Config:
     optimism fades with evidence."""
 
     kernel_floor: float = 0.5
-    """Similarity at or below which a pair says nothing about a context (``prediction="kernel"``),
+    """Similarity at or below which a pair says nothing about a context (``prediction="kernel"``;
+    and for the optimism bonus of the coarse-coded value, how far "near the context" reaches),
     in [0, 1), below ``similarity_threshold``."""
 
     prior_count: float = 0.1
@@ -198,6 +199,21 @@ class Config:
     contexts with nothing relevant in them are alike (cosine 1) rather than undefined. Small
     against an active input's 1. In [0, 1]."""
 
+    coarse_weight: float = 1.0
+    """How many pairs' worth of evidence the coarse-coded value counts for in each action's
+    value (:mod:`becca.coarse_value`: a value linear in the relevant observation elements and
+    their pairwise products, so that what is learned in one context carries to its
+    neighbours), >= 0; 0 turns it off (``Config.paper()``, whose planner is ``"pair"``, has
+    none). With it on (value planner, ``context="relevant"``, ``prediction="threshold"``) an
+    action no pair predicts is worth its coarse value, and exploration is an optimism bonus
+    ``unknown_value`` / (1 + the counts of the action's pairs near the context, within
+    ``kernel_floor``), left out of what is learned. Measured in docs/experiments.md
+    ("a coarse-coded value") and docs/benchmarks.md, "Config defaults"."""
+
+    coarse_rate: float = 0.1
+    """Normalized step size of the coarse-coded value's update (a fraction of the error
+    removed at the coded context per step), in (0, 1]."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -209,8 +225,8 @@ class Config:
     exploration: float = 0.0
     """alpha: fraction of steps on which a random exploratory action replaces the chosen one
     (MATLAB planner exploration 0.2, the paper preset). In [0, 1]. The value planner explores
-    without it: an action untried in the present context is worth ``unknown_value``, so it
-    gets tried. Measured in docs/benchmarks.md, "Config defaults"."""
+    without it: an action untried in the present context (or, with the coarse-coded value,
+    near it) is worth ``unknown_value`` more, so it gets tried. Measured in docs/benchmarks.md, "Config defaults"."""
 
     reward_rate: float = 0.1
     """Rate at which the reward map moves toward the reward received, weighted by each
@@ -245,8 +261,10 @@ class Config:
     unknown_value: float = 10.0
     """Value the ``"value"`` planner assumes for an action never tried in the current context.
     The default is optimistic, the largest return possible with rewards <= 1 at the default
-    discount (1 / (1 - 0.9)), so every action gets tried in every context it meets. Not in
-    the paper; measured in docs/benchmarks.md, "Config defaults"."""
+    discount (1 / (1 - 0.9)), so every action gets tried in every context it meets. With the
+    coarse-coded value on (``coarse_weight`` > 0) it is instead the largest optimism bonus,
+    that of an action never tried near the context. Not in the paper; measured in
+    docs/benchmarks.md, "Config defaults"."""
 
     idle_action: bool = True
     """Whether "no action" (all zeros) is one of the agent's choices, beside the one-hot
@@ -311,7 +329,13 @@ class Config:
         for name in unit:
             _check_range(name, getattr(self, name), 0.0, 1.0)
         _check_range("novelty_threshold", self.novelty_threshold, 0.0, 2.0)
-        for name in ["correlation_rate", "reward_rate", "value_rate", "relevance_rate"]:
+        for name in [
+            "correlation_rate",
+            "reward_rate",
+            "value_rate",
+            "relevance_rate",
+            "coarse_rate",
+        ]:
             _check_range(name, getattr(self, name), 0.0, 1.0, low_open=True)
         _check_range("discount", self.discount, 0.0, 1.0, high_open=True)
         _check_range("correlation_warmup", self.correlation_warmup, 0.0, 1e6)
@@ -319,6 +343,7 @@ class Config:
         _check_range("unknown_value", self.unknown_value, -1e6, 1e6)
         _check_range("relevance_z", self.relevance_z, 0.0, 1e6, low_open=True)
         _check_range("prior_count", self.prior_count, 0.0, 1e6, low_open=True)
+        _check_range("coarse_weight", self.coarse_weight, 0.0, 1e6)
         _check_range("kernel_floor", self.kernel_floor, 0.0, 1.0, high_open=True)
         for name, least in (
             ("max_group_size", 2),

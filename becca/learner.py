@@ -38,10 +38,24 @@ from __future__ import annotations
 import numpy as np
 
 from .config import Config
+from .coarse_value import CoarseValue
 from .relevance import Relevance
 
 IDLE = -1
 _INITIAL_CAPACITY = 256
+
+
+def uses_coarse_value(config: Config, n_primitive: int) -> bool:
+    """Whether a learner with ``config`` and ``n_primitive`` observation inputs keeps a
+    coarse-coded value: ``coarse_weight`` > 0 with the value planner, relevant contexts and
+    threshold prediction."""
+    return (
+        config.coarse_weight > 0
+        and config.planner == "value"
+        and config.context == "relevant"
+        and config.prediction == "threshold"
+        and n_primitive > 0
+    )
 
 
 class ReinforcementLearner:
@@ -99,6 +113,10 @@ class ReinforcementLearner:
         self.n_primitive = 0  # the first inputs are observation elements (set by the agent)
         self.context_center = np.zeros(self.n_features)  # m: contexts are compared about it
         self._centre_spread = 0.0
+        self.coarse: CoarseValue | None = None  # made by set_primitive when coarse_weight > 0
+        self._phi = self._previous_phi = None
+        self._near = np.zeros(self.n_actions + 1)
+        self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
 
     def _allocate(self, capacity: int) -> None:
         n = self.n_pairs
@@ -152,9 +170,19 @@ class ReinforcementLearner:
         if self.config.planner == "pair":
             action = self.select_by_pair()
         else:
+            if self.coarse is not None:
+                self.coarse.see_reward(reward)
+                self._phi = self.coarse.code(self.working_memory, self.context_weights)
             self.action_values = self.predict_values()
+            # The optimism of the coarse-coded value steers the choice only; the values learned
+            # are those of the estimates (bootstrapped optimism would inflate every value).
+            estimates = self.action_values - self._bonus
             if self.last_pair is not None:
-                self.update_value(self.last_pair, reward, self.action_values)
+                self.update_value(self.last_pair, reward, estimates)
+            if self.coarse is not None and self._previous_phi is not None:
+                target = reward + self.config.discount * float(estimates.max())
+                self.coarse.update(self._previous_phi, self.previous_action + 1, target)
+            self._previous_phi = self._phi
             action = self.greedy(self.action_values)
         action = self.explore(action)
         self.update_reward_map(f, reward)
@@ -239,6 +267,15 @@ class ReinforcementLearner:
                 self.count[pair] += 1
                 return pair
         return self._add_pair(action, action_weight, cause_wm, effect)
+
+    def set_primitive(self, n_primitive: int) -> None:
+        """Tell the learner that its first ``n_primitive`` inputs are observation elements."""
+        self.n_primitive = int(n_primitive)
+        c = self.config
+        if uses_coarse_value(c, self.n_primitive):
+            self.coarse = CoarseValue(
+                self.n_primitive, self.n_actions + 1, c.coarse_rate, c.discount
+            )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
         """Step 3.0 (``context="relevant"``): test each input's relevance on the transition just
@@ -402,17 +439,23 @@ class ReinforcementLearner:
         with ``cause_action="separate"``, when its working-memory part is that similar
         to the current working memory.
         An action's value is the count-weighted mean value of its predicting pairs,
-        or ``unknown_value`` when none predicts. Returns (n_actions + 1,) by index + 1.
+        or ``unknown_value`` when none predicts; with the coarse-coded value, see
+        :meth:`_coarse_values`. Returns (n_actions + 1,) by index + 1.
         """
         n = self.n_pairs
         values = np.full(self.n_actions + 1, self.config.unknown_value)
         if n == 0:
+            if self.coarse is not None:
+                self._near[:] = 0.0
+                return self._values_of(np.zeros(0, dtype=np.int64), values)
             return values
         if self.relevant:
             similarity = self._context_similarity(self.working_memory[: self.width])
             if self.config.prediction == "kernel":
                 return self._kernel_values(similarity)
             predicting = np.flatnonzero(similarity >= self.config.similarity_threshold)
+            if self.coarse is not None:
+                self._near = self._near_counts(similarity)
             return self._values_of(predicting, values)
         w = self.working_memory[: self.width]
         w_norm2 = float(w @ w)
@@ -431,16 +474,51 @@ class ReinforcementLearner:
 
     def _values_of(self, predicting: np.ndarray, values: np.ndarray) -> np.ndarray:
         """Each action's count-weighted mean value over the ``predicting`` pairs, by index + 1;
-        ``values`` holds ``unknown_value`` and is filled where an action has a predicting pair."""
+        ``values`` holds ``unknown_value`` and is filled where an action has a predicting pair.
+        With the coarse value on, it counts as ``coarse_weight`` more pairs' worth."""
         slot = self.cause_action[predicting] + 1
         weight = self.count[predicting]
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
         weighted = np.bincount(
             slot, weights=weight * self.value[predicting], minlength=self.n_actions + 1
         )
+        if self.coarse is not None:
+            return self._coarse_values(total, weighted, values)
         known = total > 0
         values[known] = weighted[known] / total[known]
         return values
+
+    def _coarse_values(
+        self, total: np.ndarray, weighted: np.ndarray, values: np.ndarray
+    ) -> np.ndarray:
+        """Each action's value with the coarse-coded value (``coarse_weight`` > 0), into ``values``.
+
+        The estimate blends the predicting pairs' count-weighted values (``weighted`` over
+        ``total``) with the coarse value q(a), counted as ``coarse_weight`` pairs:
+        (sum count v + k q(a)) / (sum count + k). An action no pair predicts is worth q(a),
+        not ``unknown_value``. Exploration is an optimism bonus, unknown_value / (1 + n(a)),
+        with n(a) the counts of the action's pairs near the context (:meth:`_near_counts`):
+        an action never tried near here is worth trying, and the bonus fades as experience
+        near the context grows, whether or not a pair matches it exactly. The bonus is kept
+        in ``_bonus`` so that learning can leave it out."""
+        q = self.coarse.values(self._phi)
+        k = self.config.coarse_weight
+        self._bonus[:] = self.config.unknown_value / (1.0 + self._near)
+        values[:] = (weighted + k * q) / (total + k) + self._bonus
+        return values
+
+    def _near_counts(self, similarity: np.ndarray) -> np.ndarray:
+        """Per action slot, the counts of its pairs near the context: each pair's count times a
+        kernel of its similarity, 1 at ``similarity_threshold`` falling to 0 at ``kernel_floor``."""
+        c = self.config
+        floor, top = c.kernel_floor, c.similarity_threshold
+        kernel = np.clip((similarity - floor) / max(top - floor, 1e-9), 0.0, 1.0)
+        near = np.flatnonzero(kernel)
+        return np.bincount(
+            self.cause_action[near] + 1,
+            weights=self.count[near] * kernel[near],
+            minlength=self.n_actions + 1,
+        )
 
     def _kernel_values(self, similarity: np.ndarray) -> np.ndarray:
         """Each action's value from every pair that resembles the context (``prediction="kernel"``).
@@ -531,6 +609,18 @@ class ReinforcementLearner:
             ),
         )
         arrays.update({f"relevance.{k}": v for k, v in self.relevance.state_arrays().items()})
+        coarse, phi = self.coarse, self._previous_phi
+        arrays.update(
+            {
+                "coarse.theta": coarse.theta if coarse else np.zeros((0, 0)),
+                "coarse.previous_phi": (phi if phi is not None else np.zeros(coarse.theta.shape[1]))
+                if coarse
+                else np.zeros(0),
+                "coarse.scalars": np.array(
+                    [coarse.best_reward if coarse else 0.0, float(phi is not None)]
+                ),
+            }
+        )
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
@@ -558,6 +648,13 @@ class ReinforcementLearner:
             self._centre_spread = float(self.context_weights**2 @ self.context_center**2)
             self.relevance.load_arrays(
                 {k[10:]: v for k, v in arrays.items() if k.startswith("relevance.")}
+            )
+        if self.coarse is not None:  # file version 4 on
+            self.coarse.theta = np.array(arrays["coarse.theta"], dtype=np.float64)
+            best_reward, has_phi = (float(v) for v in arrays["coarse.scalars"])
+            self.coarse.best_reward = best_reward
+            self._previous_phi = (
+                np.array(arrays["coarse.previous_phi"], dtype=np.float64) if has_phi else None
             )
         previous_action, has_previous, attended, last_pair, self.width = (
             int(v) for v in arrays["scalars"]

@@ -91,14 +91,19 @@ def run_ppo(world: str, seed: int, steps: int, n_steps: int, algorithm: str = "p
 
 
 def run_all(
-    worlds: list[str], seeds: int, steps: int, n_steps: int, algorithms: tuple[str, ...] = ("ppo",)
+    worlds: list[str],
+    seeds: int,
+    steps: int,
+    n_steps: int,
+    algorithms: tuple[str, ...] = ("ppo",),
+    agents: tuple[str, ...] = ("random", "becca", "qlearning"),
 ) -> list[dict]:
     from testbed.bench import run_cell
 
     cells = []
     for world in worlds:
         for seed in range(seeds):
-            for agent in ("random", "becca", "qlearning"):
+            for agent in agents:
                 started = time.perf_counter()
                 cell = run_cell(world, agent, seed, steps).as_dict()
                 cell["ms_per_step"] = (time.perf_counter() - started) / max(1, cell["steps"]) * 1e3
@@ -205,6 +210,20 @@ def main(argv: list[str] | None = None) -> int:
         help="stable-baselines3 algorithms to run (default: ppo)",
     )
     parser.add_argument(
+        "--agents",
+        nargs="*",
+        choices=("random", "becca", "qlearning"),
+        default=["random", "becca", "qlearning"],
+        help="the testbed's agents to run beside them (default: all three)",
+    )
+    parser.add_argument(
+        "--from-json",
+        type=Path,
+        nargs="+",
+        default=None,
+        help="run nothing: write the table from cells saved by earlier --json runs",
+    )
+    parser.add_argument(
         "--no-doc",
         action="store_true",
         help="print the table only; do not write docs/benchmarks.md",
@@ -218,7 +237,17 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(
             "stable-baselines3 is not installed: pip install torch==2.13.0, then pip install -e '.[ppo]'"
         )
-    cells = run_all(args.worlds, args.seeds, args.steps, args.n_steps, tuple(args.algorithms))
+    if args.from_json:
+        cells = [cell for path in args.from_json for cell in json.loads(path.read_text())]
+    else:
+        cells = run_all(
+            args.worlds,
+            args.seeds,
+            args.steps,
+            args.n_steps,
+            tuple(args.algorithms),
+            tuple(args.agents),
+        )
     markdown = table(cells, args.steps, args.seeds, args.n_steps)
     print(markdown)
     if args.json is not None:

@@ -97,6 +97,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
         cause_action="summed",
         attend_grouped_inputs=False,
         context="working_memory",
+        coarse_weight=0.0,
     )
     agent = Agent(6, 4, config=old, seed=9)
     for o, r in zip(stream[:600], rewards[:600]):
@@ -106,7 +107,15 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     config = {
         k: v
         for k, v in old.to_dict().items()
-        if k not in ("cause_action", "attend_grouped_inputs", "context")
+        if k
+        not in (
+            "cause_action",
+            "attend_grouped_inputs",
+            "context",
+            "coarse_weight",
+            "coarse_rate",
+            "novelty_bonus",
+        )
     }
     _rewrite_meta(path, version=1, config=config)
     loaded = Agent.load(path)
@@ -116,7 +125,8 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     np.testing.assert_array_equal(a, b)
     _rewrite_meta(path, version=99)
     with pytest.raises(
-        ValueError, match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3\]"
+        ValueError,
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4\]",
     ):
         Agent.load(path)
 
@@ -214,7 +224,11 @@ def test_bad_construction_arguments():
 
 def test_state_stays_within_the_caps_in_a_long_run():
     config = Config(
-        max_features=20, max_groups=5, max_pairs=300, correlation_rate=0.02, context="working_memory"
+        max_features=20,
+        max_groups=5,
+        max_pairs=300,
+        correlation_rate=0.02,
+        context="working_memory",
     )
     agent = Agent(10, 4, config=config, seed=0)
     rng = np.random.default_rng(0)

@@ -30,7 +30,9 @@ def test_the_added_sensors_follow_the_wrapped_world_and_the_options():
 
 
 def test_the_offset_drifts_within_its_bound_and_scores_are_the_wrapped_worlds():
-    world = worlds.make("distracted:grid_1D", n_noise=0, n_drift=0, offset_drift=0.2, drift_rate=0.05)
+    world = worlds.make(
+        "distracted:grid_1D", n_noise=0, n_drift=0, offset_drift=0.2, drift_rate=0.05
+    )
     world.reset(0)
     offsets = []
     for _ in range(500):

@@ -182,7 +182,9 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(ca
     working memory, working memory) >= threshold ("separate"); its action's value is the
     count-weighted mean of the predicting pairs' values."""
     rng = np.random.default_rng(5)
-    rl = learner(Config(cause_action=cause_action, context="working_memory"), n_features=40, n_actions=3)
+    rl = learner(
+        Config(cause_action=cause_action, context="working_memory"), n_features=40, n_actions=3
+    )
     contexts = (rng.random((6, 40)) < 0.15) * rng.random((6, 40))
     for _ in range(300):
         context = contexts[rng.integers(6)] * (rng.random(40) < 0.9)

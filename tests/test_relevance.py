@@ -69,7 +69,10 @@ def test_an_agent_with_relevant_contexts_ignores_distractors_and_keeps_a_small_m
     weights = agent.relevance()
     assert weights["observation"][:3].min() > 0.5 and weights["observation"][3:].max() < 0.5
     assert agent.n_pairs < 200
-    paper_context = Agent(3 + 24, 2, seed=0, config=Config(context="working_memory"))
+    # The paper's contexts alone (no coarse-coded value, which generalizes across them).
+    paper_context = Agent(
+        3 + 24, 2, seed=0, config=Config(context="working_memory", coarse_weight=0.0)
+    )
     assert _noisy_grid(paper_context, 4000, 24, seed=0) < 0.5
     assert paper_context.n_pairs > 1000
 

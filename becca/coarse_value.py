@@ -1,0 +1,77 @@
+"""A coarse-coded value: what the pairs' exact contexts learn, generalized across contexts.
+
+A pair predicts only in contexts similar to its cause, so a continuous state (an arm's
+joints, a pole's angle) meets new contexts all the time and learns nothing in one that
+helps the next. In the spirit of CMAC and tile coding (Albus; Sutton and Barto,
+section 9.5), this value is linear in a coarse code of the context: each relevant input,
+and each product of two (the conjunction of two population-code bins, a tile of a
+two-dimensional tiling), has one weight per action. Neighbouring states share their
+tiles, so what is learned in one carries to the next.
+
+    q(a) = theta[a] . phi(x),   phi(x) = [w x, (w x)_i (w x)_j for i < j, 1]
+
+with x the learner's primitive inputs (the observation elements) in [0, 1] and w their
+relevance weights. It learns by the same temporal-difference target as the pairs,
+normalized by |phi|^2 (the normalized LMS step), at rate ``coarse_rate``.
+The learner blends it into each action's value as ``coarse_weight`` pairs' worth of
+evidence (:meth:`becca.learner.ReinforcementLearner.predict_values`).
+
+Products are taken over the first ``MAX_CONJUNCTION_INPUTS`` inputs only (at most
+8,128 of them); beyond that the code is the inputs alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MAX_CONJUNCTION_INPUTS = 128
+
+
+class CoarseValue:
+    """A linear action value over a coarse code (inputs and their pairwise products).
+
+    Args:
+        n_inputs: the number of primitive inputs coded.
+        n_slots: action slots (the learner's actions and one for idling).
+        rate: the normalized step size of the update, in (0, 1].
+        discount: the learner's discount; the optimism is the best reward seen / (1 - discount).
+    """
+
+    def __init__(self, n_inputs: int, n_slots: int, rate: float, discount: float) -> None:
+        self.n_inputs = int(n_inputs)
+        self.rate = float(rate)
+        crossed = min(self.n_inputs, MAX_CONJUNCTION_INPUTS)
+        self._upper = np.triu_indices(crossed, 1)
+        self.theta = np.zeros((int(n_slots), self.size(self.n_inputs)))
+        self._crossed = crossed
+        self.horizon = 1.0 / (1.0 - float(discount))
+        self.best_reward = 0.0
+
+    def see_reward(self, reward: float) -> None:
+        """Raise every value by what a better reward than any before adds to the optimism."""
+        if reward > self.best_reward:
+            self.theta[:, -1] += (reward - self.best_reward) * self.horizon
+            self.best_reward = float(reward)
+
+    @staticmethod
+    def size(n_inputs: int) -> int:
+        """The length of phi for ``n_inputs`` inputs."""
+        crossed = min(int(n_inputs), MAX_CONJUNCTION_INPUTS)
+        return int(n_inputs) + crossed * (crossed - 1) // 2 + 1
+
+    def code(self, x: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """phi(x): the weighted inputs, their pairwise products and a constant 1."""
+        wx = np.zeros(self.n_inputs)
+        n = min(x.size, self.n_inputs)
+        wx[:n] = x[:n] * weights[:n]
+        head = wx[: self._crossed]
+        return np.concatenate([wx, np.outer(head, head)[self._upper], [1.0]])
+
+    def values(self, phi: np.ndarray) -> np.ndarray:
+        """Each action slot's value, (n_slots,)."""
+        return self.theta @ phi
+
+    def update(self, phi: np.ndarray, slot: int, target: float) -> None:
+        """Move slot ``slot``'s value at ``phi`` toward ``target``."""
+        error = target - float(self.theta[slot] @ phi)
+        self.theta[slot] += self.rate * error * phi / float(phi @ phi)

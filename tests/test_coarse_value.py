@@ -1,0 +1,99 @@
+"""The coarse-coded value (becca/coarse_value.py, Config.coarse_weight): hand-made streams whose
+answer is known."""
+
+import numpy as np
+
+from becca import Agent, Config
+from becca.coarse_value import CoarseValue
+
+
+def _population(x, bins=10):
+    """Triangular bins over [0, 1], as the worlds' PopulationCode makes them."""
+    centres = np.linspace(0, 1, bins)
+    return np.clip(1 - np.abs(x - centres) * (bins - 1), 0, 1)
+
+
+def test_a_value_learned_on_both_sides_of_a_state_carries_to_it():
+    value = CoarseValue(10, 1, rate=0.5, discount=0.9)
+    ones = np.ones(10)
+    seen = [x for x in np.linspace(0, 1, 21) if abs(x - 0.5) > 0.12]  # nothing near 0.5
+    for _ in range(200):
+        for x in seen:
+            value.update(value.code(_population(x), ones), 0, target=x)
+    for x in (0.45, 0.5, 0.55):  # never coded, between what was
+        assert abs(value.values(value.code(_population(x), ones))[0] - x) < 0.08
+
+
+def test_the_products_of_two_inputs_fit_a_value_no_sum_of_inputs_can():
+    """Two binary quantities, each coded one-hot; the value is 1 where they agree (an XOR)."""
+    value = CoarseValue(4, 1, rate=0.5, discount=0.9)
+    ones = np.ones(4)
+    cases = [(a, b, float(a == b)) for a in (0, 1) for b in (0, 1)]
+    code = lambda a, b: value.code(np.concatenate([np.eye(2)[a], np.eye(2)[b]]), ones)  # noqa: E731
+    for _ in range(300):
+        for a, b, target in cases:
+            value.update(code(a, b), 0, target)
+    for a, b, target in cases:
+        assert abs(value.values(code(a, b))[0] - target) < 0.02
+    assert value.theta.shape == (1, CoarseValue.size(4)) == (1, 4 + 6 + 1)
+
+
+def test_irrelevant_inputs_are_left_out_of_the_code():
+    value = CoarseValue(3, 2, rate=0.1, discount=0.9)
+    phi = value.code(np.array([1.0, 1.0, 1.0]), np.array([1.0, 0.0, 1.0]))
+    np.testing.assert_array_equal(phi, [1, 0, 1, 0, 1, 0, 1])  # x, x0x1 x0x2 x1x2, 1
+
+
+def test_optimism_is_the_best_reward_seen_over_one_minus_the_discount():
+    value = CoarseValue(2, 3, rate=0.1, discount=0.9)
+    phi = value.code(np.array([1.0, 0.0]), np.ones(2))
+    value.see_reward(-1.0)  # no better than the 0 it starts from
+    np.testing.assert_allclose(value.values(phi), 0.0)
+    value.see_reward(0.5)
+    np.testing.assert_allclose(value.values(phi), 5.0)
+    value.see_reward(1.0)
+    value.see_reward(0.2)
+    np.testing.assert_allclose(value.values(phi), 10.0)
+
+
+def _one_state(agent, steps, paying=0):
+    """One context; action ``paying`` earns 1 and every other choice 0."""
+    reward, rewards = 0.0, []
+    for _ in range(steps):
+        action = agent.step(np.array([1.0, 0.0, 1.0]), reward)
+        reward = 1.0 if action.max() > 0 and int(action.argmax()) == paying else 0.0
+        rewards.append(reward)
+    return np.array(rewards)
+
+
+def test_the_optimism_bonus_fades_with_experience_and_is_not_learned():
+    agent = Agent(3, 3, seed=0)
+    rl = agent.learner
+    assert rl.coarse is not None
+    agent.step(np.array([1.0, 0.0, 1.0]), 0.0)
+    np.testing.assert_allclose(rl._bonus, rl.config.unknown_value)  # nothing tried anywhere
+    rewards = _one_state(agent, 1500)
+    assert rewards[750:].mean() > 0.9
+    # An action's bonus fades with its own experience near the context: the paying action
+    # (slot 1) was taken about a thousand times, the others a few times each.
+    assert rl._bonus[1] < 0.02
+    assert (rl._bonus[[0, 2, 3]] <= rl.config.unknown_value / 2).all()
+    # Values are learned from the estimates without the bonus: the return of 1 per step
+    # is 1 / (1 - 0.9) = 10, and a bootstrapped bonus would push values past it.
+    paying = rl.cause_action[: rl.n_pairs] == 0
+    assert 9.0 < rl.value[: rl.n_pairs][paying].max() < 10.2
+
+
+def test_a_coarse_value_agent_round_trips_through_a_file(tmp_path):
+    agent = Agent(3, 3, seed=1)
+    _one_state(agent, 300, paying=2)
+    agent.save(tmp_path / "a.npz")
+    loaded = Agent.load(tmp_path / "a.npz")
+    np.testing.assert_array_equal(agent.learner.coarse.theta, loaded.learner.coarse.theta)
+    np.testing.assert_array_equal(agent.learner._previous_phi, loaded.learner._previous_phi)
+    np.testing.assert_array_equal(_one_state(agent, 200, 2), _one_state(loaded, 200, 2))
+
+
+def test_without_the_coarse_value_the_learner_keeps_none():
+    assert Agent(3, 3, seed=0, config=Config(coarse_weight=0.0)).learner.coarse is None
+    assert Agent(3, 3, seed=0, config=Config.paper()).learner.coarse is None
