@@ -58,15 +58,32 @@ def main() -> None:
     parser.add_argument(
         "--from-json", action="store_true", help=f"write the doc from {OUT.name} without running"
     )
+    parser.add_argument(
+        "--agents",
+        nargs="+",
+        choices=AGENTS,
+        default=list(AGENTS),
+        help=f"run only these agents and take the others' cells from {OUT.name} (a change to "
+        "BECCA need not run the baselines again)",
+    )
     args = parser.parse_args()
     rows = [r for r in ROWS if r[0] in args.groups]
     if args.from_json:
         cells = json.loads(OUT.read_text())
         write(rows, cells, args.seeds)
         return
+    kept = []
+    if set(args.agents) != set(AGENTS):
+        saved = json.loads(OUT.read_text()) if OUT.exists() else []
+        kept = [c for c in saved if c["agent"] not in args.agents]
+        for _, label, *_ in rows:
+            for agent in set(AGENTS) - set(args.agents):
+                found = {c["seed"] for c in kept if c["world"] == label and c["agent"] == agent}
+                if not set(range(args.seeds)) <= found:
+                    parser.error(f"{OUT} has no {agent} cells for {label!r}, seeds 0-{args.seeds - 1}")
     specs, labels = [], []
     for group, label, world, options, steps, _ in rows:
-        for agent in AGENTS:
+        for agent in args.agents:
             for seed in range(args.seeds):
                 specs.append(
                     {
@@ -82,12 +99,13 @@ def main() -> None:
     cells = [c.as_dict() for c in cells]
     for cell, label in zip(cells, labels):
         cell["world"] = label  # so that scores pair each row's own random and expert runs
+    cells = kept + cells
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(json.dumps(cells))
-    write(rows, cells, args.seeds)
+    write(rows, cells, args.seeds, args.agents if kept else None)
 
 
-def write(rows, cells, seeds: int) -> None:
+def write(rows, cells, seeds: int, ran: list[str] | None = None) -> None:
     """The table of ``rows`` from ``cells`` into docs/benchmarks.md section "learning", and the curves."""
     scores = bench.normalized_scores(cells)
     lines = [
@@ -96,7 +114,13 @@ def write(rows, cells, seeds: int) -> None:
         f"Issue 12's target worlds and our own harder ones: BECCA (default config), random, tabular Q-learning and",
         f"the expert, seeds 0-{seeds - 1}; normalized = (agent - random) / (expert - random) over the second half of each",
         "run, per seed against the same seed's random and expert; the table shows the median over seeds (and every seed).",
-        f"Made with `python scripts/bench_learning.py --seeds {seeds}` at revision `{bench.revision()}`.",
+        f"Made with `python scripts/bench_learning.py --seeds {seeds}` at revision `{bench.revision()}`"
+        + (
+            f" (`--agents {' '.join(ran)}`: the other agents' cells are those of the previous full run, "
+            f"kept in out/{OUT.name})."
+            if ran
+            else "."
+        ),
         "Learning curves: [figures/bench_learning.png](figures/bench_learning.png).",
         "",
         "| group | world and options | steps | BECCA normalized (median; seeds) | Q-learning | target | met | BECCA pairs |",
