@@ -204,10 +204,10 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--algorithms",
-        nargs="+",
+        nargs="*",
         choices=("ppo", "dqn"),
         default=["ppo"],
-        help="stable-baselines3 algorithms to run (default: ppo)",
+        help="stable-baselines3 algorithms to run (default: ppo; none: the testbed's agents only)",
     )
     parser.add_argument(
         "--agents",
