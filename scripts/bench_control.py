@@ -31,9 +31,9 @@ AGENTS = ("becca", "qlearning", "random")
 OUT = Path(__file__).resolve().parents[1] / "out" / "bench_control.json"
 
 
-def run_one(job: tuple[str, int, int]) -> dict:
+def run_one(job: tuple[str, int, int, dict | None]) -> dict:
     """One agent's run; its episodes and falls in the second half and its mean episode length."""
-    agent_kind, seed, steps = job
+    agent_kind, seed, steps, config = job
     os.environ.setdefault("MUJOCO_GL", "egl")
     import becca
     import worlds
@@ -56,7 +56,10 @@ def run_one(job: tuple[str, int, int]) -> dict:
 
     world_seed, agent_seed = split_seed(seed)
     world = worlds.make(WORLD)
-    agent = make_agent(agent_kind, world, seed=agent_seed)
+    if config and agent_kind == "becca":
+        agent = make_agent(agent_kind, world, seed=agent_seed, config=becca.Config(**config))
+    else:
+        agent = make_agent(agent_kind, world, seed=agent_seed)
     halves = Halves()
     started = time.perf_counter()
     result = becca.run(agent, world, steps, seed=world_seed, callbacks=[halves])
@@ -110,18 +113,30 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--agents", nargs="+", choices=AGENTS, default=list(AGENTS))
+    parser.add_argument(
+        "--config",
+        action="append",
+        default=[],
+        help="field=json: a becca.Config change for BECCA (an experiment; implies --no-doc)",
+    )
     parser.add_argument("--no-doc", action="store_true", help="print the table only")
     args = parser.parse_args()
     if args.seeds < 1 or args.steps < 2:
         parser.error("--seeds must be at least 1 and --steps at least 2")
-    jobs = [(agent, seed, args.steps) for agent in AGENTS for seed in range(args.seeds)]
+    config = {k: json.loads(v) for k, v in (item.split("=", 1) for item in args.config)}
+    jobs = [
+        (agent, seed, args.steps, config or None)
+        for agent in args.agents
+        for seed in range(args.seeds)
+    ]
     with ProcessPoolExecutor(args.jobs) as pool:
         cells = list(pool.map(run_one, jobs))
-    OUT.parent.mkdir(exist_ok=True)
-    OUT.write_text(json.dumps(cells, indent=1))
     markdown = table(cells, args.steps, args.seeds)
     print(markdown)
-    if not args.no_doc:
+    if not (args.no_doc or config or set(args.agents) != set(AGENTS)):
+        OUT.parent.mkdir(exist_ok=True)
+        OUT.write_text(json.dumps(cells, indent=1))
         benchdoc.update_section("control", markdown)
 
 
