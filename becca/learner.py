@@ -18,16 +18,23 @@ paper      Algorithm 2                                           here
                                                                  (:meth:`_update_model_relevant`)
 4.1-4.3    weighted effects, expected effect                     :meth:`select_by_pair`
                                                                  (value planner:
-                                                                 :meth:`predict_values`)
+                                                                 :meth:`predict_values`,
+                                                                 :meth:`_coarse_values`)
 5.1-5.2    expected reward, the action of the best pair          :meth:`select_by_pair`,
                                                                  :meth:`greedy`
+(5.2+)     (not in the paper) learn the values: the pairs'       :meth:`update_value`,
+           and the coarse-coded value's                          :meth:`becca.coarse_value.
+                                                                 CoarseValue.update`
 5.3        random exploration on a fraction alpha of steps       :meth:`explore`
 6          update the reward map                                 :meth:`update_reward_map`
 =========  ====================================================  ===============================
 
 With ``Config.context="relevant"`` (the default) the context of a cause is working memory
 weighted by each input's relevance (:mod:`becca.relevance`) and taken about each input's
-mean; ``Config.paper()`` compares whole working memories, as the paper does.
+mean; ``Config.paper()`` compares whole working memories, as the paper does. With
+``Config.coarse_weight`` > 0 (the default) each action's value also draws on a coarse-coded
+value (:mod:`becca.coarse_value`), which generalizes across contexts, and exploration is an
+optimism bonus that fades with the action's experience near the present context.
 
 Actions are discrete: index ``a`` in 0..n_actions-1 is the one-hot action vector
 ``e_a``; ``IDLE`` (-1) is the all-zeros vector (no action).

@@ -224,6 +224,9 @@ def main(argv: list[str] | None = None) -> int:
         help="run nothing: write the table from cells saved by earlier --json runs",
     )
     parser.add_argument(
+        "--note", default="", help="a sentence to add to the table's caption (where cells came from)"
+    )
+    parser.add_argument(
         "--no-doc",
         action="store_true",
         help="print the table only; do not write docs/benchmarks.md",
@@ -249,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
             tuple(args.agents),
         )
     markdown = table(cells, args.steps, args.seeds, args.n_steps)
+    if args.note:
+        markdown = markdown.replace("\n\n", f" {args.note}\n\n", 1)
     print(markdown)
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
