@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from testbed import benchdoc
+from testbed.bench import revision
 
 WORLD = "gym:CartPole-v1"
 TARGET = 195
@@ -83,7 +84,8 @@ def table(cells: list[dict], steps: int, seeds: int) -> str:
     lines = [
         "## Control: gym:CartPole-v1 (`scripts/bench_control.py`)",
         "",
-        f"{steps:,} steps per run, seeds 0-{seeds - 1}, world defaults (-1 when the pole falls, "
+        f"`python scripts/bench_control.py --seeds {seeds} --steps {steps}` at revision "
+        f"`{revision()}`: {steps:,} steps per run, seeds 0-{seeds - 1}, world defaults (-1 when the pole falls, "
         "0 per step otherwise; reset after a fall or the 500-step time limit). *mean episode*: "
         "steps of the second half over the episodes that end in it (median over seeds, then "
         f"every seed); *falls*: pole falls in the second half. Target: BECCA >= {TARGET} steps.",
