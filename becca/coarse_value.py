@@ -14,7 +14,10 @@ with x the learner's primitive inputs (the observation elements) in [0, 1] and w
 relevance weights. It learns by the same temporal-difference target as the pairs,
 normalized by |phi|^2 (the normalized LMS step), at rate ``coarse_rate``.
 The learner blends it into each action's value as ``coarse_weight`` pairs' worth of
-evidence (:meth:`becca.learner.ReinforcementLearner.predict_values`).
+evidence (:meth:`becca.learner.ReinforcementLearner._coarse_values`). Its optimism: every
+value starts at 0 and rises by (r - r_best) / (1 - discount) whenever a reward r above the
+best seen so far (r_best, starting at 0) arrives, the R-max bound with the bound learned.
+Values are in reward units (discounted sums of rewards in [-1, 1]).
 
 Products are taken over the first ``MAX_CONJUNCTION_INPUTS`` inputs only (at most
 8,128 of them); beyond that the code is the inputs alone.

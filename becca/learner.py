@@ -610,18 +610,13 @@ class ReinforcementLearner:
             ),
         )
         arrays.update({f"relevance.{k}": v for k, v in self.relevance.state_arrays().items()})
-        coarse, phi = self.coarse, self._previous_phi
-        arrays.update(
-            {
-                "coarse.theta": coarse.theta if coarse else np.zeros((0, 0)),
-                "coarse.previous_phi": (phi if phi is not None else np.zeros(coarse.theta.shape[1]))
-                if coarse
-                else np.zeros(0),
-                "coarse.scalars": np.array(
-                    [coarse.best_reward if coarse else 0.0, float(phi is not None)]
-                ),
-            }
-        )
+        # The coarse-coded value (empty arrays when it is off).
+        theta, phi, best = np.zeros((0, 0)), np.zeros(0), 0.0
+        if self.coarse is not None:
+            theta, best = self.coarse.theta, self.coarse.best_reward
+            phi = self._previous_phi if self._previous_phi is not None else np.zeros(theta.shape[1])
+        arrays["coarse.theta"], arrays["coarse.previous_phi"] = theta, phi
+        arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
