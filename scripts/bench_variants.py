@@ -35,6 +35,9 @@ VARIANTS = {
     ),
     "paper's planner (pair with highest expected reward)": DEFAULT.replace(planner="pair"),
     "features involving the action are attended": DEFAULT.replace(attend_action_features=True),
+    "no coarse-coded value (coarse_weight 0: untried actions worth unknown_value, learned)": DEFAULT.replace(
+        coarse_weight=0.0
+    ),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
     "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(
         working_memory_decay=0.4
