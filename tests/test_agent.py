@@ -131,6 +131,28 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
         Agent.load(path)
 
 
+def test_a_version_3_file_loads_without_the_coarse_value_it_did_not_have(tmp_path):
+    """Version 3 files predate the coarse-coded value: they hold no coarse state, and their
+    agents chose by the pairs alone, so they load with ``coarse_weight=0``."""
+    stream, rewards = _stream(5, 1200)
+    agent = Agent(6, 4, config=Config(coarse_weight=0.0), seed=4)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    path = tmp_path / "v3.npz"
+    agent.save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {n: archive[n] for n in archive.files if not n.startswith("rl.coarse.")}
+    np.savez_compressed(path, **arrays)
+    fields = ("coarse_weight", "coarse_rate")
+    config = {k: v for k, v in agent.config.to_dict().items() if k not in fields}
+    _rewrite_meta(path, version=3, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config.coarse_weight == 0.0 and loaded.learner.coarse is None
+    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    np.testing.assert_array_equal(a, b)
+
+
 def test_a_crash_while_saving_leaves_the_previous_file_intact(tmp_path, monkeypatch):
     path = tmp_path / "agent.npz"
     agent = Agent(3, 2, seed=0)
