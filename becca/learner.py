@@ -462,7 +462,7 @@ class ReinforcementLearner:
                 return self._kernel_values(similarity)
             predicting = np.flatnonzero(similarity >= self.config.similarity_threshold)
             if self.coarse is not None:
-                self._near = self._near_sums(similarity)[0]
+                self._near = self._near_counts(similarity)
             return self._values_of(predicting, values)
         w = self.working_memory[: self.width]
         w_norm2 = float(w @ w)
@@ -504,7 +504,7 @@ class ReinforcementLearner:
         ``total``) with the coarse value q(a), counted as ``coarse_weight`` pairs:
         (sum count v + k q(a)) / (sum count + k). An action no pair predicts is worth q(a),
         not ``unknown_value``. Exploration is an optimism bonus, unknown_value / (1 + n(a)),
-        with n(a) the counts of the action's pairs near the context (:meth:`_near_sums`):
+        with n(a) the counts of the action's pairs near the context (:meth:`_near_counts`):
         an action never tried near here is worth trying, and the bonus fades as experience
         near the context grows, whether or not a pair matches it exactly. The bonus is kept
         in ``_bonus`` so that learning can leave it out."""
@@ -514,32 +514,35 @@ class ReinforcementLearner:
         values[:] = (weighted + k * q) / (total + k) + self._bonus
         return values
 
-    def _near_sums(self, similarity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per action slot, over the pairs near the context, the sums of count x kernel and of
-        count x kernel x value. The kernel of a pair's similarity is 1 at or above
-        ``similarity_threshold``, falling linearly to 0 at ``kernel_floor``."""
+    def _near_pairs(self, similarity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The pairs near the context: their indices, action slots and weights, count x kernel.
+        The kernel of a pair's similarity is 1 at or above ``similarity_threshold``, falling
+        linearly to 0 at ``kernel_floor``."""
         c = self.config
         floor, top = c.kernel_floor, c.similarity_threshold
         kernel = np.clip((similarity - floor) / max(top - floor, 1e-9), 0.0, 1.0)
         near = np.flatnonzero(kernel)
-        weight = self.count[near] * kernel[near]
-        slot = self.cause_action[near] + 1
-        total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
-        weighted = np.bincount(
-            slot, weights=weight * self.value[near], minlength=self.n_actions + 1
-        )
-        return total, weighted
+        return near, self.cause_action[near] + 1, self.count[near] * kernel[near]
+
+    def _near_counts(self, similarity: np.ndarray) -> np.ndarray:
+        """Per action slot, the counts of its pairs near the context, each times its kernel."""
+        _, slot, weight = self._near_pairs(similarity)
+        return np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
 
     def _kernel_values(self, similarity: np.ndarray) -> np.ndarray:
         """Each action's value from every pair that resembles the context (``prediction="kernel"``).
 
-        A pair weighs its count times a kernel of its similarity (:meth:`_near_sums`). The value is
+        A pair weighs its count times a kernel of its similarity (:meth:`_near_pairs`). The value is
         the weighted mean of the pairs' values and of ``unknown_value`` counted
         ``prior_count`` times, so optimism about an action fades as evidence near the
         context grows instead of holding until an exact match exists. Returns
         (n_actions + 1,) by index + 1."""
         c = self.config
-        total, weighted = self._near_sums(similarity)
+        near, slot, weight = self._near_pairs(similarity)
+        total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
+        weighted = np.bincount(
+            slot, weights=weight * self.value[near], minlength=self.n_actions + 1
+        )
         return (weighted + c.prior_count * c.unknown_value) / (total + c.prior_count)
 
     def update_value(self, pair: int, reward: float, action_values: np.ndarray) -> None:
