@@ -12,7 +12,10 @@ tiles, so what is learned in one carries to the next.
 
 with x the learner's primitive inputs (the observation elements) in [0, 1] and w their
 relevance weights. It learns by the same temporal-difference target as the pairs,
-normalized by |phi|^2 (the normalized LMS step), at rate ``coarse_rate``.
+normalized by |phi|^2 (the normalized LMS step), at rate ``coarse_rate``, with
+accumulating eligibility traces (TD(lambda), Sutton and Barto, section 12.7; lambda is
+``coarse_trace``): each error also moves the codes of earlier steps, decayed by
+discount x lambda a step.
 The learner blends it into each action's value as ``coarse_weight`` pairs' worth of
 evidence (:meth:`becca.learner.ReinforcementLearner._coarse_values`). Its optimism: every
 value starts at 0 and rises by (r - r_best) / (1 - discount) whenever a reward r above the
@@ -38,9 +41,12 @@ class CoarseValue:
         n_slots: action slots (the learner's actions and one for idling).
         rate: the normalized step size of the update, in (0, 1].
         discount: the learner's discount; the optimism is the best reward seen / (1 - discount).
+        trace: lambda of the eligibility traces, in [0, 1); 0 moves the last code only.
     """
 
-    def __init__(self, n_inputs: int, n_slots: int, rate: float, discount: float) -> None:
+    def __init__(
+        self, n_inputs: int, n_slots: int, rate: float, discount: float, trace: float = 0.0
+    ) -> None:
         self.n_inputs = int(n_inputs)
         self.rate = float(rate)
         crossed = min(self.n_inputs, MAX_CONJUNCTION_INPUTS)
@@ -49,6 +55,8 @@ class CoarseValue:
         self._crossed = crossed
         self.horizon = 1.0 / (1.0 - float(discount))
         self.best_reward = 0.0
+        self.trace_decay = float(discount) * float(trace)
+        self.trace = np.zeros_like(self.theta)
 
     def see_reward(self, reward: float) -> None:
         """Raise every value by what a better reward than any before adds to the optimism."""
@@ -75,6 +83,14 @@ class CoarseValue:
         return self.theta @ phi
 
     def update(self, phi: np.ndarray, slot: int, target: float) -> None:
-        """Move slot ``slot``'s value at ``phi`` toward ``target``."""
+        """Move slot ``slot``'s value at ``phi`` toward ``target``, and by the same error the
+        codes still in the traces (``trace``: what each earlier step's code and slot still
+        share of an error, the normalized codes decayed by discount x lambda a step)."""
         error = target - float(self.theta[slot] @ phi)
-        self.theta[slot] += self.rate * error * phi / float(phi @ phi)
+        step = phi / float(phi @ phi)
+        if self.trace_decay == 0.0:
+            self.theta[slot] += self.rate * error * step
+            return
+        self.trace *= self.trace_decay
+        self.trace[slot] += step
+        self.theta += self.rate * error * self.trace

@@ -214,6 +214,13 @@ class Config:
     """Normalized step size of the coarse-coded value's update (a fraction of the error
     removed at the coded context per step), in (0, 1]."""
 
+    coarse_trace: float = 0.7
+    """The coarse-coded value's eligibility-trace parameter lambda (TD(lambda), accumulating
+    traces), in [0, 1): each update also moves the codes of the earlier steps, each decayed by
+    (discount x lambda) a step, so a reward reaches the actions that led to it in one pass.
+    0 updates the last context only (file versions 1-4). Measured in docs/experiments.md
+    ("eligibility traces for the coarse-coded value")."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -338,6 +345,7 @@ class Config:
         ]:
             _check_range(name, getattr(self, name), 0.0, 1.0, low_open=True)
         _check_range("discount", self.discount, 0.0, 1.0, high_open=True)
+        _check_range("coarse_trace", self.coarse_trace, 0.0, 1.0, high_open=True)
         _check_range("correlation_warmup", self.correlation_warmup, 0.0, 1e6)
         _check_range("min_feature_size", self.min_feature_size, 0.0, 1e6)
         _check_range("unknown_value", self.unknown_value, -1e6, 1e6)

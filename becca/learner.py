@@ -281,7 +281,7 @@ class ReinforcementLearner:
         c = self.config
         if uses_coarse_value(c, self.n_primitive):
             self.coarse = CoarseValue(
-                self.n_primitive, self.n_actions + 1, c.coarse_rate, c.discount
+                self.n_primitive, self.n_actions + 1, c.coarse_rate, c.discount, c.coarse_trace
             )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
@@ -620,6 +620,7 @@ class ReinforcementLearner:
             phi = self._previous_phi if self._previous_phi is not None else np.zeros(theta.shape[1])
         arrays["coarse.theta"], arrays["coarse.previous_phi"] = theta, phi
         arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
+        arrays["coarse.trace"] = self.coarse.trace if self.coarse is not None else theta
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
@@ -652,6 +653,8 @@ class ReinforcementLearner:
             self.coarse.theta = np.array(arrays["coarse.theta"], dtype=np.float64)
             best_reward, has_phi = (float(v) for v in arrays["coarse.scalars"])
             self.coarse.best_reward = best_reward
+            if "coarse.trace" in arrays:  # file version 5 on
+                self.coarse.trace = np.array(arrays["coarse.trace"], dtype=np.float64)
             self._previous_phi = (
                 np.array(arrays["coarse.previous_phi"], dtype=np.float64) if has_phi else None
             )

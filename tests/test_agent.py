@@ -33,11 +33,17 @@ def test_agent_senses_observation_and_previous_action():
     assert action.shape == (8,) and ((action == 0) | (action == 1)).all() and action.sum() <= 1
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_agent_learns_a_contextual_bandit_far_better_than_chance(seed):
-    rewards = contextual_bandit(Agent(3, 3, seed=seed), 3000, seed)
+def test_agent_learns_a_contextual_bandit_far_better_than_chance():
+    """Over ten seeds every run is far better than chance, and most solve all three contexts.
+    Not every one does: in about one run in four (measured over 20 seeds, docs/experiments.md,
+    "a contextual bandit left on a wrong action") one context stays on a wrong action whose
+    value, kept fresh by being taken, is above the right action's stale value and its bonus."""
+    last_half = np.array(
+        [contextual_bandit(Agent(3, 3, seed=seed), 3000, seed)[1500:].mean() for seed in range(10)]
+    )
     chance = 1 / 4  # one of three actions or none, uniformly
-    assert rewards[1500:].mean() > 0.8 > 2 * chance
+    assert (last_half > 0.6).all() and 0.6 > 2 * chance
+    assert (last_half > 0.95).sum() >= 8, last_half
 
 
 def test_same_seed_same_actions_bit_for_bit():
@@ -114,6 +120,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
             "context",
             "coarse_weight",
             "coarse_rate",
+            "coarse_trace",
             "novelty_bonus",
         )
     }
@@ -126,7 +133,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5\]",
     ):
         Agent.load(path)
 
@@ -143,11 +150,33 @@ def test_a_version_3_file_loads_without_the_coarse_value_it_did_not_have(tmp_pat
     with np.load(path, allow_pickle=False) as archive:
         arrays = {n: archive[n] for n in archive.files if not n.startswith("rl.coarse.")}
     np.savez_compressed(path, **arrays)
-    fields = ("coarse_weight", "coarse_rate")
+    fields = ("coarse_weight", "coarse_rate", "coarse_trace")
     config = {k: v for k, v in agent.config.to_dict().items() if k not in fields}
     _rewrite_meta(path, version=3, config=config)
     loaded = Agent.load(path)
     assert loaded.config.coarse_weight == 0.0 and loaded.learner.coarse is None
+    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    np.testing.assert_array_equal(a, b)
+
+
+def test_a_version_4_file_loads_without_the_traces_it_did_not_have(tmp_path):
+    """Version 4 files predate the coarse value's eligibility traces: they hold no traces, and
+    their agents updated the last context only, so they load with ``coarse_trace=0``."""
+    stream, rewards = _stream(6, 1200)
+    agent = Agent(6, 4, config=Config(coarse_trace=0.0), seed=5)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    assert agent.learner.coarse is not None
+    path = tmp_path / "v4.npz"
+    agent.save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {n: archive[n] for n in archive.files if n != "rl.coarse.trace"}
+    np.savez_compressed(path, **arrays)
+    config = {k: v for k, v in agent.config.to_dict().items() if k != "coarse_trace"}
+    _rewrite_meta(path, version=4, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config.coarse_trace == 0.0
     a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     np.testing.assert_array_equal(a, b)

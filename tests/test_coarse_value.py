@@ -97,3 +97,21 @@ def test_a_coarse_value_agent_round_trips_through_a_file(tmp_path):
 def test_without_the_coarse_value_the_learner_keeps_none():
     assert Agent(3, 3, seed=0, config=Config(coarse_weight=0.0)).learner.coarse is None
     assert Agent(3, 3, seed=0, config=Config.paper()).learner.coarse is None
+
+
+def test_traces_carry_a_reward_back_along_the_contexts_that_led_to_it():
+    """A chain of five one-hot contexts walked once, with a reward of 1 on reaching the last.
+    Without traces only the last context before it learns; with lambda > 0 each earlier one
+    learns (discount x lambda)^k of that, and the update matches TD(lambda)'s closed form."""
+    chain = np.eye(5)
+    for lam in (0.0, 0.7):
+        value = CoarseValue(5, 1, rate=0.5, discount=0.9, trace=lam)
+        codes = [value.code(x, np.ones(5)) for x in chain]
+        for k in range(4):
+            value.update(codes[k], 0, target=1.0 if k == 3 else 0.0)
+        learned = np.array([value.values(phi)[0] for phi in codes[:4]])
+        # Each code is its one-hot, no products and the constant, which all four share.
+        own = learned - value.theta[0, -1]
+        assert own[3] > 0.2
+        expected = (0.9 * lam) ** np.arange(3, 0, -1) if lam else np.zeros(3)
+        np.testing.assert_allclose(own[:3] / own[3], expected, atol=1e-12)

@@ -27,11 +27,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def agent_file(tmp_path_factory) -> Path:
-    """A real agent file: BECCA after 1,000 steps of grid_2D (features and pairs made)."""
+    """A real agent file: BECCA after 2,000 steps of grid_2D (features and pairs made)."""
     path = tmp_path_factory.mktemp("agent") / "agent.npz"
     world = worlds.make("grid_2D")
     agent = Agent(world.n_observations, world.n_actions, seed=0)
-    becca.run(agent, world, 1000, seed=0)
+    becca.run(agent, world, 2000, seed=0)
     assert agent.n_features > 0 and agent.n_pairs > 0
     agent.save(path)
     return path
@@ -170,7 +170,7 @@ def test_a_header_declaring_a_vast_shape_is_refused_without_a_memory_error(agent
             r"'rl.reward_map' is float64 of shape \(10,\), expected floats of shape \(725,\)",
         ),
         ({"rl__cause_action": None}, r"'rl.cause_action' has 8 at index 0, expected -1 to 7"),
-        ({"fc__steps": np.array(1001)}, r"'fc.steps' has 1001 at index 0, expected 1000 to 1000"),
+        ({"fc__steps": np.array(2001)}, r"'fc.steps' has 2001 at index 0, expected 2000 to 2000"),
         ({"fc__group_sizes": None}, r"'fc.group_sizes' is \[[\d, ]+\], the inputs' groups count"),
         (
             {"rl__scalars": np.array([0, 1, 5000, 0, 0])},
