@@ -31,6 +31,12 @@ from __future__ import annotations
 import numpy as np
 
 MAX_CONJUNCTION_INPUTS = 128
+# Every TRACE_FLUSH_INTERVAL updates the traces' entries below TRACE_FLOOR are set to 0, long
+# before decay takes them to the subnormal floats (below 2.2e-308), whose arithmetic is about a
+# hundred times slower. So small an entry moves no weight: what it adds is below a weight's
+# rounding, so the flush changes no value.
+TRACE_FLUSH_INTERVAL = 64
+TRACE_FLOOR = 1e-200
 
 
 class CoarseValue:
@@ -57,6 +63,7 @@ class CoarseValue:
         self.best_reward = 0.0
         self.trace_decay = float(discount) * float(trace)
         self.trace = np.zeros_like(self.theta)
+        self._updates = 0
 
     def see_reward(self, reward: float) -> None:
         """Raise every value by what a better reward than any before adds to the optimism."""
@@ -93,4 +100,7 @@ class CoarseValue:
             return
         self.trace *= self.trace_decay
         self.trace[slot] += step
-        self.theta += self.rate * error * self.trace
+        self._updates += 1
+        if self._updates % TRACE_FLUSH_INTERVAL == 0:
+            self.trace[np.abs(self.trace) < TRACE_FLOOR] = 0.0
+        self.theta += (self.rate * error) * self.trace

@@ -38,6 +38,9 @@ VARIANTS = {
     "no coarse-coded value (coarse_weight 0: untried actions worth unknown_value, learned)": DEFAULT.replace(
         coarse_weight=0.0
     ),
+    "no eligibility traces (coarse_trace 0: the coarse value learns from the last step only)": (
+        DEFAULT.replace(coarse_trace=0.0)
+    ),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
     "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(
         working_memory_decay=0.4

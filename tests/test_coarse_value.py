@@ -115,3 +115,23 @@ def test_traces_carry_a_reward_back_along_the_contexts_that_led_to_it():
         assert own[3] > 0.2
         expected = (0.9 * lam) ** np.arange(3, 0, -1) if lam else np.zeros(3)
         np.testing.assert_allclose(own[:3] / own[3], expected, atol=1e-12)
+
+
+def test_flushing_the_decayed_traces_changes_no_value(monkeypatch):
+    """The traces' tiny entries are zeroed (so they never reach the slow subnormal floats);
+    the weights come out bit for bit as they would without it."""
+    import becca.coarse_value as coarse_value
+
+    rng = np.random.default_rng(0)
+    codes = (rng.random((3000, 6)) < 0.3) * rng.random((3000, 6))
+    codes[1000:, 3:] = 0.0  # three inputs fall silent: their traces decay for 2,000 steps
+    runs = []
+    for interval in (coarse_value.TRACE_FLUSH_INTERVAL, 10**9):
+        monkeypatch.setattr(coarse_value, "TRACE_FLUSH_INTERVAL", interval)
+        value = CoarseValue(6, 3, rate=0.3, discount=0.9, trace=0.7)
+        for t, x in enumerate(codes):
+            value.update(value.code(x, np.ones(6)), t % 3, target=float(x[0] > 0.5))
+        runs.append((value.theta.copy(), value.trace.copy()))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    assert (runs[0][1] == 0).sum() > (runs[1][1] == 0).sum()  # the flush did zero some
+    assert np.abs(runs[1][1][runs[0][1] == 0]).max() < 1e-150  # and only what had decayed away
