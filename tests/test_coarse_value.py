@@ -91,6 +91,8 @@ def test_a_coarse_value_agent_round_trips_through_a_file(tmp_path):
     loaded = Agent.load(tmp_path / "a.npz")
     np.testing.assert_array_equal(agent.learner.coarse.theta, loaded.learner.coarse.theta)
     np.testing.assert_array_equal(agent.learner._previous_phi, loaded.learner._previous_phi)
+    assert agent.learner.coarse.trace.any()  # the default keeps traces, and they are saved
+    np.testing.assert_array_equal(agent.learner.coarse.trace, loaded.learner.coarse.trace)
     np.testing.assert_array_equal(_one_state(agent, 200, 2), _one_state(loaded, 200, 2))
 
 
