@@ -444,9 +444,9 @@ def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
         )
         + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
         + 8
-        * (2 * (n_actions + 1) + 1)
+        * (3 * (n_actions + 1) + 1)
         * (CoarseValue.size(n_observations) if uses_coarse_value(config, n_observations) else 0)
-    )  # the coarse-coded value's weights, traces and code
+    )  # the coarse-coded value's weights, traces, scratch and code
 
 
 def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:

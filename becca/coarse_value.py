@@ -63,6 +63,7 @@ class CoarseValue:
         self.best_reward = 0.0
         self.trace_decay = float(discount) * float(trace)
         self.trace = np.zeros_like(self.theta)
+        self._scaled_trace = np.zeros_like(self.theta)  # scratch: the step's move of theta
         self._updates = 0
 
     def see_reward(self, reward: float) -> None:
@@ -103,4 +104,5 @@ class CoarseValue:
         self._updates += 1
         if self._updates % TRACE_FLUSH_INTERVAL == 0:
             self.trace[np.abs(self.trace) < TRACE_FLOOR] = 0.0
-        self.theta += (self.rate * error) * self.trace
+        np.multiply(self.trace, self.rate * error, out=self._scaled_trace)
+        self.theta += self._scaled_trace

@@ -44,8 +44,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .config import Config
 from .coarse_value import CoarseValue
+from .config import Config
 from .relevance import Relevance
 
 IDLE = -1
@@ -614,13 +614,12 @@ class ReinforcementLearner:
         )
         arrays.update({f"relevance.{k}": v for k, v in self.relevance.state_arrays().items()})
         # The coarse-coded value (empty arrays when it is off).
-        theta, phi, best = np.zeros((0, 0)), np.zeros(0), 0.0
+        theta, trace, phi, best = np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0), 0.0
         if self.coarse is not None:
-            theta, best = self.coarse.theta, self.coarse.best_reward
+            theta, trace, best = self.coarse.theta, self.coarse.trace, self.coarse.best_reward
             phi = self._previous_phi if self._previous_phi is not None else np.zeros(theta.shape[1])
-        arrays["coarse.theta"], arrays["coarse.previous_phi"] = theta, phi
+        arrays.update({"coarse.theta": theta, "coarse.trace": trace, "coarse.previous_phi": phi})
         arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
-        arrays["coarse.trace"] = self.coarse.trace if self.coarse is not None else theta
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:

@@ -57,10 +57,9 @@ def run_one(job: tuple[str, int, int, dict | None]) -> dict:
 
     world_seed, agent_seed = split_seed(seed)
     world = worlds.make(WORLD)
-    if config and agent_kind == "becca":
-        agent = make_agent(agent_kind, world, seed=agent_seed, config=becca.Config(**config))
-    else:
-        agent = make_agent(agent_kind, world, seed=agent_seed)
+    agent = make_agent(  # make_agent gives the config to BECCA only
+        agent_kind, world, seed=agent_seed, config=becca.Config(**config) if config else None
+    )
     halves = Halves()
     started = time.perf_counter()
     result = becca.run(agent, world, steps, seed=world_seed, callbacks=[halves])
@@ -84,11 +83,14 @@ def table(cells: list[dict], steps: int, seeds: int) -> str:
     lines = [
         "## Control: gym:CartPole-v1 (`scripts/bench_control.py`)",
         "",
-        f"`python scripts/bench_control.py --seeds {seeds} --steps {steps}` at revision "
-        f"`{revision()}`: {steps:,} steps per run, seeds 0-{seeds - 1}, world defaults (-1 when the pole falls, "
-        "0 per step otherwise; reset after a fall or the 500-step time limit). *mean episode*: "
-        "steps of the second half over the episodes that end in it (median over seeds, then "
-        f"every seed); *falls*: pole falls in the second half. Target: BECCA >= {TARGET} steps.",
+        (
+            f"`python scripts/bench_control.py --seeds {seeds} --steps {steps}` at revision "
+            f"`{revision()}`: {steps:,} steps per run, seeds 0-{seeds - 1}, world defaults (-1 "
+            "when the pole falls, 0 per step otherwise; reset after a fall or the 500-step time "
+            "limit). *mean episode*: steps of the second half over the episodes that end in it "
+            "(median over seeds, then every seed); *falls*: pole falls in the second half. "
+            f"Target: BECCA >= {TARGET} steps."
+        ),
         "",
         "| agent | mean episode, steps (median; seeds) | falls in the second half (seeds) | last-half reward | met |",
         "|---|---|---|---:|---|",

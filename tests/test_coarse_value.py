@@ -122,7 +122,7 @@ def test_traces_carry_a_reward_back_along_the_contexts_that_led_to_it():
 def test_flushing_the_decayed_traces_changes_no_value(monkeypatch):
     """The traces' tiny entries are zeroed (so they never reach the slow subnormal floats);
     the weights come out bit for bit as they would without it."""
-    import becca.coarse_value as coarse_value
+    from becca import coarse_value
 
     rng = np.random.default_rng(0)
     codes = (rng.random((3000, 6)) < 0.3) * rng.random((3000, 6))
