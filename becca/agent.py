@@ -24,7 +24,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 5
+FORMAT_VERSION = 6
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _CONFIG_BEFORE = {
@@ -33,11 +33,13 @@ _CONFIG_BEFORE = {
         "attend_grouped_inputs": False,
         "context": "working_memory",
         "coarse_weight": 0.0,
+        "coarse_counts": False,
     },
-    2: {"context": "working_memory", "coarse_weight": 0.0},
-    3: {"coarse_weight": 0.0},
-    4: {"coarse_trace": 0.0},
-    5: {},
+    2: {"context": "working_memory", "coarse_weight": 0.0, "coarse_counts": False},
+    3: {"coarse_weight": 0.0, "coarse_counts": False},
+    4: {"coarse_trace": 0.0, "coarse_counts": False},
+    5: {"coarse_counts": False},
+    6: {},
 }
 
 
@@ -408,6 +410,7 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.coarse.previous_phi": ("f", ("D",), None),
     "rl.coarse.scalars": ("f", (2,), lambda z: [(-1, 1), (0, 1)]),  # best reward, has phi
     "rl.coarse.trace": ("f", ("C", "D"), None),  # eligibility traces (file version 5 on)
+    "rl.coarse.visits": ("f", ("C", "D"), None),  # pseudo-counts' unit codes (version 6 on)
     # previous action, has previous, attended, last pair, width
     "rl.scalars": (
         "i",
@@ -418,7 +421,9 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
 
 
 _SINCE = {
-    name: 5 if name == "rl.coarse.trace" else 4 if name.startswith("rl.coarse.") else 3
+    name: {"rl.coarse.trace": 5, "rl.coarse.visits": 6}.get(
+        name, 4 if name.startswith("rl.coarse.") else 3
+    )
     for name in _ARRAYS
     if name.startswith(
         ("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f", "rl.coarse.")
@@ -444,9 +449,9 @@ def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
         )
         + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
         + 8
-        * (3 * (n_actions + 1) + 1)
+        * (4 * (n_actions + 1) + 2)
         * (CoarseValue.size(n_observations) if uses_coarse_value(config, n_observations) else 0)
-    )  # the coarse-coded value's weights, traces, scratch and code
+    )  # the coarse-coded value's weights, traces, scratch, visits, code and unit code
 
 
 def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:

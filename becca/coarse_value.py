@@ -22,6 +22,13 @@ value starts at 0 and rises by (r - r_best) / (1 - discount) whenever a reward r
 best seen so far (r_best, starting at 0) arrives, the R-max bound with the bound learned.
 Values are in reward units (discounted sums of rewards in [-1, 1]).
 
+It also counts experience the way it generalizes value (``coarse_counts``; pseudo-counts in
+the sense of Bellemare et al., 2016): each slot keeps the sum of the unit codes of the steps
+it was taken in, and its count at a context is that sum's dot product with the context's unit
+code, the sum over those steps of the cosine between their code and this one (the constant
+element left out, so that codes sharing nothing count nothing). A step at the same code counts
+1, a neighbouring one a fraction; the learner's optimism fades with it.
+
 Products are taken over the first ``MAX_CONJUNCTION_INPUTS`` inputs only (at most
 8,128 of them); beyond that the code is the inputs alone.
 """
@@ -65,6 +72,7 @@ class CoarseValue:
         self.trace = np.zeros_like(self.theta)
         self._scaled_trace = np.zeros_like(self.theta)  # scratch: the step's move of theta
         self._updates = 0
+        self.visits = np.zeros_like(self.theta)  # per slot, the sum of its steps' unit codes
 
     def see_reward(self, reward: float) -> None:
         """Raise every value by what a better reward than any before adds to the optimism."""
@@ -89,6 +97,25 @@ class CoarseValue:
     def values(self, phi: np.ndarray) -> np.ndarray:
         """Each action slot's value, (n_slots,)."""
         return self.theta @ phi
+
+    @staticmethod
+    def unit_code(phi: np.ndarray) -> np.ndarray:
+        """phi without its constant element, scaled to length 1 (all zeros when nothing is coded)."""
+        unit = phi.copy()
+        unit[-1] = 0.0
+        norm = float(np.sqrt(unit @ unit))
+        if norm > 0.0:
+            unit /= norm
+        return unit
+
+    def counts(self, unit: np.ndarray) -> np.ndarray:
+        """Each slot's pseudo-count at the unit code ``unit``: the sum, over the steps it was
+        taken in, of the cosine between their code and this one, (n_slots,), >= 0."""
+        return self.visits @ unit
+
+    def visit(self, unit: np.ndarray, slot: int) -> None:
+        """Count a step that took slot ``slot`` at the unit code ``unit``."""
+        self.visits[slot] += unit
 
     def update(self, phi: np.ndarray, slot: int, target: float) -> None:
         """Move slot ``slot``'s value at ``phi`` toward ``target``, and by the same error the

@@ -221,6 +221,17 @@ class Config:
     0 updates the last context only (file versions 1-4). Measured in docs/experiments.md
     ("eligibility traces for the coarse-coded value")."""
 
+    coarse_counts: bool = True
+    """Whether the optimism bonus of the coarse-coded value (``coarse_weight`` > 0) also fades
+    with the action's experience counted in the coarse code: n(a) in ``unknown_value`` /
+    (1 + n(a)) is the larger of the counts of the action's pairs near the context and its
+    pseudo-count there, the sum over the steps it was taken of the cosine between their
+    coarse code and this one (:meth:`becca.coarse_value.CoarseValue.counts`). Where contexts
+    never repeat exactly (a continuous view, an arm), experience in neighbouring contexts
+    then counts, and exploration ends once the neighbourhood is known. False counts the near
+    pairs only (file versions 1-5). Measured in docs/experiments.md ("pseudo-counts for the
+    optimism")."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""

@@ -124,6 +124,7 @@ class ReinforcementLearner:
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
+        self._unit: np.ndarray | None = None  # this step's unit coarse code, for coarse_counts
 
     def _allocate(self, capacity: int) -> None:
         n = self.n_pairs
@@ -192,6 +193,8 @@ class ReinforcementLearner:
             self._previous_phi = self._phi
             action = self.greedy(self.action_values)
         action = self.explore(action)
+        if self._unit is not None:
+            self.coarse.visit(self._unit, action + 1)
         self.update_reward_map(f, reward)
         self.previous_features[: self.width] = f
         self.previous_action = action
@@ -504,13 +507,19 @@ class ReinforcementLearner:
         ``total``) with the coarse value q(a), counted as ``coarse_weight`` pairs:
         (sum count v + k q(a)) / (sum count + k). An action no pair predicts is worth q(a),
         not ``unknown_value``. Exploration is an optimism bonus, unknown_value / (1 + n(a)),
-        with n(a) the counts of the action's pairs near the context (:meth:`_near_counts`):
-        an action never tried near here is worth trying, and the bonus fades as experience
-        near the context grows, whether or not a pair matches it exactly. The bonus is kept
-        in ``_bonus`` so that learning can leave it out."""
+        with n(a) the counts of the action's pairs near the context (:meth:`_near_counts`)
+        or, with ``coarse_counts``, the larger of those and the action's pseudo-count in the
+        coarse code (:meth:`becca.coarse_value.CoarseValue.counts`): an action never tried
+        near here is worth trying, and the bonus fades as experience near the context grows,
+        whether or not a pair matches it exactly. The bonus is kept in ``_bonus`` so that
+        learning can leave it out."""
         q = self.coarse.values(self._phi)
         k = self.config.coarse_weight
-        self._bonus[:] = self.config.unknown_value / (1.0 + self._near)
+        near = self._near
+        if self.config.coarse_counts:
+            self._unit = self.coarse.unit_code(self._phi)
+            near = np.maximum(near, self.coarse.counts(self._unit))
+        self._bonus[:] = self.config.unknown_value / (1.0 + near)
         values[:] = (weighted + k * q) / (total + k) + self._bonus
         return values
 
@@ -614,11 +623,14 @@ class ReinforcementLearner:
         )
         arrays.update({f"relevance.{k}": v for k, v in self.relevance.state_arrays().items()})
         # The coarse-coded value (empty arrays when it is off).
-        theta, trace, phi, best = np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0), 0.0
+        theta, phi, best = np.zeros((0, 0)), np.zeros(0), 0.0
+        trace = visits = theta
         if self.coarse is not None:
             theta, trace, best = self.coarse.theta, self.coarse.trace, self.coarse.best_reward
+            visits = self.coarse.visits
             phi = self._previous_phi if self._previous_phi is not None else np.zeros(theta.shape[1])
         arrays.update({"coarse.theta": theta, "coarse.trace": trace, "coarse.previous_phi": phi})
+        arrays["coarse.visits"] = visits
         arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
         return arrays
 
@@ -654,6 +666,8 @@ class ReinforcementLearner:
             self.coarse.best_reward = best_reward
             if "coarse.trace" in arrays:  # file version 5 on
                 self.coarse.trace = np.array(arrays["coarse.trace"], dtype=np.float64)
+            if "coarse.visits" in arrays:  # file version 6 on
+                self.coarse.visits = np.array(arrays["coarse.visits"], dtype=np.float64)
             self._previous_phi = (
                 np.array(arrays["coarse.previous_phi"], dtype=np.float64) if has_phi else None
             )

@@ -41,6 +41,9 @@ VARIANTS = {
     "no eligibility traces (coarse_trace 0: the coarse value learns from the last step only)": (
         DEFAULT.replace(coarse_trace=0.0)
     ),
+    "optimism fades with the near pairs' counts only (coarse_counts False)": DEFAULT.replace(
+        coarse_counts=False
+    ),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
     "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(
         working_memory_decay=0.4

@@ -104,6 +104,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
         attend_grouped_inputs=False,
         context="working_memory",
         coarse_weight=0.0,
+        coarse_counts=False,
     )
     agent = Agent(6, 4, config=old, seed=9)
     for o, r in zip(stream[:600], rewards[:600]):
@@ -121,6 +122,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
             "coarse_weight",
             "coarse_rate",
             "coarse_trace",
+            "coarse_counts",
             "novelty_bonus",
         )
     }
@@ -133,7 +135,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6\]",
     ):
         Agent.load(path)
 
@@ -150,7 +152,7 @@ def test_a_version_3_file_loads_without_the_coarse_value_it_did_not_have(tmp_pat
     with np.load(path, allow_pickle=False) as archive:
         arrays = {n: archive[n] for n in archive.files if not n.startswith("rl.coarse.")}
     np.savez_compressed(path, **arrays)
-    fields = ("coarse_weight", "coarse_rate", "coarse_trace")
+    fields = ("coarse_weight", "coarse_rate", "coarse_trace", "coarse_counts")
     config = {k: v for k, v in agent.config.to_dict().items() if k not in fields}
     _rewrite_meta(path, version=3, config=config)
     loaded = Agent.load(path)
@@ -164,19 +166,48 @@ def test_a_version_4_file_loads_without_the_traces_it_did_not_have(tmp_path):
     """Version 4 files predate the coarse value's eligibility traces: they hold no traces, and
     their agents updated the last context only, so they load with ``coarse_trace=0``."""
     stream, rewards = _stream(6, 1200)
-    agent = Agent(6, 4, config=Config(coarse_trace=0.0), seed=5)
+    agent = Agent(6, 4, config=Config(coarse_trace=0.0, coarse_counts=False), seed=5)
     for o, r in zip(stream[:600], rewards[:600]):
         agent.step(o, r)
     assert agent.learner.coarse is not None
     path = tmp_path / "v4.npz"
     agent.save(path)
     with np.load(path, allow_pickle=False) as archive:
-        arrays = {n: archive[n] for n in archive.files if n != "rl.coarse.trace"}
+        arrays = {
+            n: archive[n] for n in archive.files if n not in ("rl.coarse.trace", "rl.coarse.visits")
+        }
     np.savez_compressed(path, **arrays)
-    config = {k: v for k, v in agent.config.to_dict().items() if k != "coarse_trace"}
+    config = {
+        k: v
+        for k, v in agent.config.to_dict().items()
+        if k not in ("coarse_trace", "coarse_counts")
+    }
     _rewrite_meta(path, version=4, config=config)
     loaded = Agent.load(path)
     assert loaded.config.coarse_trace == 0.0
+    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    np.testing.assert_array_equal(a, b)
+
+
+def test_a_version_5_file_loads_without_the_pseudo_counts_it_did_not_have(tmp_path):
+    """Version 5 files predate the coarse value's pseudo-counts: they hold no visits, and their
+    agents' optimism faded with the near pairs' counts only, so they load with
+    ``coarse_counts=False``."""
+    stream, rewards = _stream(7, 1200)
+    agent = Agent(6, 4, config=Config(coarse_counts=False), seed=6)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    assert agent.learner.coarse is not None and not agent.learner.coarse.visits.any()
+    path = tmp_path / "v5.npz"
+    agent.save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {n: archive[n] for n in archive.files if n != "rl.coarse.visits"}
+    np.savez_compressed(path, **arrays)
+    config = {k: v for k, v in agent.config.to_dict().items() if k != "coarse_counts"}
+    _rewrite_meta(path, version=5, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config.coarse_counts is False
     a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     np.testing.assert_array_equal(a, b)

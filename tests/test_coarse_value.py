@@ -86,6 +86,9 @@ def test_the_optimism_bonus_fades_with_experience_and_is_not_learned():
 
 def test_a_coarse_value_agent_round_trips_through_a_file(tmp_path):
     agent = Agent(3, 3, seed=1)
+    rng = np.random.default_rng(1)
+    for x in rng.random((300, 3)):  # varied, so that inputs become relevant and are counted
+        agent.step(x, float(x[0] > 0.5))
     _one_state(agent, 300, paying=2)
     agent.save(tmp_path / "a.npz")
     loaded = Agent.load(tmp_path / "a.npz")
@@ -93,6 +96,8 @@ def test_a_coarse_value_agent_round_trips_through_a_file(tmp_path):
     np.testing.assert_array_equal(agent.learner._previous_phi, loaded.learner._previous_phi)
     assert agent.learner.coarse.trace.any()  # the default keeps traces, and they are saved
     np.testing.assert_array_equal(agent.learner.coarse.trace, loaded.learner.coarse.trace)
+    assert agent.learner.coarse.visits.any()  # the pseudo-counts' sums are saved too
+    np.testing.assert_array_equal(agent.learner.coarse.visits, loaded.learner.coarse.visits)
     np.testing.assert_array_equal(_one_state(agent, 200, 2), _one_state(loaded, 200, 2))
 
 
@@ -137,3 +142,46 @@ def test_flushing_the_decayed_traces_changes_no_value(monkeypatch):
     np.testing.assert_array_equal(runs[0][0], runs[1][0])
     assert (runs[0][1] == 0).sum() > (runs[1][1] == 0).sum()  # the flush did zero some
     assert np.abs(runs[1][1][runs[0][1] == 0]).max() < 1e-150  # and only what had decayed away
+
+
+def test_a_pseudo_count_is_the_sum_of_cosines_with_the_codes_an_action_was_taken_at():
+    """Slot 0 taken 3 times at one code and once at a neighbour's: its count at the code is
+    3 + the neighbours' cosine; a code sharing nothing with them (the constant element is
+    left out) counts 0, and slot 1, never taken, counts 0 everywhere."""
+    value = CoarseValue(10, 2, rate=0.1, discount=0.9)
+    ones = np.ones(10)
+    here, near, far = (value.unit_code(value.code(_population(x), ones)) for x in (0.3, 0.35, 0.9))
+    assert here[-1] == 0.0 and abs(np.linalg.norm(here) - 1.0) < 1e-12
+    for _ in range(3):
+        value.visit(here, 0)
+    value.visit(near, 0)
+    cosine = float(here @ near)
+    assert 0.1 < cosine < 0.9
+    np.testing.assert_allclose(value.counts(here), [3.0 + cosine, 0.0])
+    np.testing.assert_allclose(value.counts(far), [0.0, 0.0])
+    nothing = value.unit_code(value.code(np.zeros(10), ones))
+    np.testing.assert_array_equal(nothing, 0.0)  # nothing coded: no direction, no count
+
+
+def test_experience_near_a_context_fades_its_bonus_only_with_coarse_counts():
+    """An action taken many times at neighbouring contexts and never at this one: with
+    ``coarse_counts`` its bonus is small here; without, no pair is near enough to count it,
+    and it keeps the bonus of an action never tried."""
+    bonuses = {}
+    for counts in (True, False):
+        agent = Agent(10, 2, seed=0, config=Config(coarse_counts=counts))
+        rl = agent.learner
+        rl.context_weights[:10] = (
+            1.0  # every input relevant (the relevance tests would take longer)
+        )
+        agent.step(_population(0.5), 0.0)
+        for x in np.linspace(0.3, 0.7, 41):
+            if abs(x - 0.5) > 0.06:  # never at 0.5 itself
+                unit = rl.coarse.unit_code(rl.coarse.code(_population(x), rl.context_weights))
+                rl.coarse.visit(unit, 1)  # slot 1: action 0
+        agent.step(_population(0.5), 0.0)
+        bonuses[counts] = rl._bonus.copy()
+    u = Config().unknown_value
+    assert bonuses[True][1] < u / 10
+    assert bonuses[False][1] >= u / 2  # at most the one step the agent took counts
+    assert bonuses[True][2] >= u / 2  # action 1, never tried near here, keeps its optimism
