@@ -27,7 +27,11 @@ the sense of Bellemare et al., 2016): each slot keeps the sum of the unit codes 
 it was taken in, and its count at a context is that sum's dot product with the context's unit
 code, the sum over those steps of the cosine between their code and this one (the constant
 element left out, so that codes sharing nothing count nothing). A step at the same code counts
-1, a neighbouring one a fraction; the learner's optimism fades with it.
+1, a neighbouring one a fraction; the learner's optimism fades with it. With
+``count_code="conjunctions"`` the count is taken in the products only (where any is active):
+two population codes whose inputs overlap by a fraction c share about c^2 of their products,
+so a neighbour counts about the square of what it counts in the whole code, and experience
+fades the optimism only close to where it was had.
 
 Products are taken over the first ``MAX_CONJUNCTION_INPUTS`` inputs only (at most
 8,128 of them); beyond that the code is the inputs alone.
@@ -55,12 +59,23 @@ class CoarseValue:
         rate: the normalized step size of the update, in (0, 1].
         discount: the learner's discount; the optimism is the best reward seen / (1 - discount).
         trace: lambda of the eligibility traces, in [0, 1); 0 moves the last code only.
+        count_code: the code the pseudo-counts are taken in, ``"code"`` (the whole code) or
+            ``"conjunctions"`` (its products, or its inputs where no product is active).
     """
 
     def __init__(
-        self, n_inputs: int, n_slots: int, rate: float, discount: float, trace: float = 0.0
+        self,
+        n_inputs: int,
+        n_slots: int,
+        rate: float,
+        discount: float,
+        trace: float = 0.0,
+        count_code: str = "code",
     ) -> None:
+        if count_code not in ("code", "conjunctions"):
+            raise ValueError(f"count_code is {count_code!r}, expected 'code' or 'conjunctions'")
         self.n_inputs = int(n_inputs)
+        self.count_code = count_code
         self.rate = float(rate)
         crossed = min(self.n_inputs, MAX_CONJUNCTION_INPUTS)
         self._upper = np.triu_indices(crossed, 1)
@@ -98,11 +113,14 @@ class CoarseValue:
         """Each action slot's value, (n_slots,)."""
         return self.theta @ phi
 
-    @staticmethod
-    def unit_code(phi: np.ndarray) -> np.ndarray:
-        """phi without its constant element, scaled to length 1 (all zeros when nothing is coded)."""
+    def unit_code(self, phi: np.ndarray) -> np.ndarray:
+        """The code the pseudo-counts are taken in: phi without its constant element (with
+        ``count_code="conjunctions"``, without its inputs too when any product is active),
+        scaled to length 1 (all zeros when nothing is coded)."""
         unit = phi.copy()
         unit[-1] = 0.0
+        if self.count_code == "conjunctions" and unit[self.n_inputs : -1].any():
+            unit[: self.n_inputs] = 0.0
         norm = float(np.sqrt(unit @ unit))
         if norm > 0.0:
             unit /= norm

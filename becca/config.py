@@ -232,6 +232,17 @@ class Config:
     pairs only (file versions 1-5). Measured in docs/experiments.md ("pseudo-counts for the
     optimism")."""
 
+    coarse_count_code: Literal["code", "conjunctions"] = "code"
+    """The code the pseudo-counts of ``coarse_counts`` are taken in. ``"code"``: the whole
+    coarse code, inputs and products. ``"conjunctions"``: its pairwise products only (or its
+    inputs, where no product is active: a one-hot observation), in which a neighbouring
+    context shares about the square of the cosine it shares in the whole code, so experience
+    fades the optimism only close to where it was had. Measured in docs/experiments.md
+    ("pseudo-counts in the conjunctions"): the conjunctions help arm_camera (100,000 steps,
+    3 seeds: 0.862 against 0.835) and cost reach (0.282 against 0.293), CartPole (199 steps
+    against 222) and above all dmc:reacher-easy (0.024, below random, against 0.281), so the
+    default is the whole code."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""

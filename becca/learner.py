@@ -284,7 +284,12 @@ class ReinforcementLearner:
         c = self.config
         if uses_coarse_value(c, self.n_primitive):
             self.coarse = CoarseValue(
-                self.n_primitive, self.n_actions + 1, c.coarse_rate, c.discount, c.coarse_trace
+                self.n_primitive,
+                self.n_actions + 1,
+                c.coarse_rate,
+                c.discount,
+                c.coarse_trace,
+                c.coarse_count_code,
             )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:

@@ -90,8 +90,9 @@ def measure(inputs: int, warmup: int, timed: int, preset: str) -> dict:
 
 
 WORLDS = ("mural_2d", "arm_camera")
-WORLD_STEPS = 50_000
-BLOCK = 10_000
+# Four times the 50,000 steps of the target, so that a cost that stops growing shows as such.
+WORLD_STEPS = 200_000
+BLOCK = 20_000
 
 
 def measure_world(world_name: str, steps: int, seed: int = 0) -> dict:
@@ -194,16 +195,21 @@ def main() -> None:
         "",
         f"In real worlds, default config, seed 0, {WORLD_STEPS:,} steps: the agent's own time per step (the world's",
         f"rendering and physics not included), median of each block of {BLOCK:,} steps and of the last 2,000 (target",
-        "<= 1,000 us, and flat as the model fills).",
+        "<= 1,000 us, and flat as the model fills); *growth*: the last block's median against the first's and",
+        "against the third's (steps 40,000-60,000 on), in percent.",
         "",
-        "| world | median us/step per 10,000-step block | last 2,000 steps | target | met | pairs | features | last-half reward |",
-        "|---|---|---:|---:|---|---:|---:|---:|",
+        f"| world | median us/step per {BLOCK:,}-step block | growth from the first block, from the third | last 2,000 steps | target | met | pairs | features | last-half reward |",
+        "|---|---|---|---:|---:|---|---:|---:|---:|",
     ]
     for r in world_rows:
         met = "yes" if r["last_2000_median_us"] <= 1000 else "**no**"
-        blocks = ", ".join(f"{b:.0f}" for b in r["block_median_us"])
+        b = r["block_median_us"]
+        blocks = ", ".join(f"{x:.0f}" for x in b)
+        growth = (
+            f"{100 * (b[-1] / b[0] - 1):+.0f}%, {100 * (b[-1] / b[min(2, len(b) - 1)] - 1):+.0f}%"
+        )
         lines.append(
-            f"| {r['world']} | {blocks} | {r['last_2000_median_us']:.0f} | <= 1,000 us | {met} | {r['pairs']} | {r['features']} | {r['last_half_reward']:.3f} |"
+            f"| {r['world']} | {blocks} | {growth} | {r['last_2000_median_us']:.0f} | <= 1,000 us | {met} | {r['pairs']} | {r['features']} | {r['last_half_reward']:.3f} |"
         )
     lines += [""]
     from testbed import benchdoc

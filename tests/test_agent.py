@@ -190,6 +190,37 @@ def test_a_version_4_file_loads_without_the_traces_it_did_not_have(tmp_path):
     np.testing.assert_array_equal(a, b)
 
 
+def test_an_agent_counting_in_the_conjunctions_saves_and_continues_exactly(tmp_path):
+    """``coarse_count_code="conjunctions"`` is kept in the file with the visits summed in that
+    code: the loaded agent counts as the saved one did and chooses the same actions."""
+    # A population-coded random walk rewarded by its position: on it the two codes count
+    # differently (agents with the one and the other choose differently on most late steps).
+    rng = np.random.default_rng(8)
+    walk = np.cumsum(rng.normal(0.0, 0.05, 1200)) % 2.0
+    position = np.where(walk > 1.0, 2.0 - walk, walk)
+    stream = np.clip(1.0 - np.abs(position[:, None] - np.linspace(0, 1, 6)) * 5.0, 0.0, 1.0)
+    rewards = position - 0.5
+    agents = {
+        code: Agent(6, 4, config=Config(coarse_count_code=code), seed=7)
+        for code in ("conjunctions", "code")
+    }
+    for agent in agents.values():
+        for o, r in zip(stream[:600], rewards[:600]):
+            agent.step(o, r)
+    agent = agents["conjunctions"]
+    assert agent.learner.coarse.visits.any()
+    path = tmp_path / "conjunctions.npz"
+    agent.save(path)
+    loaded = Agent.load(path)
+    assert loaded.config.coarse_count_code == "conjunctions"
+    assert loaded.learner.coarse.count_code == "conjunctions"
+    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    c = np.array([agents["code"].step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    np.testing.assert_array_equal(a, b)
+    assert (a != c).any(axis=1).sum() > 100  # the stream does tell the codes apart
+
+
 def test_a_version_5_file_loads_without_the_pseudo_counts_it_did_not_have(tmp_path):
     """Version 5 files predate the coarse value's pseudo-counts: they hold no visits, and their
     agents' optimism faded with the near pairs' counts only, so they load with

@@ -2,6 +2,7 @@
 answer is known."""
 
 import numpy as np
+import pytest
 
 from becca import Agent, Config
 from becca.coarse_value import CoarseValue
@@ -163,25 +164,67 @@ def test_a_pseudo_count_is_the_sum_of_cosines_with_the_codes_an_action_was_taken
     np.testing.assert_array_equal(nothing, 0.0)  # nothing coded: no direction, no count
 
 
+def test_in_the_conjunctions_a_neighbour_counts_about_the_square_of_its_cosine():
+    """Two contexts of two population-coded inputs, one input moved a little: in the whole code
+    they share a cosine c; in the conjunctions (``count_code="conjunctions"``) the neighbour
+    counts less, about c^2, and the same context still counts 1. A one-hot input has no active
+    product: its count is taken in the inputs, so an exact repeat still counts."""
+    whole = CoarseValue(20, 1, rate=0.1, discount=0.9)
+    conj = CoarseValue(20, 1, rate=0.1, discount=0.9, count_code="conjunctions")
+    ones = np.ones(20)
+    here, near = (np.concatenate([_population(0.3), _population(x)]) for x in (0.6, 0.65))
+    cosine = float(
+        whole.unit_code(whole.code(here, ones)) @ whole.unit_code(whole.code(near, ones))
+    )
+    u_here, u_near = (conj.unit_code(conj.code(x, ones)) for x in (here, near))
+    assert not u_here[:20].any() and abs(np.linalg.norm(u_here) - 1.0) < 1e-12
+    conj.visit(u_here, 0)
+    assert abs(float(conj.counts(u_here)[0]) - 1.0) < 1e-12
+    count_near = float(conj.counts(u_near)[0])
+    assert 0.0 < count_near < cosine
+    assert abs(count_near - cosine**2) < 0.2 * cosine**2
+    one_hot = np.eye(20)[3]
+    u_hot = conj.unit_code(conj.code(one_hot, ones))
+    np.testing.assert_array_equal(u_hot[:20], one_hot)
+    conj.visit(u_hot, 0)
+    assert abs(float(conj.counts(u_hot)[0]) - 1.0) < 1e-12
+
+
+def test_an_unknown_count_code_is_refused():
+    with pytest.raises(
+        ValueError, match="count_code is 'tiles', expected 'code' or 'conjunctions'"
+    ):
+        CoarseValue(4, 2, rate=0.1, discount=0.9, count_code="tiles")
+
+
+def _bonus_after_neighbouring_experience(config, neighbours):
+    """The bonus at the context 0.5 of an agent whose action 0 was counted (in the coarse code
+    only, no pair made) at each context of ``neighbours`` and never at 0.5."""
+    agent = Agent(10, 2, seed=0, config=config)
+    rl = agent.learner
+    rl.context_weights[:10] = 1.0  # every input relevant (the relevance tests would take longer)
+    agent.step(_population(0.5), 0.0)
+    for x in neighbours:
+        unit = rl.coarse.unit_code(rl.coarse.code(_population(x), rl.context_weights))
+        rl.coarse.visit(unit, 1)  # slot 1: action 0
+    agent.step(_population(0.5), 0.0)
+    return rl._bonus.copy()
+
+
 def test_experience_near_a_context_fades_its_bonus_only_with_coarse_counts():
     """An action taken many times at neighbouring contexts and never at this one: with
     ``coarse_counts`` its bonus is small here; without, no pair is near enough to count it,
-    and it keeps the bonus of an action never tried."""
-    bonuses = {}
-    for counts in (True, False):
-        agent = Agent(10, 2, seed=0, config=Config(coarse_counts=counts))
-        rl = agent.learner
-        rl.context_weights[:10] = (
-            1.0  # every input relevant (the relevance tests would take longer)
-        )
-        agent.step(_population(0.5), 0.0)
-        for x in np.linspace(0.3, 0.7, 41):
-            if abs(x - 0.5) > 0.06:  # never at 0.5 itself
-                unit = rl.coarse.unit_code(rl.coarse.code(_population(x), rl.context_weights))
-                rl.coarse.visit(unit, 1)  # slot 1: action 0
-        agent.step(_population(0.5), 0.0)
-        bonuses[counts] = rl._bonus.copy()
+    and it keeps the bonus of an action never tried. In the conjunctions the count is local:
+    neighbours that share the context's tile (its two active bins) fade the bonus, the wider
+    neighbourhood (0.3-0.7 without 0.44-0.56) that fades it in the whole code does not."""
     u = Config().unknown_value
-    assert bonuses[True][1] < u / 10
-    assert bonuses[False][1] >= u / 2  # at most the one step the agent took counts
-    assert bonuses[True][2] >= u / 2  # action 1, never tried near here, keeps its optimism
+    wide = [x for x in np.linspace(0.3, 0.7, 41) if abs(x - 0.5) > 0.06]
+    close = [x for x in np.linspace(0.46, 0.54, 41) if abs(x - 0.5) > 0.015]
+    whole = _bonus_after_neighbouring_experience(Config(coarse_count_code="code"), wide)
+    assert whole[1] < u / 10
+    assert whole[2] >= u / 2  # action 1, never tried near here, keeps its optimism
+    none = _bonus_after_neighbouring_experience(Config(coarse_counts=False), wide)
+    assert none[1] >= u / 2  # at most the one step the agent took counts
+    conj = Config(coarse_count_code="conjunctions")
+    assert _bonus_after_neighbouring_experience(conj, wide)[1] >= u / 2
+    assert _bonus_after_neighbouring_experience(conj, close)[1] < u / 10
