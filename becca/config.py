@@ -238,7 +238,7 @@ class Config:
     inputs, where no product is active: a one-hot observation), in which a neighbouring
     context shares about the square of the cosine it shares in the whole code, so experience
     fades the optimism only close to where it was had. Measured in docs/experiments.md
-    ("pseudo-counts in the conjunctions"): the conjunctions help arm_camera (100,000 steps,
+    ("the arms' late exploration"): the conjunctions help arm_camera (100,000 steps,
     3 seeds: 0.862 against 0.835) and cost reach (0.282 against 0.293), CartPole (199 steps
     against 222) and above all dmc:reacher-easy (0.024, below random, against 0.281), so the
     default is the whole code."""
