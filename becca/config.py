@@ -232,6 +232,16 @@ class Config:
     pairs only (file versions 1-5). Measured in docs/experiments.md ("pseudo-counts for the
     optimism")."""
 
+    optimism_power: float = 1.0
+    """The power p of the coarse-coded value's optimism bonus, ``unknown_value`` / (1 + n(a))^p
+    (``coarse_weight`` > 0; n(a) as in ``coarse_counts``), in (0, 4]. 1 fades the bonus as
+    1 / n; below 1 it fades more slowly (0.5 is the 1 / sqrt(n) of UCB-style bonuses), so
+    exploration lasts longer where experience is already large. Measured in
+    docs/experiments.md ("how fast the optimism fades"): 0.75 was better than 1 on every world
+    of a screen (CartPole 258 steps against 222, the contextual bandit 18 of 20 seeds against
+    14), and 0.5 broke CartPole (52). The default stays 1 until every table is measured with
+    0.75."""
+
     coarse_count_code: Literal["code", "conjunctions"] = "code"
     """The code the pseudo-counts of ``coarse_counts`` are taken in. ``"code"``: the whole
     coarse code, inputs and products. ``"conjunctions"``: its pairwise products only (or its
@@ -375,6 +385,7 @@ class Config:
         _check_range("prior_count", self.prior_count, 0.0, 1e6, low_open=True)
         _check_range("coarse_weight", self.coarse_weight, 0.0, 1e6)
         _check_range("kernel_floor", self.kernel_floor, 0.0, 1.0, high_open=True)
+        _check_range("optimism_power", self.optimism_power, 0.0, 4.0, low_open=True)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),

@@ -511,7 +511,8 @@ class ReinforcementLearner:
         The estimate blends the predicting pairs' count-weighted values (``weighted`` over
         ``total``) with the coarse value q(a), counted as ``coarse_weight`` pairs:
         (sum count v + k q(a)) / (sum count + k). An action no pair predicts is worth q(a),
-        not ``unknown_value``. Exploration is an optimism bonus, unknown_value / (1 + n(a)),
+        not ``unknown_value``. Exploration is an optimism bonus, unknown_value / (1 + n(a))^p
+        (p is ``optimism_power``),
         with n(a) the counts of the action's pairs near the context (:meth:`_near_counts`)
         or, with ``coarse_counts``, the larger of those and the action's pseudo-count in the
         coarse code (:meth:`becca.coarse_value.CoarseValue.counts`): an action never tried
@@ -524,7 +525,7 @@ class ReinforcementLearner:
         if self.config.coarse_counts:
             self._unit = self.coarse.unit_code(self._phi)
             near = np.maximum(near, self.coarse.counts(self._unit))
-        self._bonus[:] = self.config.unknown_value / (1.0 + near)
+        self._bonus[:] = self.config.unknown_value / (1.0 + near) ** self.config.optimism_power
         values[:] = (weighted + k * q) / (total + k) + self._bonus
         return values
 

@@ -199,7 +199,7 @@ def test_an_unknown_count_code_is_refused():
 
 def _bonus_after_neighbouring_experience(config, neighbours):
     """The bonus at the context 0.5 of an agent whose action 0 was counted (in the coarse code
-    only, no pair made) at each context of ``neighbours`` and never at 0.5."""
+    only, no pair made) once at each context of ``neighbours``."""
     agent = Agent(10, 2, seed=0, config=config)
     rl = agent.learner
     rl.context_weights[:10] = 1.0  # every input relevant (the relevance tests would take longer)
@@ -228,3 +228,26 @@ def test_experience_near_a_context_fades_its_bonus_only_with_coarse_counts():
     conj = Config(coarse_count_code="conjunctions")
     assert _bonus_after_neighbouring_experience(conj, wide)[1] >= u / 2
     assert _bonus_after_neighbouring_experience(conj, close)[1] < u / 10
+
+
+def test_the_optimism_fades_as_the_count_to_the_power_optimism_power():
+    """The same experience (an action counted many times at this very context) leaves a bonus
+    of unknown_value / (1 + n)^p: for p = 1 and p = 0.5 the count n read back from the one is
+    the count of the other, and the slower power leaves the larger bonus."""
+    bonuses = {}
+    for power in (1.0, 0.5):
+        config = Config(optimism_power=power)
+        bonuses[power] = _bonus_after_neighbouring_experience(config, [0.5] * 30)
+    u = Config().unknown_value
+    n = u / bonuses[1.0] - 1.0  # each slot's count, from the p = 1 bonus
+    assert n[1] >= 30  # action 0 (slot 1): the 30 visits, and the agent's own steps if it took it
+    np.testing.assert_allclose(bonuses[0.5], u / np.sqrt(1.0 + n), rtol=1e-12)
+    assert bonuses[0.5][1] > 2 * bonuses[1.0][1]
+
+
+def test_an_optimism_power_out_of_range_is_refused():
+    for bad in (0.0, -1.0, 5.0, True):
+        with pytest.raises(
+            ValueError, match=r"Config.optimism_power must be a number in \(0.0, 4.0\]"
+        ):
+            Config(optimism_power=bad)
