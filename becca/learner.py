@@ -512,10 +512,9 @@ class ReinforcementLearner:
         ``total``) with the coarse value q(a), counted as ``coarse_weight`` pairs:
         (sum count v + k q(a)) / (sum count + k). An action no pair predicts is worth q(a),
         not ``unknown_value``. Exploration is an optimism bonus, unknown_value / (1 + n(a))^p
-        (p is ``optimism_power``),
-        with n(a) the counts of the action's pairs near the context (:meth:`_near_counts`)
-        or, with ``coarse_counts``, the larger of those and the action's pseudo-count in the
-        coarse code (:meth:`becca.coarse_value.CoarseValue.counts`): an action never tried
+        (p is ``optimism_power``), with n(a) the counts of the action's pairs near the context
+        (:meth:`_near_counts`) or, with ``coarse_counts``, the larger of those and the action's
+        pseudo-count in the coarse code (:meth:`becca.coarse_value.CoarseValue.counts`): an action never tried
         near here is worth trying, and the bonus fades as experience near the context grows,
         whether or not a pair matches it exactly. The bonus is kept in ``_bonus`` so that
         learning can leave it out."""

@@ -196,7 +196,7 @@ def main() -> None:
         f"In real worlds, default config, seed 0, {WORLD_STEPS:,} steps: the agent's own time per step (the world's",
         f"rendering and physics not included), median of each block of {BLOCK:,} steps and of the last 2,000 (target",
         "<= 1,000 us, and flat as the model fills); *growth*: the last block's median against the first's and",
-        "against the third's (steps 40,000-60,000 on), in percent.",
+        f"against the third's (steps {2 * BLOCK:,}-{3 * BLOCK:,}), in percent.",
         "",
         f"| world | median us/step per {BLOCK:,}-step block | growth from the first block, from the third | last 2,000 steps | target | met | pairs | features | last-half reward |",
         "|---|---|---|---:|---:|---|---:|---:|---:|",

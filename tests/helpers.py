@@ -20,3 +20,10 @@ def rollout(world, actions, seed):
         observations.append(observation)
         rewards.append(reward)
     return np.array(observations), np.array(rewards)
+
+
+def population(x, bins: int = 10) -> np.ndarray:
+    """Triangular bins over [0, 1], as the worlds' PopulationCode makes them; ``x`` a scalar
+    gives (bins,), an array of n values gives (n, bins)."""
+    centres = np.linspace(0, 1, bins)
+    return np.clip(1 - np.abs(np.asarray(x, dtype=float)[..., None] - centres) * (bins - 1), 0, 1)

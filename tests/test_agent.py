@@ -7,6 +7,7 @@ import pytest
 
 import becca
 from becca import Agent, Config
+from helpers import population
 
 
 def contextual_bandit(agent, steps, seed):
@@ -198,7 +199,7 @@ def test_an_agent_counting_in_the_conjunctions_saves_and_continues_exactly(tmp_p
     rng = np.random.default_rng(8)
     walk = np.cumsum(rng.normal(0.0, 0.05, 1200)) % 2.0
     position = np.where(walk > 1.0, 2.0 - walk, walk)
-    stream = np.clip(1.0 - np.abs(position[:, None] - np.linspace(0, 1, 6)) * 5.0, 0.0, 1.0)
+    stream = population(position, bins=6)
     rewards = position - 0.5
     agents = {
         code: Agent(6, 4, config=Config(coarse_count_code=code), seed=7)

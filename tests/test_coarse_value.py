@@ -6,12 +6,7 @@ import pytest
 
 from becca import Agent, Config
 from becca.coarse_value import CoarseValue
-
-
-def _population(x, bins=10):
-    """Triangular bins over [0, 1], as the worlds' PopulationCode makes them."""
-    centres = np.linspace(0, 1, bins)
-    return np.clip(1 - np.abs(x - centres) * (bins - 1), 0, 1)
+from helpers import population
 
 
 def test_a_value_learned_on_both_sides_of_a_state_carries_to_it():
@@ -20,9 +15,9 @@ def test_a_value_learned_on_both_sides_of_a_state_carries_to_it():
     seen = [x for x in np.linspace(0, 1, 21) if abs(x - 0.5) > 0.12]  # nothing near 0.5
     for _ in range(200):
         for x in seen:
-            value.update(value.code(_population(x), ones), 0, target=x)
+            value.update(value.code(population(x), ones), 0, target=x)
     for x in (0.45, 0.5, 0.55):  # never coded, between what was
-        assert abs(value.values(value.code(_population(x), ones))[0] - x) < 0.08
+        assert abs(value.values(value.code(population(x), ones))[0] - x) < 0.08
 
 
 def test_the_products_of_two_inputs_fit_a_value_no_sum_of_inputs_can():
@@ -151,7 +146,7 @@ def test_a_pseudo_count_is_the_sum_of_cosines_with_the_codes_an_action_was_taken
     left out) counts 0, and slot 1, never taken, counts 0 everywhere."""
     value = CoarseValue(10, 2, rate=0.1, discount=0.9)
     ones = np.ones(10)
-    here, near, far = (value.unit_code(value.code(_population(x), ones)) for x in (0.3, 0.35, 0.9))
+    here, near, far = (value.unit_code(value.code(population(x), ones)) for x in (0.3, 0.35, 0.9))
     assert here[-1] == 0.0 and abs(np.linalg.norm(here) - 1.0) < 1e-12
     for _ in range(3):
         value.visit(here, 0)
@@ -172,7 +167,7 @@ def test_in_the_conjunctions_a_neighbour_counts_about_the_square_of_its_cosine()
     whole = CoarseValue(20, 1, rate=0.1, discount=0.9)
     conj = CoarseValue(20, 1, rate=0.1, discount=0.9, count_code="conjunctions")
     ones = np.ones(20)
-    here, near = (np.concatenate([_population(0.3), _population(x)]) for x in (0.6, 0.65))
+    here, near = (np.concatenate([population(0.3), population(x)]) for x in (0.6, 0.65))
     cosine = float(
         whole.unit_code(whole.code(here, ones)) @ whole.unit_code(whole.code(near, ones))
     )
@@ -197,17 +192,17 @@ def test_an_unknown_count_code_is_refused():
         CoarseValue(4, 2, rate=0.1, discount=0.9, count_code="tiles")
 
 
-def _bonus_after_neighbouring_experience(config, neighbours):
+def _bonus_after_counted_experience(config, neighbours):
     """The bonus at the context 0.5 of an agent whose action 0 was counted (in the coarse code
     only, no pair made) once at each context of ``neighbours``."""
     agent = Agent(10, 2, seed=0, config=config)
     rl = agent.learner
     rl.context_weights[:10] = 1.0  # every input relevant (the relevance tests would take longer)
-    agent.step(_population(0.5), 0.0)
+    agent.step(population(0.5), 0.0)
     for x in neighbours:
-        unit = rl.coarse.unit_code(rl.coarse.code(_population(x), rl.context_weights))
+        unit = rl.coarse.unit_code(rl.coarse.code(population(x), rl.context_weights))
         rl.coarse.visit(unit, 1)  # slot 1: action 0
-    agent.step(_population(0.5), 0.0)
+    agent.step(population(0.5), 0.0)
     return rl._bonus.copy()
 
 
@@ -220,14 +215,14 @@ def test_experience_near_a_context_fades_its_bonus_only_with_coarse_counts():
     u = Config().unknown_value
     wide = [x for x in np.linspace(0.3, 0.7, 41) if abs(x - 0.5) > 0.06]
     close = [x for x in np.linspace(0.46, 0.54, 41) if abs(x - 0.5) > 0.015]
-    whole = _bonus_after_neighbouring_experience(Config(coarse_count_code="code"), wide)
+    whole = _bonus_after_counted_experience(Config(coarse_count_code="code"), wide)
     assert whole[1] < u / 10
     assert whole[2] >= u / 2  # action 1, never tried near here, keeps its optimism
-    none = _bonus_after_neighbouring_experience(Config(coarse_counts=False), wide)
+    none = _bonus_after_counted_experience(Config(coarse_counts=False), wide)
     assert none[1] >= u / 2  # at most the one step the agent took counts
     conj = Config(coarse_count_code="conjunctions")
-    assert _bonus_after_neighbouring_experience(conj, wide)[1] >= u / 2
-    assert _bonus_after_neighbouring_experience(conj, close)[1] < u / 10
+    assert _bonus_after_counted_experience(conj, wide)[1] >= u / 2
+    assert _bonus_after_counted_experience(conj, close)[1] < u / 10
 
 
 def test_the_optimism_fades_as_the_count_to_the_power_optimism_power():
@@ -237,7 +232,7 @@ def test_the_optimism_fades_as_the_count_to_the_power_optimism_power():
     bonuses = {}
     for power in (1.0, 0.5):
         config = Config(optimism_power=power)
-        bonuses[power] = _bonus_after_neighbouring_experience(config, [0.5] * 30)
+        bonuses[power] = _bonus_after_counted_experience(config, [0.5] * 30)
     u = Config().unknown_value
     n = u / bonuses[1.0] - 1.0  # each slot's count, from the p = 1 bonus
     assert n[1] >= 30  # action 0 (slot 1): the 30 visits, and the agent's own steps if it took it
