@@ -24,7 +24,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 7
+FORMAT_VERSION = 6
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _CONFIG_BEFORE = {
@@ -34,19 +34,12 @@ _CONFIG_BEFORE = {
         "context": "working_memory",
         "coarse_weight": 0.0,
         "coarse_counts": False,
-        "optimism_power": 1.0,
     },
-    2: {
-        "context": "working_memory",
-        "coarse_weight": 0.0,
-        "coarse_counts": False,
-        "optimism_power": 1.0,
-    },
-    3: {"coarse_weight": 0.0, "coarse_counts": False, "optimism_power": 1.0},
-    4: {"coarse_trace": 0.0, "coarse_counts": False, "optimism_power": 1.0},
-    5: {"coarse_counts": False, "optimism_power": 1.0},
-    6: {"optimism_power": 1.0},
-    7: {},
+    2: {"context": "working_memory", "coarse_weight": 0.0, "coarse_counts": False},
+    3: {"coarse_weight": 0.0, "coarse_counts": False},
+    4: {"coarse_trace": 0.0, "coarse_counts": False},
+    5: {"coarse_counts": False},
+    6: {},
 }
 
 

@@ -232,15 +232,15 @@ class Config:
     pairs only (file versions 1-5). Measured in docs/experiments.md ("pseudo-counts for the
     optimism")."""
 
-    optimism_power: float = 0.75
+    optimism_power: float = 1.0
     """The power p of the coarse-coded value's optimism bonus, ``unknown_value`` / (1 + n(a))^p
     (``coarse_weight`` > 0; n(a) as in ``coarse_counts``), in (0, 4]. 1 fades the bonus as
-    1 / n (file versions 1-6); below 1 it fades more slowly (0.5 is the 1 / sqrt(n) of
-    UCB-style bonuses), so exploration lasts longer where experience is already large.
-    Measured in docs/experiments.md ("how fast the optimism fades", and the session-9 entry
-    on making it the default): 0.75 was better than 1 on the arms, dmc:reacher-easy and the
-    contextual bandit (18 of 20 seeds against 14), level on CartPole over six seeds, and it
-    stalls grid_1D_ms on 2 seeds of 10; 0.5 broke CartPole (52)."""
+    1 / n; below 1 it fades more slowly (0.5 is the 1 / sqrt(n) of UCB-style bonuses), so
+    exploration lasts longer where experience is already large. Measured in
+    docs/experiments.md ("how fast the optimism fades"): 0.75 was better than 1 on the arms,
+    dmc:reacher-easy and the contextual bandit (18 of 20 seeds against 14), level on CartPole
+    over six seeds, and it stalls grid_1D_ms on 2 seeds of 10; 0.5 broke CartPole (52). The
+    default stays 1 until every table is measured with 0.75."""
 
     coarse_count_code: Literal["code", "conjunctions"] = "code"
     """The code the pseudo-counts of ``coarse_counts`` are taken in. ``"code"``: the whole

@@ -136,7 +136,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6\]",
     ):
         Agent.load(path)
 
@@ -196,15 +196,13 @@ def test_an_agent_counting_in_the_conjunctions_saves_and_continues_exactly(tmp_p
     code: the loaded agent counts as the saved one did and chooses the same actions."""
     # A population-coded random walk rewarded by its position: on it the two codes count
     # differently (agents with the one and the other choose differently on most late steps).
-    # With optimism_power 1 the relevance tests find the position within the first 600 steps
-    # (with the default 0.75 the agent explores longer and no input is relevant yet).
     rng = np.random.default_rng(8)
     walk = np.cumsum(rng.normal(0.0, 0.05, 1200)) % 2.0
     position = np.where(walk > 1.0, 2.0 - walk, walk)
     stream = population(position, bins=6)
     rewards = position - 0.5
     agents = {
-        code: Agent(6, 4, config=Config(coarse_count_code=code, optimism_power=1.0), seed=7)
+        code: Agent(6, 4, config=Config(coarse_count_code=code), seed=7)
         for code in ("conjunctions", "code")
     }
     for agent in agents.values():
@@ -245,29 +243,6 @@ def test_a_version_5_file_loads_without_the_pseudo_counts_it_did_not_have(tmp_pa
     a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     np.testing.assert_array_equal(a, b)
-
-
-def test_a_version_6_file_loads_with_the_optimism_it_was_saved_with(tmp_path):
-    """Version 6 files predate ``optimism_power`` as a saved field with default 0.75: their
-    agents' optimism faded as 1 / (1 + n), so they load with ``optimism_power=1``."""
-    stream, rewards = _stream(8, 1200)
-    agent = Agent(6, 4, config=Config(optimism_power=1.0), seed=7)
-    for o, r in zip(stream[:600], rewards[:600]):
-        agent.step(o, r)
-    path = tmp_path / "v6.npz"
-    agent.save(path)
-    config = {k: v for k, v in agent.config.to_dict().items() if k != "optimism_power"}
-    _rewrite_meta(path, version=6, config=config)
-    loaded = Agent.load(path)
-    assert loaded.config.optimism_power == 1.0 and Config().optimism_power != 1.0
-    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    np.testing.assert_array_equal(a, b)
-    fresh = Agent(6, 4, seed=7)  # the default's optimism, on the same stream, chooses otherwise
-    for o, r in zip(stream[:600], rewards[:600]):
-        fresh.step(o, r)
-    c = np.array([fresh.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    assert (c != a).any(axis=1).sum() > 0
 
 
 def test_a_crash_while_saving_leaves_the_previous_file_intact(tmp_path, monkeypatch):

@@ -71,8 +71,8 @@ def test_the_optimism_bonus_fades_with_experience_and_is_not_learned():
     rewards = _one_state(agent, 1500)
     assert rewards[750:].mean() > 0.9
     # An action's bonus fades with its own experience near the context: the paying action
-    # (slot 1) was taken about a thousand times (more than 500), the others a few times each.
-    assert rl._bonus[1] < rl.config.unknown_value / 500**rl.config.optimism_power
+    # (slot 1) was taken about a thousand times, the others a few times each.
+    assert rl._bonus[1] < 0.02
     assert (rl._bonus[[0, 2, 3]] <= rl.config.unknown_value / 2).all()
     # Values are learned from the estimates without the bonus: the return of 1 per step
     # is 1 / (1 - 0.9) = 10, and a bootstrapped bonus would push values past it.
@@ -215,16 +215,12 @@ def test_experience_near_a_context_fades_its_bonus_only_with_coarse_counts():
     u = Config().unknown_value
     wide = [x for x in np.linspace(0.3, 0.7, 41) if abs(x - 0.5) > 0.06]
     close = [x for x in np.linspace(0.46, 0.54, 41) if abs(x - 0.5) > 0.015]
-
-    def config(**fields):  # p = 1, so that a bonus reads as u / (1 + n)
-        return Config(optimism_power=1.0, **fields)
-
-    whole = _bonus_after_counted_experience(config(coarse_count_code="code"), wide)
+    whole = _bonus_after_counted_experience(Config(coarse_count_code="code"), wide)
     assert whole[1] < u / 10
     assert whole[2] >= u / 2  # action 1, never tried near here, keeps its optimism
-    none = _bonus_after_counted_experience(config(coarse_counts=False), wide)
+    none = _bonus_after_counted_experience(Config(coarse_counts=False), wide)
     assert none[1] >= u / 2  # at most the one step the agent took counts
-    conj = config(coarse_count_code="conjunctions")
+    conj = Config(coarse_count_code="conjunctions")
     assert _bonus_after_counted_experience(conj, wide)[1] >= u / 2
     assert _bonus_after_counted_experience(conj, close)[1] < u / 10
 
