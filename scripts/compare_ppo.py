@@ -97,12 +97,13 @@ def run_all(
     n_steps: int,
     algorithms: tuple[str, ...] = ("ppo",),
     agents: tuple[str, ...] = ("random", "becca", "qlearning"),
+    first_seed: int = 0,
 ) -> list[dict]:
     from testbed.bench import run_cell
 
     cells = []
     for world in worlds:
-        for seed in range(seeds):
+        for seed in range(first_seed, first_seed + seeds):
             for agent in agents:
                 started = time.perf_counter()
                 cell = run_cell(world, agent, seed, steps).as_dict()
@@ -194,6 +195,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=10_000, help="steps per run (default 10000)")
     parser.add_argument("--seeds", type=int, default=2, help="seeds per world (default 2)")
     parser.add_argument(
+        "--first-seed",
+        type=int,
+        default=0,
+        help="the first seed (default 0): seeds first .. first + seeds - 1, so that one seed's "
+        "runs can go to another process and be joined with --from-json",
+    )
+    parser.add_argument(
         "--n-steps", type=int, default=1024, help="PPO rollout length (default 1024)"
     )
     parser.add_argument(
@@ -232,8 +240,10 @@ def main(argv: list[str] | None = None) -> int:
         help="print the table only; do not write docs/benchmarks.md",
     )
     args = parser.parse_args(argv)
-    if args.steps < 2 or args.seeds < 1 or args.n_steps < 2:
-        parser.error("--steps and --n-steps must be at least 2 and --seeds at least 1")
+    if args.steps < 2 or args.seeds < 1 or args.n_steps < 2 or args.first_seed < 0:
+        parser.error(
+            "--steps and --n-steps must be at least 2, --seeds at least 1 and --first-seed at least 0"
+        )
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:
@@ -250,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
             args.n_steps,
             tuple(args.algorithms),
             tuple(args.agents),
+            args.first_seed,
         )
     markdown = table(cells, args.steps, args.seeds, args.n_steps)
     if args.note:
