@@ -239,8 +239,11 @@ class Config:
     exploration lasts longer where experience is already large. Measured in
     docs/experiments.md ("how fast the optimism fades"): 0.75 was better than 1 on the arms,
     dmc:reacher-easy and the contextual bandit (18 of 20 seeds against 14), level on CartPole
-    over six seeds, and it stalls grid_1D_ms on 2 seeds of 10; 0.5 broke CartPole (52). The
-    default stays 1 until every table is measured with 0.75."""
+    over six seeds, and it stalls grid_1D_ms on 2 seeds of 10; 0.5 broke CartPole (52).
+    Measured as the default in session 9 ("optimism_power 0.75 as the default"): better on the
+    arms and on drifting inputs (distracted:tracking 0.84 against 0.62), 0.01-0.02 lower on the
+    grids, with grid_1D_ms and grid_1D below BECCA 0.6.2's published scores; the default
+    stays 1 until stale values have a cure that CartPole survives."""
 
     coarse_count_code: Literal["code", "conjunctions"] = "code"
     """The code the pseudo-counts of ``coarse_counts`` are taken in. ``"code"``: the whole
