@@ -236,14 +236,10 @@ class Config:
     """The power p of the coarse-coded value's optimism bonus, ``unknown_value`` / (1 + n(a))^p
     (``coarse_weight`` > 0; n(a) as in ``coarse_counts``), in (0, 4]. 1 fades the bonus as
     1 / n; below 1 it fades more slowly (0.5 is the 1 / sqrt(n) of UCB-style bonuses), so
-    exploration lasts longer where experience is already large. Measured in
-    docs/experiments.md ("how fast the optimism fades"): 0.75 was better than 1 on the arms,
-    dmc:reacher-easy and the contextual bandit (18 of 20 seeds against 14), level on CartPole
-    over six seeds, and it stalls grid_1D_ms on 2 seeds of 10; 0.5 broke CartPole (52).
-    Measured as the default in session 9 ("optimism_power 0.75 as the default"): better on the
-    arms and on drifting inputs (distracted:tracking 0.84 against 0.62), 0.01-0.02 lower on the
-    grids, with grid_1D_ms and grid_1D below BECCA 0.6.2's published scores; the default
-    stays 1 until stale values have a cure that CartPole survives."""
+    exploration lasts longer where experience is already large. 0.75 is better on the arms
+    and on drifting inputs but lowers the grid worlds and stalls some grid_1D_ms seeds, and
+    0.5 breaks CartPole, so the default is 1 (docs/experiments.md, "how fast the optimism
+    fades" and "optimism_power 0.75 as the default")."""
 
     coarse_count_code: Literal["code", "conjunctions"] = "code"
     """The code the pseudo-counts of ``coarse_counts`` are taken in. ``"code"``: the whole

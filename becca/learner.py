@@ -514,9 +514,9 @@ class ReinforcementLearner:
         not ``unknown_value``. Exploration is an optimism bonus, unknown_value / (1 + n(a))^p
         (p is ``optimism_power``), with n(a) the counts of the action's pairs near the context
         (:meth:`_near_counts`) or, with ``coarse_counts``, the larger of those and the action's
-        pseudo-count in the coarse code (:meth:`becca.coarse_value.CoarseValue.counts`): an action never tried
-        near here is worth trying, and the bonus fades as experience near the context grows,
-        whether or not a pair matches it exactly. The bonus is kept in ``_bonus`` so that
+        pseudo-count in the coarse code (:meth:`becca.coarse_value.CoarseValue.counts`): an
+        action never tried near here is worth trying, and the bonus fades as experience near
+        the context grows, whether or not a pair matches it exactly. The bonus is kept in ``_bonus`` so that
         learning can leave it out."""
         q = self.coarse.values(self._phi)
         k = self.config.coarse_weight
