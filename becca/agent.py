@@ -24,7 +24,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 6
+FORMAT_VERSION = 7
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _CONFIG_BEFORE = {
@@ -34,12 +34,19 @@ _CONFIG_BEFORE = {
         "context": "working_memory",
         "coarse_weight": 0.0,
         "coarse_counts": False,
+        "reward_potential": 0.0,
     },
-    2: {"context": "working_memory", "coarse_weight": 0.0, "coarse_counts": False},
-    3: {"coarse_weight": 0.0, "coarse_counts": False},
-    4: {"coarse_trace": 0.0, "coarse_counts": False},
-    5: {"coarse_counts": False},
-    6: {},
+    2: {
+        "context": "working_memory",
+        "coarse_weight": 0.0,
+        "coarse_counts": False,
+        "reward_potential": 0.0,
+    },
+    3: {"coarse_weight": 0.0, "coarse_counts": False, "reward_potential": 0.0},
+    4: {"coarse_trace": 0.0, "coarse_counts": False, "reward_potential": 0.0},
+    5: {"coarse_counts": False, "reward_potential": 0.0},
+    6: {"reward_potential": 0.0},
+    7: {},
 }
 
 
@@ -411,6 +418,8 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.coarse.scalars": ("f", (2,), lambda z: [(-1, 1), (0, 1)]),  # best reward, has phi
     "rl.coarse.trace": ("f", ("C", "D"), None),  # eligibility traces (file version 5 on)
     "rl.coarse.visits": ("f", ("C", "D"), None),  # pseudo-counts' unit codes (version 6 on)
+    "rl.coarse.reward_weights": ("f", ("D",), None),  # the reward potential's (version 7 on)
+    "rl.coarse.reward_moments": ("f", (3,), None),
     # previous action, has previous, attended, last pair, width
     "rl.scalars": (
         "i",
@@ -421,9 +430,12 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
 
 
 _SINCE = {
-    name: {"rl.coarse.trace": 5, "rl.coarse.visits": 6}.get(
-        name, 4 if name.startswith("rl.coarse.") else 3
-    )
+    name: {
+        "rl.coarse.trace": 5,
+        "rl.coarse.visits": 6,
+        "rl.coarse.reward_weights": 7,
+        "rl.coarse.reward_moments": 7,
+    }.get(name, 4 if name.startswith("rl.coarse.") else 3)
     for name in _ARRAYS
     if name.startswith(
         ("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f", "rl.coarse.")

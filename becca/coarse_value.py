@@ -33,6 +33,20 @@ two population codes whose inputs overlap by a fraction c share about c^2 of the
 so a neighbour counts about the square of what it counts in the whole code, and experience
 fades the optimism only close to where it was had.
 
+With a reward potential (``potential`` > 0, :attr:`becca.Config.reward_potential`) every
+slot's value also holds a part all slots share, the potential of the context,
+
+    q(a) = theta[a] . phi(x) + Phi(x),   Phi(x) = potential x R^2 x r_hat(x) / (1 - discount)
+
+with r_hat(x) = w . phi(x) the reward predicted at the context (normalized LMS on the reward
+seen with each code, at ``potential_rate``) and R^2 the fraction of the reward's variance
+that prediction explains (running moments, 0 to 1): the worth of holding the present reward,
+trusted as far as the reward is predictable from what is observed. The temporal-difference
+error is that of q, so theta learns what the potential leaves: how each action differs from
+the context's worth (in the spirit of potential-based shaping, Ng, Harada and Russell, 1999,
+and of a dueling split of value and advantage, Wang et al., 2016, with the context's part
+learned from the reward rather than by bootstrapping).
+
 Products are taken over the first ``MAX_CONJUNCTION_INPUTS`` inputs only (at most
 8,128 of them); beyond that the code is the inputs alone.
 """
@@ -48,6 +62,9 @@ MAX_CONJUNCTION_INPUTS = 128
 # rounding, so the flush changes no value.
 TRACE_FLUSH_INTERVAL = 64
 TRACE_FLOOR = 1e-200
+# Rate of the running moments of the reward and of its prediction's error (the R^2 of the
+# reward potential): about the last thousand steps.
+REWARD_FIT_RATE = 1e-3
 
 
 class CoarseValue:
@@ -61,6 +78,8 @@ class CoarseValue:
         trace: lambda of the eligibility traces, in [0, 1); 0 moves the last code only.
         count_code: the code the pseudo-counts are taken in, ``"code"`` (the whole code) or
             ``"conjunctions"`` (its products, or its inputs where no product is active).
+        potential: the weight of the reward potential Phi in every value, in [0, 1]; 0 is off.
+        potential_rate: the normalized step size of the reward regression, in (0, 1].
     """
 
     def __init__(
@@ -71,6 +90,8 @@ class CoarseValue:
         discount: float,
         trace: float = 0.0,
         count_code: str = "code",
+        potential: float = 0.0,
+        potential_rate: float = 0.05,
     ) -> None:
         if count_code not in ("code", "conjunctions"):
             raise ValueError(f"count_code is {count_code!r}, expected 'code' or 'conjunctions'")
@@ -88,6 +109,11 @@ class CoarseValue:
         self._scaled_trace = np.zeros_like(self.theta)  # scratch: the step's move of theta
         self._updates = 0
         self.visits = np.zeros_like(self.theta)  # per slot, the sum of its steps' unit codes
+        self.potential = float(potential)
+        self.potential_rate = float(potential_rate)
+        self.reward_weights = np.zeros(self.theta.shape[1])  # w of r_hat = w . phi
+        # Running mean of the reward, its variance and the prediction's squared error.
+        self.reward_moments = np.zeros(3)
 
     def see_reward(self, reward: float) -> None:
         """Raise every value by what a better reward than any before adds to the optimism."""
@@ -110,8 +136,33 @@ class CoarseValue:
         return np.concatenate([wx, np.outer(head, head)[self._upper], [1.0]])
 
     def values(self, phi: np.ndarray) -> np.ndarray:
-        """Each action slot's value, (n_slots,)."""
-        return self.theta @ phi
+        """Each action slot's value, (n_slots,): theta[a] . phi, plus the potential."""
+        return self.theta @ phi + self.potential_of(phi)
+
+    def learn_reward(self, phi: np.ndarray, reward: float) -> None:
+        """Fit r_hat to the ``reward`` seen at the code ``phi`` (nothing when the potential is off)."""
+        if self.potential == 0.0:
+            return
+        error = reward - float(self.reward_weights @ phi)
+        self.reward_weights += self.potential_rate * error * phi / float(phi @ phi)
+        moments = self.reward_moments
+        moments[0] += REWARD_FIT_RATE * (reward - moments[0])
+        moments[1] += REWARD_FIT_RATE * ((reward - moments[0]) ** 2 - moments[1])
+        moments[2] += REWARD_FIT_RATE * (error**2 - moments[2])
+
+    def reward_fit(self) -> float:
+        """R^2 of the reward prediction: 1 - (its mean squared error) / (the reward's
+        variance), clipped to [0, 1]; 0 while the reward has not varied."""
+        variance, square_error = self.reward_moments[1], self.reward_moments[2]
+        if variance <= 1e-12:
+            return 0.0
+        return min(max(1.0 - square_error / variance, 0.0), 1.0)
+
+    def potential_of(self, phi: np.ndarray) -> float:
+        """Phi at the code ``phi``: potential x R^2 x r_hat / (1 - discount), value units."""
+        if self.potential == 0.0:
+            return 0.0
+        return self.potential * self.reward_fit() * self.horizon * float(self.reward_weights @ phi)
 
     def unit_code(self, phi: np.ndarray) -> np.ndarray:
         """The code the pseudo-counts are taken in: phi without its constant element (with
@@ -139,7 +190,7 @@ class CoarseValue:
         """Move slot ``slot``'s value at ``phi`` toward ``target``, and by the same error the
         codes still in the traces (``trace``: what each earlier step's code and slot still
         share of an error, the normalized codes decayed by discount x lambda a step)."""
-        error = target - float(self.theta[slot] @ phi)
+        error = target - float(self.theta[slot] @ phi) - self.potential_of(phi)
         step = phi / float(phi @ phi)
         if self.trace_decay == 0.0:
             self.theta[slot] += self.rate * error * step

@@ -252,6 +252,25 @@ class Config:
     against 222) and above all dmc:reacher-easy (0.024, below random, against 0.281), so the
     default is the whole code."""
 
+    reward_potential: float = 0.0
+    """How much of the coarse-coded value (``coarse_weight`` > 0) is a shared potential, in
+    [0, 1]: every action's coarse value is theta[a] . phi plus Phi(context), with Phi =
+    reward_potential x R^2 x r_hat / (1 - discount). r_hat is the reward predicted from the
+    coarse code phi of the present context (a linear regression learned at
+    ``reward_potential_rate``), R^2 the fraction of the reward's variance it explains (0 to
+    1, running), and r_hat / (1 - discount) the value of keeping that reward. The part every
+    action shares (the context's worth) is then learned once, from the reward, instead of
+    once per action by temporal differences, and the action weights learn only how actions
+    differ from it. Where the reward is not a function of what is observed (CartPole's -1
+    arrives with the reset observation) R^2 is near 0 and so is Phi. 0 (the default) turns
+    it off (file versions 1-6). Measured in docs/experiments.md ("a reward potential for
+    the coarse value"): 1 takes reach from 0.19 to 0.30 at 50,000 steps, and costs CartPole,
+    dmc:reacher-easy and distracted:tracking, where a reward seen now does not last; so the
+    default is off."""
+
+    reward_potential_rate: float = 0.05
+    """Normalized step size of the reward regression of ``reward_potential``, in (0, 1]."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -373,6 +392,7 @@ class Config:
             "value_rate",
             "relevance_rate",
             "coarse_rate",
+            "reward_potential_rate",
         ]:
             _check_range(name, getattr(self, name), 0.0, 1.0, low_open=True)
         _check_range("discount", self.discount, 0.0, 1.0, high_open=True)
@@ -385,6 +405,7 @@ class Config:
         _check_range("coarse_weight", self.coarse_weight, 0.0, 1e6)
         _check_range("kernel_floor", self.kernel_floor, 0.0, 1.0, high_open=True)
         _check_range("optimism_power", self.optimism_power, 0.0, 4.0, low_open=True)
+        _check_range("reward_potential", self.reward_potential, 0.0, 1.0)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),

@@ -181,6 +181,7 @@ class ReinforcementLearner:
             if self.coarse is not None:
                 self.coarse.see_reward(reward)
                 self._phi = self.coarse.code(self.working_memory, self.context_weights)
+                self.coarse.learn_reward(self._phi, reward)
             self.action_values = self.predict_values()
             # The optimism of the coarse-coded value steers the choice only; the values learned
             # are those of the estimates (bootstrapped optimism would inflate every value).
@@ -290,6 +291,8 @@ class ReinforcementLearner:
                 c.discount,
                 c.coarse_trace,
                 c.coarse_count_code,
+                c.reward_potential,
+                c.reward_potential_rate,
             )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
@@ -636,6 +639,12 @@ class ReinforcementLearner:
             phi = self._previous_phi if self._previous_phi is not None else np.zeros(theta.shape[1])
         arrays.update({"coarse.theta": theta, "coarse.trace": trace, "coarse.previous_phi": phi})
         arrays["coarse.visits"] = visits
+        arrays["coarse.reward_weights"] = (
+            self.coarse.reward_weights if self.coarse is not None else np.zeros(0)
+        )
+        arrays["coarse.reward_moments"] = (
+            self.coarse.reward_moments if self.coarse is not None else np.zeros(3)
+        )
         arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
         return arrays
 
@@ -673,6 +682,13 @@ class ReinforcementLearner:
                 self.coarse.trace = np.array(arrays["coarse.trace"], dtype=np.float64)
             if "coarse.visits" in arrays:  # file version 6 on
                 self.coarse.visits = np.array(arrays["coarse.visits"], dtype=np.float64)
+            if "coarse.reward_weights" in arrays:  # file version 7 on
+                self.coarse.reward_weights = np.array(
+                    arrays["coarse.reward_weights"], dtype=np.float64
+                )
+                self.coarse.reward_moments = np.array(
+                    arrays["coarse.reward_moments"], dtype=np.float64
+                )
             self._previous_phi = (
                 np.array(arrays["coarse.previous_phi"], dtype=np.float64) if has_phi else None
             )

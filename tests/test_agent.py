@@ -136,7 +136,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7\]",
     ):
         Agent.load(path)
 
@@ -240,6 +240,29 @@ def test_a_version_5_file_loads_without_the_pseudo_counts_it_did_not_have(tmp_pa
     _rewrite_meta(path, version=5, config=config)
     loaded = Agent.load(path)
     assert loaded.config.coarse_counts is False
+    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
+    np.testing.assert_array_equal(a, b)
+
+
+def test_a_version_6_file_loads_without_the_reward_potential_it_did_not_have(tmp_path):
+    """Version 6 files predate the reward potential: they hold no reward regression, and their
+    agents' coarse values had no shared part, so they load with ``reward_potential=0``."""
+    stream, rewards = _stream(8, 1200)
+    agent = Agent(6, 4, seed=7)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    path = tmp_path / "v6.npz"
+    agent.save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        names = ("rl.coarse.reward_weights", "rl.coarse.reward_moments")
+        assert set(names) <= set(archive.files)
+        arrays = {n: archive[n] for n in archive.files if n not in names}
+    np.savez_compressed(path, **arrays)
+    config = {k: v for k, v in agent.config.to_dict().items() if not k.startswith("reward_p")}
+    _rewrite_meta(path, version=6, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config.reward_potential == 0.0
     a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
     np.testing.assert_array_equal(a, b)

@@ -246,3 +246,79 @@ def test_an_optimism_power_out_of_range_is_refused():
             ValueError, match=r"Config.optimism_power must be a number in \(0.0, 4.0\]"
         ):
             Config(optimism_power=bad)
+
+
+def test_the_reward_potential_is_the_worth_of_a_reward_the_inputs_predict():
+    """A reward that is a function of one population-coded input is fit (R^2 near 1), and the
+    potential is reward_potential x that reward / (1 - discount) at every context."""
+    value = CoarseValue(10, 3, rate=0.1, discount=0.9, potential=0.5, potential_rate=0.2)
+    ones = np.ones(10)
+    rng = np.random.default_rng(3)
+    for x in rng.random(5000):
+        value.learn_reward(value.code(population(x), ones), x)
+    assert value.reward_fit() > 0.98
+    for x in (0.1, 0.5, 0.9):
+        phi = value.code(population(x), ones)
+        assert abs(value.potential_of(phi) - 0.5 * x / (1 - 0.9)) < 0.15
+        np.testing.assert_allclose(value.values(phi), value.potential_of(phi))  # theta is 0
+
+
+def test_a_reward_the_inputs_do_not_predict_gives_no_potential():
+    """A coin-flip reward, independent of the inputs, is not predictable: R^2 stays near 0 and
+    the potential with it, so it adds nothing to any value."""
+    value = CoarseValue(10, 3, rate=0.1, discount=0.9, potential=1.0)
+    ones = np.ones(10)
+    rng = np.random.default_rng(4)
+    for x, flip in zip(rng.random(5000), rng.random(5000) < 0.5):
+        value.learn_reward(value.code(population(x), ones), float(flip))
+    assert value.reward_fit() < 0.05
+    for x in (0.1, 0.5, 0.9):
+        assert abs(value.potential_of(value.code(population(x), ones))) < 0.5
+
+
+def test_with_a_potential_the_action_weights_learn_only_how_actions_differ():
+    """Targets of reward / (1 - discount) plus an action's own offset: with the potential on,
+    the potential carries the part the actions share and theta learns each action's offset."""
+    value = CoarseValue(10, 2, rate=0.2, discount=0.9, potential=1.0, potential_rate=0.2)
+    ones = np.ones(10)
+    rng = np.random.default_rng(5)
+    for x in rng.random(6000):
+        phi = value.code(population(x), ones)
+        value.learn_reward(phi, x)
+        slot = int(rng.integers(2))
+        value.update(phi, slot, target=x / (1 - 0.9) + (1.0 if slot else -1.0))
+    for x in (0.2, 0.6):
+        phi = value.code(population(x), ones)
+        q = value.values(phi)
+        assert abs(q[1] - q[0] - 2.0) < 0.3
+        np.testing.assert_allclose(value.theta @ phi, [-1.0, 1.0], atol=0.5)
+
+
+def test_a_reward_potential_agent_round_trips_through_a_file(tmp_path):
+    agent = Agent(3, 3, config=Config(reward_potential=1.0), seed=2)
+    rng = np.random.default_rng(2)
+    for x in rng.random((400, 3)):
+        agent.step(x, float(x[0]))
+    coarse = agent.learner.coarse
+    assert coarse.reward_weights.any() and coarse.reward_fit() > 0.0
+    agent.save(tmp_path / "a.npz")
+    loaded = Agent.load(tmp_path / "a.npz")
+    np.testing.assert_array_equal(coarse.reward_weights, loaded.learner.coarse.reward_weights)
+    np.testing.assert_array_equal(coarse.reward_moments, loaded.learner.coarse.reward_moments)
+    np.testing.assert_array_equal(_one_state(agent, 200, 2), _one_state(loaded, 200, 2))
+
+
+def test_off_by_default_the_reward_potential_learns_nothing():
+    agent = Agent(3, 3, seed=2)
+    rng = np.random.default_rng(2)
+    for x in rng.random((300, 3)):
+        agent.step(x, float(x[0]))
+    assert not agent.learner.coarse.reward_weights.any()
+    assert agent.learner.coarse.potential_of(agent.learner._phi) == 0.0
+
+
+@pytest.mark.parametrize("field, bad", [("reward_potential", -0.1), ("reward_potential", 1.5),
+                                        ("reward_potential_rate", 0.0), ("reward_potential_rate", 2.0)])  # fmt: skip
+def test_a_reward_potential_out_of_range_is_refused(field, bad):
+    with pytest.raises(ValueError, match=rf"Config.{field} must be a number in"):
+        Config(**{field: bad})
