@@ -76,13 +76,18 @@ def test_save_and_load_continue_exactly(tmp_path):
     agent.save(tmp_path / "agent.npz")
     loaded = Agent.load(tmp_path / "agent.npz")
     assert loaded.config == agent.config and loaded.summary() == agent.summary()
-    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    np.testing.assert_array_equal(a, b)
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
     np.testing.assert_array_equal(agent.learner.reward_map, loaded.learner.reward_map)
     np.testing.assert_array_equal(
         agent.feature_creator.coactivity, loaded.feature_creator.coactivity
     )
+
+
+def _assert_continue_alike(agent, loaded, stream, rewards):
+    """The saved agent and the loaded one choose the same actions on the rest of the stream."""
+    a = np.array([agent.step(o, r) for o, r in zip(stream, rewards)])
+    b = np.array([loaded.step(o, r) for o, r in zip(stream, rewards)])
+    np.testing.assert_array_equal(a, b)
 
 
 def _rewrite_meta(path, **changes):
@@ -130,9 +135,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=1, config=config)
     loaded = Agent.load(path)
     assert loaded.config == old
-    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    np.testing.assert_array_equal(a, b)
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
@@ -158,9 +161,7 @@ def test_a_version_3_file_loads_without_the_coarse_value_it_did_not_have(tmp_pat
     _rewrite_meta(path, version=3, config=config)
     loaded = Agent.load(path)
     assert loaded.config.coarse_weight == 0.0 and loaded.learner.coarse is None
-    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    np.testing.assert_array_equal(a, b)
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
 def test_a_version_4_file_loads_without_the_traces_it_did_not_have(tmp_path):
@@ -186,9 +187,7 @@ def test_a_version_4_file_loads_without_the_traces_it_did_not_have(tmp_path):
     _rewrite_meta(path, version=4, config=config)
     loaded = Agent.load(path)
     assert loaded.config.coarse_trace == 0.0
-    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    np.testing.assert_array_equal(a, b)
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
 def test_an_agent_counting_in_the_conjunctions_saves_and_continues_exactly(tmp_path):
@@ -240,9 +239,7 @@ def test_a_version_5_file_loads_without_the_pseudo_counts_it_did_not_have(tmp_pa
     _rewrite_meta(path, version=5, config=config)
     loaded = Agent.load(path)
     assert loaded.config.coarse_counts is False
-    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    np.testing.assert_array_equal(a, b)
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
 def test_a_version_6_file_loads_without_the_reward_potential_it_did_not_have(tmp_path):
@@ -263,9 +260,7 @@ def test_a_version_6_file_loads_without_the_reward_potential_it_did_not_have(tmp
     _rewrite_meta(path, version=6, config=config)
     loaded = Agent.load(path)
     assert loaded.config.reward_potential == 0.0
-    a = np.array([agent.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    b = np.array([loaded.step(o, r) for o, r in zip(stream[600:], rewards[600:])])
-    np.testing.assert_array_equal(a, b)
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
 def test_a_crash_while_saving_leaves_the_previous_file_intact(tmp_path, monkeypatch):
