@@ -125,6 +125,10 @@ class ReinforcementLearner:
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
         self._unit: np.ndarray | None = None  # this step's unit coarse code, for coarse_counts
+        # The similarity of this step's context to every pair (predict_values), which the next
+        # step's model update needs again: its cause is this context. None once the pairs'
+        # causes are measured again (new weights) or the state is loaded.
+        self._context_to_pairs: np.ndarray | None = None
 
     def _allocate(self, capacity: int) -> None:
         n = self.n_pairs
@@ -352,6 +356,7 @@ class ReinforcementLearner:
 
     def _refresh_causes(self) -> None:
         """Measure every pair's cause again under the current weights and centre."""
+        self._context_to_pairs = None
         width = self.width
         self._centre_spread = float(
             self.context_weights[:width] ** 2 @ self.context_center[:width] ** 2
@@ -366,7 +371,11 @@ class ReinforcementLearner:
         n = self.n_pairs
         matches = np.flatnonzero((self.effect[:n] == effect) & (self.cause_action[:n] == action))
         if matches.size:
-            similarity = self._context_similarity(context, matches)
+            known, self._context_to_pairs = self._context_to_pairs, None  # used once at most
+            if known is not None and known.size == n:
+                similarity = known[matches]
+            else:
+                similarity = self._context_similarity(context, matches)
             best = int(np.argmax(similarity))
             if similarity[best] >= self.config.similarity_threshold:
                 pair = int(matches[best])
@@ -469,6 +478,7 @@ class ReinforcementLearner:
             return values
         if self.relevant:
             similarity = self._context_similarity(self.working_memory[: self.width])
+            self._context_to_pairs = similarity
             if self.config.prediction == "kernel":
                 return self._kernel_values(similarity)
             predicting = np.flatnonzero(similarity >= self.config.similarity_threshold)
@@ -662,6 +672,7 @@ class ReinforcementLearner:
             getattr(self, name)[:n] = arrays[name]
         self.cause_working_memory[:, :n] = np.asarray(arrays["cause_working_memory"]).T
         self.n_pairs = n
+        self._context_to_pairs = None
         self.working_memory = np.array(arrays["working_memory"], dtype=np.float64)
         self.reward_map = np.array(arrays["reward_map"], dtype=np.float64)
         self.previous_working_memory = np.array(arrays["previous_working_memory"], dtype=np.float64)

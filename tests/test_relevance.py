@@ -179,3 +179,31 @@ def test_created_features_count_in_contexts_by_their_factor():
             rl.context_weights[p : p + nf], factor * rl.relevance.weights[p : p + nf]
         )
         assert factor == 0.0 or rl.context_weights[p : p + nf].max() > 0
+
+
+def test_the_model_update_reuses_the_predictions_similarities_and_does_what_a_fresh_one_does():
+    """The next step's model update takes its cause's similarities from the last prediction
+    (the cause is that prediction's context); dropped when the weights change or pairs are
+    evicted, it must choose the pairs a fresh measurement chooses."""
+
+    def run(fresh):
+        config = Config(relevance_interval=7, max_pairs=60, similarity_threshold=0.99)
+        agent = Agent(2 + 10, 2, seed=0, config=config)
+        rng = np.random.default_rng(1)
+        x, reused, actions = 0.2, 0, []
+        for _ in range(1500):  # a position the actions move, and coin flips
+            observation = np.concatenate([[x, 1.0 - x], rng.random(10)])
+            if fresh:
+                agent.learner._context_to_pairs = None
+            reused += agent.learner._context_to_pairs is not None
+            action = agent.step(observation, 1.0 - 2.0 * abs(x - 0.7))
+            actions.append(action.copy())
+            x = float(np.clip(x + 0.07 * (action[0] - action[1]) + rng.normal(0, 0.02), 0, 1))
+        return np.array(actions), agent.learner.count[: agent.n_pairs].copy(), reused
+
+    actions, counts, reused = run(fresh=False)
+    fresh_actions, fresh_counts, _ = run(fresh=True)
+    assert reused > 1000  # the similarities were reused on most steps
+    assert counts.size == 60  # the model filled, so pairs were evicted and replaced
+    np.testing.assert_array_equal(actions, fresh_actions)
+    np.testing.assert_array_equal(counts, fresh_counts)
