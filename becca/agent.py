@@ -24,7 +24,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 7
+FORMAT_VERSION = 8
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _CONFIG_BEFORE = {
@@ -47,7 +47,11 @@ _CONFIG_BEFORE = {
     5: {"coarse_counts": False, "reward_potential": 0.0},
     6: {"reward_potential": 0.0},
     7: {},
+    8: {},
 }
+# Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
+# its relevance_z (see _checked_meta).
+_ONE_RELEVANCE_BAR_BEFORE = 8
 
 
 def agent_generator(seed: int | None) -> np.random.Generator:
@@ -494,8 +498,11 @@ def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:
         value = meta["config"].get(field)
         if isinstance(value, int) and not isinstance(value, bool) and value > limit:
             raise bad(f"config.{field}", f"is {value}, more than the format's limit {limit}")
+    values = {**_CONFIG_BEFORE[version], **meta["config"]}
+    if version < _ONE_RELEVANCE_BAR_BEFORE:
+        values["relevance_predictive_z"] = values.get("relevance_z", Config().relevance_z)
     try:
-        config = Config.from_dict({**_CONFIG_BEFORE[version], **meta["config"]})
+        config = Config.from_dict(values)
     except (TypeError, ValueError) as error:
         raise bad("config", f"is not a valid config: {error}") from None
     need = _state_bytes(sizes["n_observations"], sizes["n_actions"], config)

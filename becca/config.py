@@ -184,8 +184,22 @@ class Config:
     (``prediction="kernel"``), > 0."""
 
     relevance_z: float = 3.0
-    """The z-score at which an input starts to count as relevant; its weight rises linearly
-    from 0 there to 1 at twice this (``context="relevant"``). Higher is stricter. > 0."""
+    """The z-score at which an input starts to count as relevant by the controllability test
+    (the agent's actions change it); its weight rises linearly from 0 there to 1 at twice this
+    (``context="relevant"``). Higher is stricter. The reward-predictive test has its own bar,
+    ``relevance_predictive_z``, the same by default. > 0."""
+
+    relevance_predictive_z: float = 3.0
+    """The z-score at which the reward-predictive test (an input, with the action taken, predicts
+    the next reward) starts to count; the weight it gives rises from 0 there to 1 at twice this.
+    ``relevance_z`` is the controllability test's bar. The predictive test takes the largest of
+    one correlation per action, and a sensor that drifts correlates by chance with a reward that
+    moves slowly more often than its effective sample size allows, so a higher bar keeps such
+    sensors out: 5 takes distracted:tracking (8 drifting sensors) from 0.70 to 0.94 over six
+    seeds, but costs arm_camera (0.79 against 0.82) and is not the default (docs/experiments.md,
+    "a separate bar for the reward-predictive test"). The default is relevance_z's, one bar for
+    both tests, as before the field existed (agent files before version 8 load with their
+    relevance_z here). > 0."""
 
     relevance_rate: float = 1e-3
     """Smallest update rate of the relevance statistics: they are plain means over the first
@@ -401,6 +415,7 @@ class Config:
         _check_range("min_feature_size", self.min_feature_size, 0.0, 1e6)
         _check_range("unknown_value", self.unknown_value, -1e6, 1e6)
         _check_range("relevance_z", self.relevance_z, 0.0, 1e6, low_open=True)
+        _check_range("relevance_predictive_z", self.relevance_predictive_z, 0.0, 1e6, low_open=True)
         _check_range("prior_count", self.prior_count, 0.0, 1e6, low_open=True)
         _check_range("coarse_weight", self.coarse_weight, 0.0, 1e6)
         _check_range("kernel_floor", self.kernel_floor, 0.0, 1.0, high_open=True)

@@ -112,6 +112,7 @@ class ReinforcementLearner:
             c.relevance_z,
             c.relevance_rate,
             c.relevance_interval,
+            c.relevance_predictive_z,
         )
         self.context_weights = (
             np.zeros(self.n_features) if self.relevant else np.ones(self.n_features)

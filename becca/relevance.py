@@ -19,9 +19,11 @@ each input here earns a relevance weight in [0, 1] from two tests on the stream:
   lag-1 autocorrelations of the input and of the reward (the effective sample size of
   two AR(1) series).
 
-An input's test statistic is a z-score (the effect over its standard error); its
-weight rises linearly from 0 at ``relevance_z`` to 1 at twice that. Inputs that
-never vary have weight 0. The learner multiplies working memory by these weights
+Each test's statistic is a z-score (the effect over its standard error). An input's
+weight rises linearly from 0 at the test's bar to 1 at twice that, the larger of the two
+tests' weights: ``relevance_z`` for controllability and ``relevance_predictive_z`` for
+reward prediction (the same by default), which takes the largest of one correlation per
+action and is the test that slowly drifting sensors pass by chance. Inputs that never vary have weight 0. The learner multiplies working memory by these weights
 before it compares contexts, so irrelevant inputs drop out of every similarity.
 
 All statistics are moving averages with rate max(1 / n, ``relevance_rate``), where n
@@ -43,14 +45,25 @@ class Relevance:
     Args:
         n_inputs: the most inputs it will be given (vectors may grow up to it).
         n_slots: number of action slots (the learner's actions, and one for idling).
-        z: the z-score at which an input starts to count (``Config.relevance_z``).
+        z: the z-score at which the controllability test starts to count (``Config.relevance_z``).
         rate: the smallest update rate of the moving averages (``Config.relevance_rate``).
         interval: steps between recomputations of the weights.
+        predictive_z: the reward-predictive test's bar (``Config.relevance_predictive_z``);
+            None is ``z``.
     """
 
-    def __init__(self, n_inputs: int, n_slots: int, z: float, rate: float, interval: int) -> None:
+    def __init__(
+        self,
+        n_inputs: int,
+        n_slots: int,
+        z: float,
+        rate: float,
+        interval: int,
+        predictive_z: float | None = None,
+    ) -> None:
         self.n_inputs, self.n_slots = int(n_inputs), int(n_slots)
         self.z, self.rate, self.interval = float(z), float(rate), int(interval)
+        self.predictive_z = self.z if predictive_z is None else float(predictive_z)
         self.steps = 0
         shape = (self.n_slots, self.n_inputs)
         self.count = np.zeros(self.n_slots)  # samples per action slot (capped at 1 / rate)
@@ -123,8 +136,8 @@ class Relevance:
             covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9
         )
         self.predictive = np.max(np.abs(correlation) * np.sqrt(count * self.independence()), axis=0)
-        statistic = np.maximum(self.controllable, self.predictive)
-        self.weights = np.clip(statistic / self.z - 1.0, 0.0, 1.0)
+        statistic = np.maximum(self.controllable / self.z, self.predictive / self.predictive_z)
+        self.weights = np.clip(statistic - 1.0, 0.0, 1.0)
         return self.weights
 
     def independence(self) -> np.ndarray:

@@ -111,6 +111,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
         context="working_memory",
         coarse_weight=0.0,
         coarse_counts=False,
+        relevance_predictive_z=Config().relevance_z,  # one bar for both tests before version 8
     )
     agent = Agent(6, 4, config=old, seed=9)
     for o, r in zip(stream[:600], rewards[:600]):
@@ -139,7 +140,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8\]",
     ):
         Agent.load(path)
 
@@ -260,6 +261,23 @@ def test_a_version_6_file_loads_without_the_reward_potential_it_did_not_have(tmp
     _rewrite_meta(path, version=6, config=config)
     loaded = Agent.load(path)
     assert loaded.config.reward_potential == 0.0
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_7_file_loads_with_one_bar_for_both_relevance_tests(tmp_path):
+    """Before version 8 the reward-predictive test had the controllability test's bar,
+    ``relevance_z``; such a file loads with ``relevance_predictive_z`` set to its own
+    relevance_z, the behaviour it was saved with."""
+    stream, rewards = _stream(9, 1200)
+    agent = Agent(6, 4, config=Config(relevance_z=2.5, relevance_predictive_z=2.5), seed=8)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    path = tmp_path / "v7.npz"
+    agent.save(path)
+    config = {k: v for k, v in agent.config.to_dict().items() if k != "relevance_predictive_z"}
+    _rewrite_meta(path, version=7, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config.relevance_predictive_z == 2.5
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 

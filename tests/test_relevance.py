@@ -50,6 +50,56 @@ def test_inputs_that_never_vary_have_no_weight():
     assert (relevance.recompute() == 0).all()
 
 
+def test_each_test_has_its_own_bar():
+    """An input that only predicts the reward and one that only the actions change: the
+    predictive bar (``relevance_predictive_z``) decides the first, ``relevance_z`` the second."""
+    rng = np.random.default_rng(6)
+
+    def weights(predictive_z):
+        relevance = Relevance(2, 3, z=3.0, rate=1e-3, interval=100, predictive_z=predictive_z)
+        previous = np.zeros(2)
+        for _ in range(3000):
+            slot = int(rng.integers(3))
+            cue = float(rng.integers(2))  # predicts the next reward, whatever the action
+            moved = float(slot == 1)  # action 1 sets it, the others clear it
+            current = np.array([cue, moved])
+            relevance.update(previous, current, slot, previous[0] + rng.normal(0, 0.5))
+            previous = current
+        return relevance.recompute()
+
+    assert weights(3.0)[0] == 1.0 and weights(3.0)[1] == 1.0
+    strict = weights(1000.0)
+    assert strict[0] == 0.0 and strict[1] == 1.0  # the predictor needs z >= 1000: it is out
+
+
+def test_a_higher_predictive_bar_keeps_most_drifting_sensors_out():
+    """Eight random-walk sensors and a reward with a slow part of its own (a level that drifts,
+    under noise), as a learning agent's reward is: the effective sample size of two AR(1)
+    series undercounts how often such series correlate by chance, so with one bar (3) the
+    drifting sensors pass the reward-predictive test again and again; a predictive bar of 5
+    lets in less than a quarter as many."""
+
+    def hits(predictive_z):
+        rng = np.random.default_rng(0)
+        relevance = Relevance(8, 3, z=3.0, rate=1e-3, interval=100, predictive_z=predictive_z)
+        drift, level, count = np.full(8, 0.5), 0.0, 0
+        previous = drift.copy()
+        for t in range(20_000):
+            drift = np.abs(drift + rng.normal(0, 0.01, 8))
+            drift = np.where(drift > 1, 2 - drift, drift)  # reflected at 0 and 1
+            level = 0.999 * level + rng.normal(0, 0.005)
+            reward = float(np.clip(level + rng.normal(0, 0.5), -1, 1))
+            relevance.update(previous, drift, int(rng.integers(3)), reward)
+            previous = drift.copy()
+            if t >= 2000 and t % 100 == 99:
+                count += int((relevance.weights > 0).sum())
+        return count
+
+    one_bar = hits(3.0)
+    assert one_bar > 100
+    assert hits(5.0) < one_bar / 4
+
+
 def _noisy_grid(agent, steps, n_distractors, seed):
     """A 3-cell ring, +-1 steps, the middle cell pays, plus coin-flip sensors."""
     rng = np.random.default_rng(seed)
