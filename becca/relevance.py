@@ -23,8 +23,9 @@ Each test's statistic is a z-score (the effect over its standard error). An inpu
 weight rises linearly from 0 at the test's bar to 1 at twice that, the larger of the two
 tests' weights: ``relevance_z`` for controllability and ``relevance_predictive_z`` for
 reward prediction (the same by default), which takes the largest of one correlation per
-action and is the test that slowly drifting sensors pass by chance. Inputs that never vary have weight 0. The learner multiplies working memory by these weights
-before it compares contexts, so irrelevant inputs drop out of every similarity.
+action and is the test that slowly drifting sensors pass by chance. Inputs that never
+vary have weight 0. The learner multiplies working memory by these weights before it
+compares contexts, so irrelevant inputs drop out of every similarity.
 
 All statistics are moving averages with rate max(1 / n, ``relevance_rate``), where n
 counts the samples: plain means at first, then a window of about 1 / rate samples, so
