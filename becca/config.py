@@ -196,8 +196,9 @@ class Config:
     one correlation per action, and a sensor that drifts correlates by chance with a reward that
     moves slowly more often than its effective sample size allows, so a higher bar keeps such
     sensors out: 5 takes distracted:tracking (8 drifting sensors) from 0.70 to 0.94 over six
-    seeds, but costs arm_camera (0.79 against 0.82) and is not the default (docs/experiments.md,
-    "a separate bar for the reward-predictive test"). The default is relevance_z's, one bar for
+    seeds, but costs arm_camera (0.80 against 0.83 over six seeds) and CartPole (146 steps per
+    episode against 222), so it is not the default (docs/experiments.md, "a separate bar for
+    the reward-predictive test"). The default is relevance_z's, one bar for
     both tests, as before the field existed (agent files before version 8 load with their
     relevance_z here). > 0."""
 
