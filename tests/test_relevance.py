@@ -53,9 +53,9 @@ def test_inputs_that_never_vary_have_no_weight():
 def test_each_test_has_its_own_bar():
     """An input that only predicts the reward and one that only the actions change: the
     predictive bar (``relevance_predictive_z``) decides the first, ``relevance_z`` the second."""
-    rng = np.random.default_rng(6)
 
     def weights(predictive_z):
+        rng = np.random.default_rng(6)
         relevance = Relevance(2, 3, z=3.0, rate=1e-3, interval=100, predictive_z=predictive_z)
         previous = np.zeros(2)
         for _ in range(3000):
@@ -67,7 +67,8 @@ def test_each_test_has_its_own_bar():
             previous = current
         return relevance.recompute()
 
-    assert weights(3.0)[0] == 1.0 and weights(3.0)[1] == 1.0
+    one_bar = weights(3.0)
+    assert one_bar[0] == 1.0 and one_bar[1] == 1.0
     strict = weights(1000.0)
     assert strict[0] == 0.0 and strict[1] == 1.0  # the predictor needs z >= 1000: it is out
 
