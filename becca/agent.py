@@ -13,6 +13,7 @@ import math
 import os
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -24,7 +25,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 8
+FORMAT_VERSION = 9
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _CONFIG_BEFORE = {
@@ -35,19 +36,32 @@ _CONFIG_BEFORE = {
         "coarse_weight": 0.0,
         "coarse_counts": False,
         "reward_potential": 0.0,
+        "relevance_predictive": "level",
     },
     2: {
         "context": "working_memory",
         "coarse_weight": 0.0,
         "coarse_counts": False,
         "reward_potential": 0.0,
+        "relevance_predictive": "level",
     },
-    3: {"coarse_weight": 0.0, "coarse_counts": False, "reward_potential": 0.0},
-    4: {"coarse_trace": 0.0, "coarse_counts": False, "reward_potential": 0.0},
-    5: {"coarse_counts": False, "reward_potential": 0.0},
-    6: {"reward_potential": 0.0},
-    7: {},
-    8: {},
+    3: {
+        "coarse_weight": 0.0,
+        "coarse_counts": False,
+        "reward_potential": 0.0,
+        "relevance_predictive": "level",
+    },
+    4: {
+        "coarse_trace": 0.0,
+        "coarse_counts": False,
+        "reward_potential": 0.0,
+        "relevance_predictive": "level",
+    },
+    5: {"coarse_counts": False, "reward_potential": 0.0, "relevance_predictive": "level"},
+    6: {"reward_potential": 0.0, "relevance_predictive": "level"},
+    7: {"relevance_predictive": "level"},
+    8: {"relevance_predictive": "level"},
+    9: {},
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
 # its relevance_z (see _checked_meta).
@@ -411,6 +425,9 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.relevance.input_reward": ("f", ("a+1", "L"), None),
     "rl.relevance.reward_mean": ("f", ("a+1",), None),
     "rl.relevance.reward_square": ("f", ("a+1",), None),
+    "rl.relevance.change_moments": ("f", (5, "L"), None),  # file version 9 on
+    "rl.relevance.reward_change_moments": ("f", (4,), None),
+    "rl.relevance.reward_change_mean": ("f", ("a+1",), None),
     "rl.relevance.weights": ("f", ("L",), lambda z: (0, 1)),
     "rl.relevance.controllable": ("f", ("L",), lambda z: (0, np.inf)),
     "rl.relevance.predictive": ("f", ("L",), lambda z: (0, np.inf)),
@@ -439,6 +456,9 @@ _SINCE = {
         "rl.coarse.visits": 6,
         "rl.coarse.reward_weights": 7,
         "rl.coarse.reward_moments": 7,
+        "rl.relevance.change_moments": 9,
+        "rl.relevance.reward_change_moments": 9,
+        "rl.relevance.reward_change_mean": 9,
     }.get(name, 4 if name.startswith("rl.coarse.") else 3)
     for name in _ARRAYS
     if name.startswith(

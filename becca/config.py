@@ -202,6 +202,18 @@ class Config:
     both tests, as before the field existed (agent files before version 8 load with their
     relevance_z here). > 0."""
 
+    relevance_predictive: Literal["level", "change"] = "level"
+    """What the reward-predictive relevance test correlates (``context="relevant"``).
+    ``"level"``: an input's value before an action with the reward after it, per action.
+    ``"change"``: an input's change over a step with the reward's change over the next, taken
+    about its mean after the action, over all steps. This is how econometrics cures spurious
+    regression: a sensor that drifts has changes that foretell nothing, so it passes no more
+    often than chance however slowly the reward moves. ``"change"`` takes distracted:tracking
+    (8 drifting sensors) from 0.70 to 0.90 over six seeds, and arm_camera keeps its 0.83. But
+    CartPole falls from 194 to 159 steps per episode, grid_2D from 0.95 to 0.90 and reach from
+    0.19 to 0.13, so the default is the level test (docs/experiments.md, "the reward-predictive
+    test on changes")."""
+
     relevance_rate: float = 1e-3
     """Smallest update rate of the relevance statistics: they are plain means over the first
     1 / rate samples, then moving averages over about that many. In (0, 1]."""

@@ -113,6 +113,7 @@ class ReinforcementLearner:
             c.relevance_rate,
             c.relevance_interval,
             c.relevance_predictive_z,
+            c.relevance_predictive,
         )
         self.context_weights = (
             np.zeros(self.n_features) if self.relevant else np.ones(self.n_features)

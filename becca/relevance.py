@@ -19,6 +19,21 @@ each input here earns a relevance weight in [0, 1] from two tests on the stream:
   lag-1 autocorrelations of the input and of the reward (the effective sample size of
   two AR(1) series).
 
+With ``predictive="change"`` (``Config.relevance_predictive``) the reward-predictive test
+reads changes instead of levels: the correlation of an input's change over one step,
+x_i(t-1) - x_i(t-2), with the reward's change over the next, r(t) - r(t-1), over all steps,
+the reward's change taken about its mean after the action taken at t-1. (Without that, an
+input the agent has begun to act on would confirm itself: the action it chose moves the
+reward, so the input's change would foretell the reward's. Measured on grid_1D_noise with 64
+coin flips, where one flip took weight that way and the reward fell from 0.9 to under
+0.3.)
+This is the econometrician's cure for spurious regression (Granger and Newbold): a random
+walk's changes are independent of everything before them, so a drifting sensor's changes
+foretell the reward's no better than chance, however slowly the reward moves, while an input
+whose change moves the reward passes. The samples are counted with the same AR(1) form,
+applied to the changes. Its power is lower for an input that moves slowly under a noisy
+reward: its steps are small against the noise's.
+
 Each test's statistic is a z-score (the effect over its standard error). An input's
 weight rises linearly from 0 at the test's bar to 1 at twice that, the larger of the two
 tests' weights: ``relevance_z`` for controllability and ``relevance_predictive_z`` for
@@ -51,6 +66,8 @@ class Relevance:
         interval: steps between recomputations of the weights.
         predictive_z: the reward-predictive test's bar (``Config.relevance_predictive_z``);
             None is ``z``.
+        predictive: ``"level"`` or ``"change"``, what the reward-predictive test correlates
+            (``Config.relevance_predictive``).
     """
 
     def __init__(
@@ -61,10 +78,14 @@ class Relevance:
         rate: float,
         interval: int,
         predictive_z: float | None = None,
+        predictive: str = "level",
     ) -> None:
         self.n_inputs, self.n_slots = int(n_inputs), int(n_slots)
         self.z, self.rate, self.interval = float(z), float(rate), int(interval)
         self.predictive_z = self.z if predictive_z is None else float(predictive_z)
+        if predictive not in ("level", "change"):
+            raise ValueError(f"predictive must be 'level' or 'change', got {predictive!r}")
+        self.by_change = predictive == "change"
         self.steps = 0
         shape = (self.n_slots, self.n_inputs)
         self.count = np.zeros(self.n_slots)  # samples per action slot (capped at 1 / rate)
@@ -83,6 +104,13 @@ class Relevance:
         self.input_reward = np.zeros(shape)
         self.reward_mean = np.zeros(self.n_slots)
         self.reward_square = np.zeros(self.n_slots)
+        # Reward prediction by changes (predictive="change"), over all steps: the means of d, d^2,
+        # d(t-1) e(t) and d(t) d(t-1), and the last d, for each input's change d and the reward's
+        # change e about its mean after the action taken; the means of e, e^2 and e(t) e(t-1), and
+        # the last e; and the reward change's mean after each action.
+        self.change_moments = np.zeros((5, self.n_inputs))
+        self.reward_change_moments = np.zeros(4)
+        self.reward_change_mean = np.zeros(self.n_slots)
         self.weights = np.zeros(self.n_inputs)
         self.controllable = np.zeros(self.n_inputs)  # last z-scores, for introspection
         self.predictive = np.zeros(self.n_inputs)
@@ -102,6 +130,12 @@ class Relevance:
         self.square[:n] += rate_all * (current * current - self.square[:n])
         self.lag[:n] += rate_all * (current * previous - self.lag[:n])
         m = self.reward_moments
+        if self.by_change:
+            reward_change = reward - m[3] if self.steps else 0.0
+            self.reward_change_mean[slot] += rate * (reward_change - self.reward_change_mean[slot])
+            self._update_changes(
+                current - previous, reward_change - self.reward_change_mean[slot], rate_all
+            )
         m[:3] += rate_all * (np.array([reward, reward * reward, reward * m[3]]) - m[:3])
         m[3] = reward
         self.input_mean[slot, :n] += rate * (previous - self.input_mean[slot, :n])
@@ -137,9 +171,45 @@ class Relevance:
             covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9
         )
         self.predictive = np.max(np.abs(correlation) * np.sqrt(count * self.independence()), axis=0)
+        if self.by_change:
+            self.predictive = self.change_statistic()
         statistic = np.maximum(self.controllable / self.z, self.predictive / self.predictive_z)
         self.weights = np.clip(statistic - 1.0, 0.0, 1.0)
         return self.weights
+
+    def _update_changes(self, change: np.ndarray, reward_change: float, rate: float) -> None:
+        """Take one step's change of the inputs and of the reward (about its mean after the action
+        taken) into the change test's moments; the reward's change is paired with the inputs'
+        change of the step before."""
+        n, d, e = change.size, self.change_moments, self.reward_change_moments
+        d[0, :n] += rate * (change - d[0, :n])
+        d[1, :n] += rate * (change * change - d[1, :n])
+        d[2, :n] += rate * (d[4, :n] * reward_change - d[2, :n])
+        d[3, :n] += rate * (change * d[4, :n] - d[3, :n])
+        d[4, :n] = change
+        e[:3] += rate * (np.array([reward_change, reward_change**2, reward_change * e[3]]) - e[:3])
+        e[3] = reward_change
+
+    def change_statistic(self) -> np.ndarray:
+        """Per input, the z-score of the correlation of its change over a step with the reward's
+        change over the next (``predictive="change"``), its samples counted as in
+        :meth:`independence`."""
+        d, e = self.change_moments, self.reward_change_moments
+        change_var = d[1] - d[0] ** 2
+        reward_var = e[1] - e[0] ** 2
+        if reward_var <= 1e-12:
+            return np.zeros(self.n_inputs)
+        scale = np.sqrt(np.maximum(change_var * reward_var, 0.0))
+        covariance = d[2] - d[0] * e[0]
+        correlation = np.divide(
+            covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9
+        )
+        a = np.divide(
+            d[3] - d[0] ** 2, change_var, out=np.zeros_like(change_var), where=change_var > 1e-9
+        )
+        return np.abs(correlation) * np.sqrt(
+            self.total * _ar1_independence(a, (e[2] - e[0] ** 2) / reward_var)
+        )
 
     def independence(self) -> np.ndarray:
         """Per input, the fraction of its samples that count as independent in the reward test:
@@ -150,10 +220,12 @@ class Relevance:
         )
         r, r2, r_lag, _ = self.reward_moments
         b = (r_lag - r * r) / (r2 - r * r) if r2 - r * r > 1e-9 else 0.0
-        ab = np.clip(a * b, 0.0, 0.999)
-        return (1.0 - ab) / (1.0 + ab)
+        return _ar1_independence(a, b)
 
     # --- Saving -----------------------------------------------------------------------------------
+
+    SINCE_VERSION_9 = ("change_moments", "reward_change_moments", "reward_change_mean")
+    """The arrays of the change test, which agent files have from version 9 on."""
 
     _ARRAYS = (
         "count",
@@ -169,6 +241,9 @@ class Relevance:
         "input_reward",
         "reward_mean",
         "reward_square",
+        "change_moments",
+        "reward_change_moments",
+        "reward_change_mean",
         "weights",
         "controllable",
         "predictive",
@@ -180,7 +255,12 @@ class Relevance:
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`state_arrays`; the change test's moments may be missing (files before
+        version 9, whose agents had no change test), and then start at zero."""
         for name in self._ARRAYS:
+            if name not in arrays and name in self.SINCE_VERSION_9:
+                getattr(self, name)[...] = 0.0
+                continue
             value = np.asarray(arrays[name], dtype=np.float64)
             if value.shape != getattr(self, name).shape:
                 raise ValueError(
@@ -189,3 +269,10 @@ class Relevance:
             setattr(self, name, value.copy())
         steps, self.total = (float(v) for v in arrays["scalars"])
         self.steps = int(steps)
+
+
+def _ar1_independence(a: np.ndarray, b: float) -> np.ndarray:
+    """The fraction of samples that count as independent in the correlation of two AR(1) series
+    with lag-1 autocorrelations ``a`` and ``b``: (1 - a b) / (1 + a b), a b taken in [0, 0.999]."""
+    ab = np.clip(a * b, 0.0, 0.999)
+    return (1.0 - ab) / (1.0 + ab)

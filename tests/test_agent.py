@@ -7,6 +7,7 @@ import pytest
 
 import becca
 from becca import Agent, Config
+from becca.relevance import Relevance
 from helpers import population
 
 
@@ -140,7 +141,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9\]",
     ):
         Agent.load(path)
 
@@ -278,6 +279,28 @@ def test_a_version_7_file_loads_with_one_bar_for_both_relevance_tests(tmp_path):
     _rewrite_meta(path, version=7, config=config)
     loaded = Agent.load(path)
     assert loaded.config.relevance_predictive_z == 2.5
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_8_file_loads_with_the_level_test_and_no_change_moments(tmp_path):
+    """Version 8 files have no ``relevance_predictive`` and no moments of the change test:
+    their agents read levels, and load that way."""
+    stream, rewards = _stream(10, 1200)
+    agent = Agent(6, 4, config=Config(relevance_predictive="level"), seed=11)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    path = tmp_path / "v8.npz"
+    agent.save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        names = [f"rl.relevance.{n}" for n in Relevance.SINCE_VERSION_9]
+        assert set(names) <= set(archive.files)
+        arrays = {n: archive[n] for n in archive.files if n not in names}
+    np.savez_compressed(path, **arrays)
+    config = {k: v for k, v in agent.config.to_dict().items() if k != "relevance_predictive"}
+    _rewrite_meta(path, version=8, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config.relevance_predictive == "level"
+    assert not loaded.learner.relevance.change_moments.any()
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 

@@ -1,6 +1,7 @@
 """Relevance (becca/relevance.py, Config.context="relevant"): hand-made streams whose answer is known."""
 
 import numpy as np
+import pytest
 
 from becca import Agent, Config
 from becca.relevance import Relevance
@@ -73,32 +74,74 @@ def test_each_test_has_its_own_bar():
     assert strict[0] == 0.0 and strict[1] == 1.0  # the predictor needs z >= 1000: it is out
 
 
-def test_a_higher_predictive_bar_keeps_most_drifting_sensors_out():
-    """Eight random-walk sensors and a reward with a slow part of its own (a level that drifts,
-    under noise), as a learning agent's reward is: the effective sample size of two AR(1)
-    series undercounts how often such series correlate by chance, so with one bar (3) the
-    drifting sensors pass the reward-predictive test again and again; a predictive bar of 5
-    lets in less than a quarter as many."""
-
-    def hits(predictive_z):
-        rng = np.random.default_rng(0)
-        relevance = Relevance(8, 3, z=3.0, rate=1e-3, interval=100, predictive_z=predictive_z)
-        drift, level, count = np.full(8, 0.5), 0.0, 0
+def _drifting_sensors_against_a_slow_reward(**relevance):
+    """How often eight random-walk sensors pass the relevance tests against a reward with a slow
+    part of its own (a level that drifts, under noise), as a learning agent's reward is: of
+    1,440 chances (8 sensors at 180 recomputations after the first 2,000 steps)."""
+    rng = np.random.default_rng(0)
+    tests = Relevance(8, 3, z=3.0, rate=1e-3, interval=100, **relevance)
+    drift, level, count = np.full(8, 0.5), 0.0, 0
+    previous = drift.copy()
+    for t in range(20_000):
+        drift = np.abs(drift + rng.normal(0, 0.01, 8))
+        drift = np.where(drift > 1, 2 - drift, drift)  # reflected at 0 and 1
+        level = 0.999 * level + rng.normal(0, 0.005)
+        reward = float(np.clip(level + rng.normal(0, 0.5), -1, 1))
+        tests.update(previous, drift, int(rng.integers(3)), reward)
         previous = drift.copy()
-        for t in range(20_000):
-            drift = np.abs(drift + rng.normal(0, 0.01, 8))
-            drift = np.where(drift > 1, 2 - drift, drift)  # reflected at 0 and 1
-            level = 0.999 * level + rng.normal(0, 0.005)
-            reward = float(np.clip(level + rng.normal(0, 0.5), -1, 1))
-            relevance.update(previous, drift, int(rng.integers(3)), reward)
-            previous = drift.copy()
-            if t >= 2000 and t % 100 == 99:
-                count += int((relevance.weights > 0).sum())
-        return count
+        if t >= 2000 and t % 100 == 99:
+            count += int((tests.weights > 0).sum())
+    return count
 
-    one_bar = hits(3.0)
+
+def test_a_higher_predictive_bar_keeps_most_drifting_sensors_out():
+    """The effective sample size of two AR(1) series undercounts how often such series correlate
+    by chance, so with one bar (3) the drifting sensors pass the level test again and again; a
+    predictive bar of 5 lets in less than a quarter as many."""
+    one_bar = _drifting_sensors_against_a_slow_reward(predictive_z=3.0)
     assert one_bar > 100
-    assert hits(5.0) < one_bar / 4
+    assert _drifting_sensors_against_a_slow_reward(predictive_z=5.0) < one_bar / 4
+
+
+def test_the_change_test_keeps_drifting_sensors_out():
+    """A random walk's changes foretell nothing, so on the same stream the test on changes
+    (``predictive="change"``) lets the drifting sensors in at most 1% of the time."""
+    assert _drifting_sensors_against_a_slow_reward(predictive="change") <= 14
+
+
+def test_an_input_that_moves_with_inertia_and_moves_the_reward_passes_the_change_test():
+    """Two inputs that move with inertia (a velocity that persists), the reward following the
+    first: its change over a step foretells the reward's change over the next, so it passes
+    the change test at nearly every recomputation and the other input seldom. (The level test
+    misses the first here: both it and the reward are so persistent that their effective
+    sample size is small.)"""
+    rng = np.random.default_rng(1)
+    tests = {
+        kind: Relevance(2, 3, z=3.0, rate=1e-3, interval=100, predictive=kind)
+        for kind in ("change", "level")
+    }
+    position, velocity = np.full(2, 0.5), np.zeros(2)
+    previous, passes = position.copy(), {kind: np.zeros(2) for kind in tests}
+    for t in range(20_000):
+        velocity = 0.9 * velocity + rng.normal(0, 0.003, 2)
+        position = position + velocity
+        out = (position > 1) | (position < 0)
+        velocity[out] *= -1
+        position = np.clip(position, 0, 1)
+        reward = float(np.clip(2 * (position[0] - 0.5) + rng.normal(0, 0.02), -1, 1))
+        slot = int(rng.integers(3))
+        for kind, test in tests.items():
+            test.update(previous, position, slot, reward)
+            if t >= 2000 and t % 100 == 99:
+                passes[kind] += test.weights > 0
+        previous = position.copy()
+    assert passes["change"][0] >= 170 and passes["change"][1] <= 20, passes["change"]
+    assert passes["level"][0] <= 20, passes["level"]
+
+
+def test_the_test_kind_must_be_one_of_the_two():
+    with pytest.raises(ValueError, match="'level' or 'change'"):
+        Relevance(2, 3, z=3.0, rate=1e-3, interval=100, predictive="levels")
 
 
 def _noisy_grid(agent, steps, n_distractors, seed):
@@ -128,15 +171,18 @@ def test_an_agent_with_relevant_contexts_ignores_distractors_and_keeps_a_small_m
     assert paper_context.n_pairs > 1000
 
 
-def test_relevance_state_round_trips_through_a_file(tmp_path):
-    agent = Agent(3 + 8, 2, seed=3)
+@pytest.mark.parametrize("predictive", ["level", "change"])
+def test_relevance_state_round_trips_through_a_file(tmp_path, predictive):
+    agent = Agent(3 + 8, 2, config=Config(relevance_predictive=predictive), seed=3)
     _noisy_grid(agent, 700, 8, seed=1)
     agent.save(tmp_path / "a.npz")
     loaded = Agent.load(tmp_path / "a.npz")
     np.testing.assert_array_equal(agent.learner.context_weights, loaded.learner.context_weights)
-    np.testing.assert_array_equal(
-        agent.learner.relevance.change_mean, loaded.learner.relevance.change_mean
-    )
+    for name in ("change_mean", *Relevance.SINCE_VERSION_9):
+        np.testing.assert_array_equal(
+            getattr(agent.learner.relevance, name), getattr(loaded.learner.relevance, name)
+        )
+    assert agent.learner.relevance.change_moments.any() == (predictive == "change")
     np.testing.assert_array_equal(
         agent.learner.cause_norm[: agent.n_pairs], loaded.learner.cause_norm[: loaded.n_pairs]
     )
