@@ -209,7 +209,8 @@ class Config:
     about its mean after the action, over all steps. This is how econometrics cures spurious
     regression: a sensor that drifts has changes that foretell nothing, so it passes no more
     often than chance however slowly the reward moves. ``"change"`` takes distracted:tracking
-    (8 drifting sensors) from 0.70 to 0.90 over six seeds, and arm_camera keeps its 0.83. But
+    (8 drifting sensors) from 0.70 to 0.90 over six seeds (medians; means 0.68 and 0.73: two
+    seeds still fail), and arm_camera keeps its 0.83. But
     CartPole falls from 194 to 159 steps per episode, grid_2D from 0.95 to 0.90 and reach from
     0.19 to 0.13, so the default is the level test (docs/experiments.md, "the reward-predictive
     test on changes")."""
