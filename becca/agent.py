@@ -28,40 +28,32 @@ FORMAT = "becca-agent"
 FORMAT_VERSION = 9
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
+_BEFORE_9 = {"relevance_predictive": "level"}  # fields every file before version 9 lacks
 _CONFIG_BEFORE = {
-    1: {
-        "cause_action": "summed",
-        "attend_grouped_inputs": False,
-        "context": "working_memory",
-        "coarse_weight": 0.0,
-        "coarse_counts": False,
-        "reward_potential": 0.0,
-        "relevance_predictive": "level",
-    },
-    2: {
-        "context": "working_memory",
-        "coarse_weight": 0.0,
-        "coarse_counts": False,
-        "reward_potential": 0.0,
-        "relevance_predictive": "level",
-    },
-    3: {
-        "coarse_weight": 0.0,
-        "coarse_counts": False,
-        "reward_potential": 0.0,
-        "relevance_predictive": "level",
-    },
-    4: {
-        "coarse_trace": 0.0,
-        "coarse_counts": False,
-        "reward_potential": 0.0,
-        "relevance_predictive": "level",
-    },
-    5: {"coarse_counts": False, "reward_potential": 0.0, "relevance_predictive": "level"},
-    6: {"reward_potential": 0.0, "relevance_predictive": "level"},
-    7: {"relevance_predictive": "level"},
-    8: {"relevance_predictive": "level"},
-    9: {},
+    version: {**fields, **(_BEFORE_9 if version < 9 else {})}
+    for version, fields in {
+        1: {
+            "cause_action": "summed",
+            "attend_grouped_inputs": False,
+            "context": "working_memory",
+            "coarse_weight": 0.0,
+            "coarse_counts": False,
+            "reward_potential": 0.0,
+        },
+        2: {
+            "context": "working_memory",
+            "coarse_weight": 0.0,
+            "coarse_counts": False,
+            "reward_potential": 0.0,
+        },
+        3: {"coarse_weight": 0.0, "coarse_counts": False, "reward_potential": 0.0},
+        4: {"coarse_trace": 0.0, "coarse_counts": False, "reward_potential": 0.0},
+        5: {"coarse_counts": False, "reward_potential": 0.0},
+        6: {"reward_potential": 0.0},
+        7: {},
+        8: {},
+        9: {},
+    }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
 # its relevance_z (see _checked_meta).

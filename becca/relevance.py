@@ -98,7 +98,8 @@ class Relevance:
         self.lag = np.zeros(self.n_inputs)  # mean of x(t) x(t-1)
         self.reward_moments = np.zeros(4)  # mean r, r^2, r(t) r(t-1), and the last reward
         self.change_square = np.zeros(self.n_inputs)
-        # Reward prediction: moments of (input before the action, reward after it) per action.
+        # Reward prediction by levels (predictive="level"): moments of (input before the action,
+        # reward after it) per action.
         self.input_mean = np.zeros(shape)
         self.input_square = np.zeros(shape)
         self.input_reward = np.zeros(shape)
@@ -136,13 +137,16 @@ class Relevance:
             self._update_changes(
                 current - previous, reward_change - self.reward_change_mean[slot], rate_all
             )
+        else:  # the level test's moments, per action
+            self.input_mean[slot, :n] += rate * (previous - self.input_mean[slot, :n])
+            self.input_square[slot, :n] += rate * (
+                previous * previous - self.input_square[slot, :n]
+            )
+            self.input_reward[slot, :n] += rate * (previous * reward - self.input_reward[slot, :n])
+            self.reward_mean[slot] += rate * (reward - self.reward_mean[slot])
+            self.reward_square[slot] += rate * (reward * reward - self.reward_square[slot])
         m[:3] += rate_all * (np.array([reward, reward * reward, reward * m[3]]) - m[:3])
         m[3] = reward
-        self.input_mean[slot, :n] += rate * (previous - self.input_mean[slot, :n])
-        self.input_square[slot, :n] += rate * (previous * previous - self.input_square[slot, :n])
-        self.input_reward[slot, :n] += rate * (previous * reward - self.input_reward[slot, :n])
-        self.reward_mean[slot] += rate * (reward - self.reward_mean[slot])
-        self.reward_square[slot] += rate * (reward * reward - self.reward_square[slot])
         self.steps += 1
         if self.steps % self.interval == 0:
             self.recompute()
@@ -159,8 +163,18 @@ class Relevance:
         variance = np.maximum(self.change_square - self.change_all**2, 1e-12)
         spread = np.abs(self.change_mean[tested] - self.change_all)
         self.controllable = np.max(spread / np.sqrt(variance / count), axis=0)
-        # Reward-predictive: the largest correlation of an input with the next reward, per
-        # action, times the square root of that action's samples (its z-score under no effect).
+        self.predictive = (
+            self.change_statistic() if self.by_change else self.level_statistic(tested, count)
+        )
+        statistic = np.maximum(self.controllable / self.z, self.predictive / self.predictive_z)
+        self.weights = np.clip(statistic - 1.0, 0.0, 1.0)
+        return self.weights
+
+    def level_statistic(self, tested: np.ndarray, count: np.ndarray) -> np.ndarray:
+        """Per input, the reward-predictive z-score of the level test: the largest correlation of
+        the input with the next reward over the ``tested`` actions, times the square root of that
+        action's samples (``count``, one row per tested action) counted as in
+        :meth:`independence`."""
         input_var = self.input_square[tested] - self.input_mean[tested] ** 2
         reward_var = (self.reward_square - self.reward_mean**2)[tested, None]
         covariance = (
@@ -170,12 +184,7 @@ class Relevance:
         correlation = np.divide(
             covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9
         )
-        self.predictive = np.max(np.abs(correlation) * np.sqrt(count * self.independence()), axis=0)
-        if self.by_change:
-            self.predictive = self.change_statistic()
-        statistic = np.maximum(self.controllable / self.z, self.predictive / self.predictive_z)
-        self.weights = np.clip(statistic - 1.0, 0.0, 1.0)
-        return self.weights
+        return np.max(np.abs(correlation) * np.sqrt(count * self.independence()), axis=0)
 
     def _update_changes(self, change: np.ndarray, reward_change: float, rate: float) -> None:
         """Take one step's change of the inputs and of the reward (about its mean after the action
