@@ -122,6 +122,11 @@ class ReinforcementLearner:
         self.n_primitive = 0  # the first inputs are observation elements (set by the agent)
         self.context_center = np.zeros(self.n_features)  # m: contexts are compared about it
         self._centre_spread = 0.0
+        # The inputs that weigh in a context (nonzero weight) and the causes' rows of those
+        # inputs, one contiguous row each, so that a step's similarity reads them without
+        # gathering; copied again whenever the weights change.
+        self.weighted_rows = np.zeros(0, dtype=np.int64)
+        self._copy_weighted_rows()
         self.coarse: CoarseValue | None = None  # made by set_primitive when coarse_weight > 0
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
@@ -154,6 +159,8 @@ class ReinforcementLearner:
             causes[:, :n] = self.cause_working_memory[:, :n]
         self.cause_working_memory = causes
         self.capacity = capacity
+        if hasattr(self, "weighted_rows"):
+            self._copy_weighted_rows()
 
     def step(
         self, features: np.ndarray, reward: float, attendable: np.ndarray | None = None
@@ -321,35 +328,37 @@ class ReinforcementLearner:
         (all pairs, or those in ``pairs``), both taken about the context centre and with the
         constant bias element: sum_i w_i^2 (x_i - m_i)(c_i - m_i) + bias^2, over the norms.
 
-        The sum splits into a sparse part over the context's active elements and per-pair
-        terms cached by :meth:`_refresh_causes`, so a step reads only the active rows."""
-        n = context.size
-        weights2 = self.context_weights[:n] ** 2
-        centre = self.context_center[:n]
-        weighted = weights2 * context
+        The sum splits into a part over the weighted inputs (``weighted_rows``) and per-pair
+        terms cached by :meth:`_refresh_causes`, so a step reads only the weighted rows."""
+        rows = self.weighted_rows
+        weights2 = self.context_weights[rows] ** 2
+        centre = self.context_center[rows]
+        x = context[rows]
+        weighted = weights2 * x
         across = float(weighted @ centre)  # sum w^2 x m
         spread = self._centre_spread  # sum w^2 m^2
         bias2 = self.config.context_bias**2
-        norm = np.sqrt(max(float(weighted @ context) - 2.0 * across + spread, 0.0) + bias2)
-        active = np.flatnonzero(weighted)
+        norm = np.sqrt(max(float(weighted @ x) - 2.0 * across + spread, 0.0) + bias2)
         columns = slice(0, self.n_pairs) if pairs is None else pairs
-        if pairs is None:
-            causes = self.cause_working_memory[active, : self.n_pairs]
-        else:
-            causes = self.cause_working_memory[np.ix_(active, pairs)]
-        dot = (weighted[active].astype(np.float32) @ causes).astype(np.float64)
+        causes = self.weighted_causes[:, columns]
+        dot = (weighted.astype(np.float32) @ causes).astype(np.float64)
         dot += spread - across - self.cause_centre[columns] + bias2
         return dot / (norm * self.cause_norm[columns])
+
+    def _copy_weighted_rows(self) -> None:
+        """Copy the causes' rows of the weighted inputs into ``weighted_causes`` (none without
+        relevance-weighted contexts, which compare whole working memories)."""
+        rows = np.flatnonzero(self.context_weights[: self.width] if self.relevant else [])
+        self.weighted_rows = rows
+        self.weighted_causes = np.zeros((rows.size, self.capacity), dtype=np.float32)
+        self.weighted_causes[:, : self.n_pairs] = self.cause_working_memory[rows, : self.n_pairs]
 
     def _measure_cause(self, pairs: slice | np.ndarray) -> None:
         """Cache, for ``pairs``, sum w^2 m c (``cause_centre``) and the norm of the weighted,
         centred cause with the bias element (``cause_norm``)."""
-        rows = np.flatnonzero(self.context_weights[: self.width])  # the others weigh nothing
+        rows = self.weighted_rows
         weights2 = (self.context_weights[rows] ** 2).astype(np.float32)
-        if isinstance(pairs, slice):
-            causes = self.cause_working_memory[rows, pairs]
-        else:
-            causes = self.cause_working_memory[np.ix_(rows, pairs)]
+        causes = self.weighted_causes[:, pairs]
         centre = weights2 * self.context_center[rows].astype(np.float32)
         self.cause_centre[pairs] = centre @ causes
         square = weights2 @ (causes * causes)
@@ -359,6 +368,7 @@ class ReinforcementLearner:
     def _refresh_causes(self) -> None:
         """Measure every pair's cause again under the current weights and centre."""
         self._context_to_pairs = None
+        self._copy_weighted_rows()
         width = self.width
         self._centre_spread = float(
             self.context_weights[:width] ** 2 @ self.context_center[:width] ** 2
@@ -401,6 +411,7 @@ class ReinforcementLearner:
         self.cause_action_weight[pair] = action_weight
         self.cause_working_memory[:, pair] = 0.0
         self.cause_working_memory[: cause_wm.size, pair] = cause_wm
+        self.weighted_causes[:, pair] = self.cause_working_memory[self.weighted_rows, pair]
         self.effect[pair] = effect
         self.count[pair] = 1.0
         self.value[pair] = 0.0
@@ -711,3 +722,4 @@ class ReinforcementLearner:
         self.previous_action, self.has_previous = previous_action, bool(has_previous)
         self.attended = None if attended < 0 else attended
         self.last_pair = None if last_pair < 0 else last_pair
+        self._copy_weighted_rows()

@@ -304,3 +304,46 @@ def test_the_model_update_reuses_the_predictions_similarities_and_does_what_a_fr
     assert counts.size == 60  # the model filled, so pairs were evicted and replaced
     np.testing.assert_array_equal(actions, fresh_actions)
     np.testing.assert_array_equal(counts, fresh_counts)
+
+
+def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_contexts(tmp_path):
+    """The similarity a step computes from the weighted inputs' rows (``weighted_rows``) and the
+    per-pair terms equals its definition, the cosine of [w (x - m), bias] with [w (c - m), bias],
+    while the weights change, pairs are added past the first allocation and evicted when the
+    model is full, and after a save and load."""
+
+    def definition(rl):
+        width = rl.width
+        w, m = rl.context_weights[:width], rl.context_center[:width]
+        x = rl.working_memory[:width]
+        causes = rl.cause_working_memory[:width, : rl.n_pairs].astype(np.float64)
+        bias = rl.config.context_bias
+        u = np.append(w * (x - m), bias)
+        v = np.vstack([w[:, None] * (causes - m[:, None]), np.full(rl.n_pairs, bias)])
+        return u @ v / (np.linalg.norm(u) * np.linalg.norm(v, axis=0))
+
+    config = Config(relevance_interval=50, max_pairs=300, similarity_threshold=0.999)
+    agent = Agent(2 + 10, 2, seed=0, config=config)
+    rl = agent.learner
+    rng = np.random.default_rng(1)
+    x, checked, weighted, reward = 0.2, 0, set(), 0.0
+    for t in range(6000):  # a position the actions move, and random inputs, one of which pays
+        observation = np.concatenate([[x, 1.0 - x], rng.random(10)])
+        action = agent.step(observation, reward)
+        reward = 0.5 - abs(x - 0.7) + 0.5 * observation[2]
+        x = float(np.clip(x + 0.07 * (action[0] - action[1]) + rng.normal(0, 0.02), 0, 1))
+        if t % 97 == 0 and rl.n_pairs:
+            np.testing.assert_allclose(
+                rl._context_similarity(rl.working_memory[: rl.width]), definition(rl), atol=1e-4
+            )
+            checked += 1
+            weighted.add(tuple(rl.weighted_rows))
+    assert checked > 50 and len(weighted) > 1  # checked under more than one set of weights
+    assert rl.n_pairs == 300 and rl.capacity > 256  # grew past the first allocation, then full
+    agent.save(tmp_path / "a.npz")
+    loaded = Agent.load(tmp_path / "a.npz").learner
+    np.testing.assert_array_equal(loaded.weighted_rows, rl.weighted_rows)
+    np.testing.assert_array_equal(
+        loaded._context_similarity(loaded.working_memory[: loaded.width]),
+        rl._context_similarity(rl.working_memory[: rl.width]),
+    )
