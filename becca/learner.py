@@ -560,9 +560,9 @@ class ReinforcementLearner:
         linearly to 0 at ``kernel_floor``."""
         c = self.config
         floor, top = c.kernel_floor, c.similarity_threshold
-        kernel = np.clip((similarity - floor) / max(top - floor, 1e-9), 0.0, 1.0)
-        near = np.flatnonzero(kernel)
-        return near, self.cause_action[near] + 1, self.count[near] * kernel[near]
+        near = np.flatnonzero(similarity > floor)  # the kernel is 0 for the others
+        kernel = np.minimum((similarity[near] - floor) / max(top - floor, 1e-9), 1.0)
+        return near, self.cause_action[near] + 1, self.count[near] * kernel
 
     def _near_counts(self, similarity: np.ndarray) -> np.ndarray:
         """Per action slot, the counts of its pairs near the context, each times its kernel."""
