@@ -123,9 +123,8 @@ class ReinforcementLearner:
         self.context_center = np.zeros(self.n_features)  # m: contexts are compared about it
         self._centre_spread = 0.0
         # The inputs that weigh in a context (nonzero weight) and the causes' rows of those
-        # inputs, one contiguous row each, so that a step's similarity reads them without
-        # gathering; copied again whenever the weights change.
-        self.weighted_rows = np.zeros(0, dtype=np.int64)
+        # inputs, one contiguous row each (``weighted_rows``, ``weighted_causes``), so that a
+        # step's similarity reads them without gathering; copied again when the weights change.
         self._copy_weighted_rows()
         self.coarse: CoarseValue | None = None  # made by set_primitive when coarse_weight > 0
         self._phi = self._previous_phi = None
