@@ -329,12 +329,9 @@ class ReinforcementLearner:
 
         The sum splits into a part over the weighted inputs (``weighted_rows``) and per-pair
         terms cached by :meth:`_refresh_causes`, so a step reads only the weighted rows."""
-        rows = self.weighted_rows
-        weights2 = self.context_weights[rows] ** 2
-        centre = self.context_center[rows]
-        x = context[rows]
-        weighted = weights2 * x
-        across = float(weighted @ centre)  # sum w^2 x m
+        x = context[self.weighted_rows]
+        weighted = self._weights2 * x
+        across = float(weighted @ self._centre_rows)  # sum w^2 x m
         spread = self._centre_spread  # sum w^2 m^2
         bias2 = self.config.context_bias**2
         norm = np.sqrt(max(float(weighted @ x) - 2.0 * across + spread, 0.0) + bias2)
@@ -346,19 +343,21 @@ class ReinforcementLearner:
 
     def _copy_weighted_rows(self) -> None:
         """Copy the causes' rows of the weighted inputs into ``weighted_causes`` (none without
-        relevance-weighted contexts, which compare whole working memories)."""
+        relevance-weighted contexts, which compare whole working memories), with those inputs'
+        squared weights and centre."""
         rows = np.flatnonzero(self.context_weights[: self.width] if self.relevant else [])
         self.weighted_rows = rows
+        self._weights2 = self.context_weights[rows] ** 2
+        self._centre_rows = self.context_center[rows]
         self.weighted_causes = np.zeros((rows.size, self.capacity), dtype=np.float32)
         self.weighted_causes[:, : self.n_pairs] = self.cause_working_memory[rows, : self.n_pairs]
 
     def _measure_cause(self, pairs: slice | np.ndarray) -> None:
         """Cache, for ``pairs``, sum w^2 m c (``cause_centre``) and the norm of the weighted,
         centred cause with the bias element (``cause_norm``)."""
-        rows = self.weighted_rows
-        weights2 = (self.context_weights[rows] ** 2).astype(np.float32)
+        weights2 = self._weights2.astype(np.float32)
         causes = self.weighted_causes[:, pairs]
-        centre = weights2 * self.context_center[rows].astype(np.float32)
+        centre = weights2 * self._centre_rows.astype(np.float32)
         self.cause_centre[pairs] = centre @ causes
         square = weights2 @ (causes * causes)
         norm2 = square - 2.0 * self.cause_centre[pairs] + self._centre_spread
