@@ -209,11 +209,12 @@ class Config:
     about its mean after the action, over all steps. This is how econometrics cures spurious
     regression: a sensor that drifts has changes that foretell nothing, so it passes no more
     often than chance however slowly the reward moves. ``"change"`` takes distracted:tracking
-    (8 drifting sensors) from 0.70 to 0.90 over six seeds (medians; means 0.68 and 0.73: two
+    (8 drifting sensors) from 0.76 to 0.90 over six seeds (medians; means 0.70 and 0.73: two
     seeds still fail), and arm_camera keeps its 0.83. But
-    CartPole falls from 194 to 159 steps per episode, grid_2D from 0.95 to 0.90 and reach from
-    0.19 to 0.13, so the default is the level test (docs/experiments.md, "the reward-predictive
-    test on changes")."""
+    CartPole falls from 192 to 159 steps per episode (six seeds), grid_2D from 0.95 to 0.90 and
+    reach from 0.19 to 0.13, so the default is the level test (docs/experiments.md, "the
+    reward-predictive test on changes", and session 13 for the default's figures on the same
+    machine)."""
 
     relevance_rate: float = 1e-3
     """Smallest update rate of the relevance statistics: they are plain means over the first
