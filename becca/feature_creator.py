@@ -74,6 +74,8 @@ class FeatureCreator:
         self.n_features = 0
         self.activity = np.zeros(0)  # feature activity at the last step
         self.modified_activity = np.zeros(0)  # after winner-take-all; fed back as input
+        self._by_group_nf = -1  # how many features _by_group's order is for
+        self._grouped_key: tuple[int, int] | None = None  # (inputs, groups) of the grouped inputs
         self.input = np.zeros(self.n_sensed)  # the last input vector
 
     @property
@@ -88,12 +90,15 @@ class FeatureCreator:
     def step(self, sensed: np.ndarray) -> np.ndarray:
         """Take the sensed vector (n_sensed,), in [0, 1]; return the modified feature activity (n_features,)."""
         x = self.form_input(sensed)
-        self.update_correlation(x)
-        if self._may_nucleate():
-            self.nucleate_group()
+        if self.may_group():
+            self.update_correlation(x)
+            if self._may_nucleate():
+                self.nucleate_group()
         group_norm = self.group_input_norms(x)
-        self.create_features(x, group_norm)
-        self.activity = self.feature_activity(x, group_norm)
+        projection, cosine = self.feature_projection(x, group_norm)
+        if self.create_features(x, group_norm, cosine):
+            projection, cosine = self.feature_projection(x, group_norm)
+        self.activity = self.feature_activity(projection, cosine)
         self.modified_activity = self.winner_take_all(self.activity)
         self.steps += 1
         return self.modified_activity
@@ -159,13 +164,16 @@ class FeatureCreator:
         np.fill_diagonal(covariance, 0.0)
         return covariance
 
-    def _may_nucleate(self) -> bool:
+    def may_group(self) -> bool:
+        """Whether a group may still nucleate: fewer than ``max_groups`` groups and
+        ``max_features`` features. Once either cap is reached none can, the correlation
+        estimate is never read again, and step 2 is no longer taken (it stays as it was)."""
         c = self.config
+        return self.n_groups < c.max_groups and self.n_features < c.max_features
+
+    def _may_nucleate(self) -> bool:
         return (
-            self.steps % c.nucleation_interval == 0
-            and self.n_groups < c.max_groups
-            and self.n_features < c.max_features
-            and self._warm(self.birth[:1]).any()
+            self.steps % self.config.nucleation_interval == 0 and self._warm(self.birth[:1]).any()
         )
 
     def _warm(self, birth: np.ndarray) -> np.ndarray:
@@ -217,18 +225,32 @@ class FeatureCreator:
         """Euclidean norm of each group's part of the input, shape (n_groups,)."""
         if not self.groups:
             return np.zeros(0)
-        n = x.size
-        grouped = self.input_group[:n] >= 0
-        sums = np.bincount(
-            self.input_group[:n][grouped], weights=x[grouped] ** 2, minlength=self.n_groups
-        )
+        key = (x.size, self.n_groups)
+        if self._grouped_key != key:  # the grouped inputs change only when a group or input is new
+            self._grouped = (self.input_group[: x.size] >= 0).nonzero()[0]
+            self._grouped_in = self.input_group[self._grouped]
+            self._grouped_key = key
+        sums = np.bincount(self._grouped_in, weights=x[self._grouped] ** 2, minlength=key[1])
         return np.sqrt(sums)
 
-    def create_features(self, x: np.ndarray, group_norm: np.ndarray) -> list[int]:
+    def feature_projection(
+        self, x: np.ndarray, group_norm: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each feature's dot product with the input ``x``, and that over the norm of its
+        group's part of ``x`` (``group_norm``): the cosine, as features are unit vectors. Both
+        (n_features,); the common part of steps 10 and 13, taken once a step."""
+        nf = self.n_features
+        projection = (self.features[:nf, : x.size] @ x.astype(np.float32)).astype(np.float64)
+        return projection, projection / np.maximum(group_norm[self.feature_group[:nf]], 1e-12)
+
+    def create_features(
+        self, x: np.ndarray, group_norm: np.ndarray, cosine: np.ndarray
+    ) -> list[int]:
         """Steps 10-12: in each group whose input is unlike all its features, add the normalized input.
 
         "Unlike" means the minimum cosine distance to the group's features exceeds
         ``novelty_threshold``; inputs fainter than ``min_feature_size`` make none.
+        ``cosine`` is each feature's cosine with ``x`` (:meth:`feature_projection`).
         Returns the indices of the new features.
         """
         if not self.groups or self.n_features >= self.config.max_features:
@@ -236,14 +258,13 @@ class FeatureCreator:
         n, nf = x.size, self.n_features
         best = np.full(self.n_groups, -np.inf)
         if nf:
-            projection = self.features[:nf, :n] @ x.astype(np.float32)
-            cosine = projection / np.maximum(group_norm[self.feature_group[:nf]], 1e-12)
-            np.maximum.at(best, self.feature_group[:nf], cosine)
+            order, starts, _ = self._by_group(nf)
+            best[self.feature_group[order[starts]]] = np.maximum.reduceat(cosine[order], starts)
         novel = (group_norm >= self.config.min_feature_size) & (
             1.0 - best > self.config.novelty_threshold
         )
         made = []
-        for g in np.flatnonzero(novel):  # new features are rare events, one per novel group
+        for g in novel.nonzero()[0]:  # new features are rare events, one per novel group
             if self.n_features >= self.config.max_features:
                 break
             members = self.groups[g]
@@ -261,29 +282,39 @@ class FeatureCreator:
             made.append(f)
         return made
 
-    def feature_activity(self, x: np.ndarray, group_norm: np.ndarray) -> np.ndarray:
-        """Steps 13-14: feature activity = feature . input (divided by the group input's norm for "cosine")."""
-        nf, n = self.n_features, x.size
-        if nf == 0:
-            return np.zeros(0)
-        activity = (self.features[:nf, :n] @ x.astype(np.float32)).astype(np.float64)
-        if self.config.feature_activity == "cosine":
-            activity /= np.maximum(group_norm[self.feature_group[:nf]], 1e-12)
-        return np.clip(activity, 0.0, None)
+    def feature_activity(self, projection: np.ndarray, cosine: np.ndarray) -> np.ndarray:
+        """Steps 13-14: feature activity = feature . input (``projection``), or divided by the
+        group input's norm (``cosine``) for ``feature_activity="cosine"``, both from
+        :meth:`feature_projection`; negative activity is 0."""
+        activity = cosine if self.config.feature_activity == "cosine" else projection
+        return np.maximum(activity, 0.0)
 
     def winner_take_all(self, activity: np.ndarray) -> np.ndarray:
         """Step 15: in each group only the most active feature keeps its activity (lowest index on ties)."""
         nf = activity.size
         if nf == 0:
             return activity
-        groups = self.feature_group[:nf]
-        order = np.lexsort((np.arange(nf), -activity, groups))  # by group, then activity descending
-        first = np.ones(nf, dtype=bool)
-        first[1:] = groups[order[1:]] != groups[order[:-1]]
+        order, starts, segment = self._by_group(nf)
+        ranked = activity[order]
+        most = np.maximum.reduceat(ranked, starts)
+        # Within a group's segment the features are in index order: the first at the most wins.
+        position = np.where(ranked == most[segment], np.arange(nf), nf)
+        winners = order[np.minimum.reduceat(position, starts)]
         modified = np.zeros(nf)
-        winners = order[first]
         modified[winners] = activity[winners]
         return modified
+
+    def _by_group(self, nf: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The first ``nf`` features sorted by group, then by index; where each group's segment
+        starts in that order; and each position's segment. Kept until a feature is made."""
+        if self._by_group_nf != nf:
+            groups = self.feature_group[:nf]
+            order = np.argsort(groups, kind="stable")
+            starts = np.flatnonzero(np.r_[True, groups[order[1:]] != groups[order[:-1]]])
+            segment = np.cumsum(np.r_[False, groups[order[1:]] != groups[order[:-1]]])
+            self._by_group_cache = (order, starts, segment)
+            self._by_group_nf = nf
+        return self._by_group_cache
 
     # --- Introspection ----------------------------------------------------------------------------
 
@@ -358,6 +389,7 @@ class FeatureCreator:
         self.footprint[:] = 0
         self.footprint[:nf] = arrays["footprint"]
         self.n_features = nf
+        self._by_group_nf, self._grouped_key = -1, None
         self.modified_activity = np.array(arrays["modified_activity"], dtype=np.float64)
         self.activity = np.array(arrays["activity"], dtype=np.float64)
         self.input = np.array(arrays["input"], dtype=np.float64)

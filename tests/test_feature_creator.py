@@ -97,6 +97,45 @@ def test_winner_take_all_leaves_one_winner_per_group():
     assert modified[np.argmax(activity)] == activity.max()
 
 
+def test_winner_take_all_keeps_the_most_active_feature_of_each_group_and_the_lowest_on_ties():
+    """The winners equal the definition (sort by group, then activity descending, then index)
+    on many features in groups of mixed sizes, with ties and groups all at 0."""
+    rng = np.random.default_rng(8)
+    fc = FeatureCreator(4, FAST)
+    nf = 60
+    fc.feature_group[:nf] = rng.integers(0, 12, nf)
+    fc.n_features = nf
+    for _ in range(20):
+        activity = rng.choice([0.0, 0.25, 0.5, 0.75], nf)  # few levels: many ties
+        activity[fc.feature_group[:nf] == 3] = 0.0
+        groups = fc.feature_group[:nf]
+        order = np.lexsort((np.arange(nf), -activity, groups))
+        first = np.r_[True, groups[order[1:]] != groups[order[:-1]]]
+        expected = np.zeros(nf)
+        expected[order[first]] = activity[order[first]]
+        np.testing.assert_array_equal(fc.winner_take_all(activity), expected)
+
+
+def test_the_correlation_estimate_stops_once_no_group_can_nucleate():
+    """With max_groups groups formed, step 2 is no longer taken: the estimate is never read
+    again. Until then it moves every step."""
+    fc = FeatureCreator(4, FAST.replace(max_groups=1))
+    stream = correlated_stream(np.random.default_rng(9), 400, n_independent=1)
+    for x in stream[:300]:
+        scale, pending = fc.scale, fc.n_pending
+        fc.step(x)
+        if fc.n_groups == 0:
+            assert (fc.scale, fc.n_pending) != (scale, pending)
+    assert fc.n_groups == 1 and not fc.may_group()
+    frozen = fc.state_arrays()
+    for x in stream[300:]:
+        fc.step(x)
+    after = fc.state_arrays()
+    for name in ("coactivity", "mean", "scale", "pending", "pending_weight"):
+        np.testing.assert_array_equal(after[name], frozen[name], err_msg=name)
+    assert after["steps"] == frozen["steps"] + 100
+
+
 def test_feature_activity_is_cosine_or_dot():
     x = np.array([1.0, 1.0, 1.0, 0.0])
     for kind, expected in (("cosine", 1.0), ("dot", np.sqrt(3))):
