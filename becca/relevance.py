@@ -90,21 +90,23 @@ class Relevance:
         shape = (self.n_slots, self.n_inputs)
         self.count = np.zeros(self.n_slots)  # samples per action slot (capped at 1 / rate)
         self.total = 0.0  # samples over all slots (capped at 1 / rate)
+        # The means over all steps, one row each, so that a step moves them in one operation:
+        # |x(t) - x(t-1)| and its square (controllability), and x, x^2 and x(t) x(t-1).
+        self._moments = np.zeros((self.n_inputs, 5))  # one row per input: [:n] is contiguous
+        self.change_all, self.change_square, self.mean, self.square, self.lag = self._moments.T
+        self._sample = np.zeros_like(self._moments)  # scratch: this step's values of the moments
         # Controllability: the change of each input after each action.
         self.change_mean = np.zeros(shape)
-        self.change_all = np.zeros(self.n_inputs)
-        self.mean = np.zeros(self.n_inputs)  # each input's mean over all steps
-        self.square = np.zeros(self.n_inputs)
-        self.lag = np.zeros(self.n_inputs)  # mean of x(t) x(t-1)
         self.reward_moments = np.zeros(4)  # mean r, r^2, r(t) r(t-1), and the last reward
-        self.change_square = np.zeros(self.n_inputs)
         # Reward prediction by levels (predictive="level"): moments of (input before the action,
-        # reward after it) per action.
-        self.input_mean = np.zeros(shape)
-        self.input_square = np.zeros(shape)
-        self.input_reward = np.zeros(shape)
-        self.reward_mean = np.zeros(self.n_slots)
-        self.reward_square = np.zeros(self.n_slots)
+        # reward after it) per action, likewise stacked.
+        self._level_moments = np.zeros(shape + (3,))
+        self.input_mean, self.input_square, self.input_reward = np.moveaxis(
+            self._level_moments, 2, 0
+        )
+        self._level_sample = np.zeros((self.n_inputs, 3))  # scratch, as _sample
+        self._reward_level = np.zeros((2, self.n_slots))
+        self.reward_mean, self.reward_square = self._reward_level
         # Reward prediction by changes (predictive="change"), over all steps: the means of d, d^2,
         # d(t-1) e(t) and d(t) d(t-1), and the last d, for each input's change d and the reward's
         # change e about its mean after the action taken; the means of e, e^2 and e(t) e(t-1), and
@@ -120,16 +122,20 @@ class Relevance:
         """Take one transition: inputs ``previous`` at t-1, the action ``slot`` taken then, inputs
         ``current`` at t (both in [0, 1], the same length) and the reward received at t."""
         n = current.size
-        self.count[slot] = min(self.count[slot] + 1.0, 1.0 / self.rate)
+        count = min(float(self.count[slot]) + 1.0, 1.0 / self.rate)
+        self.count[slot] = count
         self.total = min(self.total + 1.0, 1.0 / self.rate)
-        rate, rate_all = 1.0 / self.count[slot], 1.0 / self.total
-        change = np.abs(current - previous)
+        rate, rate_all = 1.0 / count, 1.0 / self.total
+        sample = self._sample[:n]  # this step's values of the moments, one row per input
+        change, change_square, level, square, lag = sample.T
+        np.abs(np.subtract(current, previous, out=change), out=change)
+        np.multiply(change, change, out=change_square)
+        level[:] = current
+        np.multiply(current, current, out=square)
+        np.multiply(current, previous, out=lag)
+        moments = self._moments[:n]
+        moments += rate_all * (sample - moments)
         self.change_mean[slot, :n] += rate * (change - self.change_mean[slot, :n])
-        self.change_all[:n] += rate_all * (change - self.change_all[:n])
-        self.change_square[:n] += rate_all * (change * change - self.change_square[:n])
-        self.mean[:n] += rate_all * (current - self.mean[:n])
-        self.square[:n] += rate_all * (current * current - self.square[:n])
-        self.lag[:n] += rate_all * (current * previous - self.lag[:n])
         m = self.reward_moments
         if self.by_change:
             reward_change = reward - m[3] if self.steps else 0.0
@@ -138,15 +144,25 @@ class Relevance:
                 current - previous, reward_change - self.reward_change_mean[slot], rate_all
             )
         else:  # the level test's moments, per action
-            self.input_mean[slot, :n] += rate * (previous - self.input_mean[slot, :n])
-            self.input_square[slot, :n] += rate * (
-                previous * previous - self.input_square[slot, :n]
+            sample = self._level_sample[:n]
+            before, before_square, before_reward = sample.T
+            before[:] = previous
+            np.multiply(previous, previous, out=before_square)
+            np.multiply(previous, reward, out=before_reward)
+            moments = self._level_moments[slot, :n]
+            moments += rate * (sample - moments)
+            mean, square = self._reward_level[:, slot].tolist()
+            self._reward_level[:, slot] = (
+                mean + rate * (reward - mean),
+                square + rate * (reward * reward - square),
             )
-            self.input_reward[slot, :n] += rate * (previous * reward - self.input_reward[slot, :n])
-            self.reward_mean[slot] += rate * (reward - self.reward_mean[slot])
-            self.reward_square[slot] += rate * (reward * reward - self.reward_square[slot])
-        m[:3] += rate_all * (np.array([reward, reward * reward, reward * m[3]]) - m[:3])
-        m[3] = reward
+        r, r2, r_lag, last = m.tolist()
+        m[:] = (
+            r + rate_all * (reward - r),
+            r2 + rate_all * (reward * reward - r2),
+            r_lag + rate_all * (reward * last - r_lag),
+            reward,
+        )
         self.steps += 1
         if self.steps % self.interval == 0:
             self.recompute()
@@ -275,7 +291,7 @@ class Relevance:
                 raise ValueError(
                     f"relevance.{name} has shape {value.shape}, expected {getattr(self, name).shape}"
                 )
-            setattr(self, name, value.copy())
+            getattr(self, name)[...] = value  # in place: some are rows of a stacked array
         steps, self.total = (float(v) for v in arrays["scalars"])
         self.steps = int(steps)
 
