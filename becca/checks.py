@@ -19,6 +19,10 @@ def check_vector(
     ``what`` names the value in the error message (e.g. ``"observation from world 'grid_1D'"``).
     Raises ``ValueError`` for a non-numeric value (text, complex or objects included), a wrong shape, NaN or infinity, or an element out of range.
     """
+    if type(values) is np.ndarray and values.dtype.char == "d" and values.shape == (length,):
+        vector = values.copy()  # the common case: one test of the range, which NaN fails too
+        if length == 0 or (vector.min() >= low and vector.max() <= high):
+            return vector
     try:
         raw = np.asarray(values)
         if raw.dtype.kind not in "biuf":  # text, complex, objects: not silently converted

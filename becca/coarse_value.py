@@ -99,7 +99,8 @@ class CoarseValue:
         self.count_code = count_code
         self.rate = float(rate)
         crossed = min(self.n_inputs, MAX_CONJUNCTION_INPUTS)
-        self._upper = np.triu_indices(crossed, 1)
+        # Where the pairwise products i < j sit in the flattened outer product, row by row.
+        self._upper = np.ravel_multi_index(np.triu_indices(crossed, 1), (crossed, crossed))
         self.theta = np.zeros((int(n_slots), self.size(self.n_inputs)))
         self._crossed = crossed
         self.horizon = 1.0 / (1.0 - float(discount))
@@ -129,11 +130,14 @@ class CoarseValue:
 
     def code(self, x: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """phi(x): the weighted inputs, their pairwise products and a constant 1."""
-        wx = np.zeros(self.n_inputs)
+        phi = np.zeros(self.theta.shape[1])
         n = min(x.size, self.n_inputs)
-        wx[:n] = x[:n] * weights[:n]
+        wx = phi[: self.n_inputs]
+        np.multiply(x[:n], weights[:n], out=wx[:n])
         head = wx[: self._crossed]
-        return np.concatenate([wx, np.outer(head, head)[self._upper], [1.0]])
+        np.multiply(head[:, None], head).take(self._upper, out=phi[self.n_inputs : -1])
+        phi[-1] = 1.0
+        return phi
 
     def values(self, phi: np.ndarray) -> np.ndarray:
         """Each action slot's value, (n_slots,): theta[a] . phi, plus the potential."""

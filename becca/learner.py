@@ -201,7 +201,7 @@ class ReinforcementLearner:
             if self.last_pair is not None:
                 self.update_value(self.last_pair, reward, estimates)
             if self.coarse is not None and self._previous_phi is not None:
-                target = reward + self.config.discount * float(estimates.max())
+                target = reward + self.config.discount * max(estimates.tolist())
                 self.coarse.update(self._previous_phi, self.previous_action + 1, target)
             self._previous_phi = self._phi
             action = self.greedy(self.action_values)
@@ -225,7 +225,7 @@ class ReinforcementLearner:
         """
         if f.size == 0:
             return None
-        k = f.size - 1 - int(np.argmax(f[::-1]))
+        k = f.size - 1 - int(f[::-1].argmax())
         return k if f[k] > 0 else None
 
     def update_working_memory(self, attended: int | None, salient: np.ndarray) -> None:
@@ -239,7 +239,8 @@ class ReinforcementLearner:
         self.width = max(self.width, salient.size)
         w = self.working_memory[: self.width]
         w *= 1.0 - self.config.working_memory_decay
-        w[w < self.config.working_memory_floor] = 0.0
+        if self.config.working_memory_decay < 1.0:  # at 1 nothing is left to fall below the floor
+            w[w < self.config.working_memory_floor] = 0.0
         if self.config.working_memory_input == "active":
             np.maximum(w, salient, out=w)
         elif attended is not None:
@@ -379,14 +380,14 @@ class ReinforcementLearner:
         this action is incremented when its weighted cause is ``similarity_threshold`` similar;
         otherwise the transition is a new pair, which keeps its raw working memory."""
         n = self.n_pairs
-        matches = np.flatnonzero((self.effect[:n] == effect) & (self.cause_action[:n] == action))
+        matches = ((self.effect[:n] == effect) & (self.cause_action[:n] == action)).nonzero()[0]
         if matches.size:
             known, self._context_to_pairs = self._context_to_pairs, None  # used once at most
             if known is not None and known.size == n:
                 similarity = known[matches]
             else:
                 similarity = self._context_similarity(context, matches)
-            best = int(np.argmax(similarity))
+            best = int(similarity.argmax())
             if similarity[best] >= self.config.similarity_threshold:
                 pair = int(matches[best])
                 self.count[pair] += 1
@@ -492,7 +493,7 @@ class ReinforcementLearner:
             self._context_to_pairs = similarity
             if self.config.prediction == "kernel":
                 return self._kernel_values(similarity)
-            predicting = np.flatnonzero(similarity >= self.config.similarity_threshold)
+            predicting = (similarity >= self.config.similarity_threshold).nonzero()[0]
             if self.coarse is not None:
                 self._near = self._near_counts(similarity)
             return self._values_of(predicting, values)
@@ -558,7 +559,7 @@ class ReinforcementLearner:
         linearly to 0 at ``kernel_floor``."""
         c = self.config
         floor, top = c.kernel_floor, c.similarity_threshold
-        near = np.flatnonzero(similarity > floor)  # the kernel is 0 for the others
+        near = (similarity > floor).nonzero()[0]  # the kernel is 0 for the others
         kernel = np.minimum((similarity[near] - floor) / max(top - floor, 1e-9), 1.0)
         return near, self.cause_action[near] + 1, self.count[near] * kernel
 
@@ -585,7 +586,7 @@ class ReinforcementLearner:
 
     def update_value(self, pair: int, reward: float, action_values: np.ndarray) -> None:
         """Temporal-difference update of the pair just observed: toward reward + discount x best value."""
-        target = reward + self.config.discount * float(action_values.max())
+        target = reward + self.config.discount * max(action_values.tolist())
         if self.count[pair] == 1.0:
             self.value[pair] = target
         else:
@@ -593,9 +594,10 @@ class ReinforcementLearner:
 
     def greedy(self, action_values: np.ndarray) -> int:
         """Step 5.2: the action with the highest value (ties broken at random); IDLE only if allowed."""
-        values = action_values if self.config.idle_action else action_values[1:]
-        ties = np.flatnonzero(values >= values.max() - 1e-12)
-        choice = int(ties[0] if ties.size == 1 else self.rng.choice(ties))
+        values = (action_values if self.config.idle_action else action_values[1:]).tolist()
+        best = max(values) - 1e-12
+        ties = [i for i, value in enumerate(values) if value >= best]  # a few actions: no array
+        choice = ties[0] if len(ties) == 1 else int(self.rng.choice(ties))
         return choice - 1 if self.config.idle_action else choice
 
     def explore(self, action: int) -> int:
