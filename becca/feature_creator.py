@@ -258,8 +258,8 @@ class FeatureCreator:
         n, nf = x.size, self.n_features
         best = np.full(self.n_groups, -np.inf)
         if nf:
-            order, starts, _ = self._by_group(nf)
-            best[self.feature_group[order[starts]]] = np.maximum.reduceat(cosine[order], starts)
+            order, starts, _, segment_group = self._by_group(nf)
+            best[segment_group] = np.maximum.reduceat(cosine[order], starts)
         novel = (group_norm >= self.config.min_feature_size) & (
             1.0 - best > self.config.novelty_threshold
         )
@@ -294,7 +294,7 @@ class FeatureCreator:
         nf = activity.size
         if nf == 0:
             return activity
-        order, starts, segment = self._by_group(nf)
+        order, starts, segment, _ = self._by_group(nf)
         ranked = activity[order]
         most = np.maximum.reduceat(ranked, starts)
         # Within a group's segment the features are in index order: the first at the most wins.
@@ -304,15 +304,16 @@ class FeatureCreator:
         modified[winners] = activity[winners]
         return modified
 
-    def _by_group(self, nf: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _by_group(self, nf: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The first ``nf`` features sorted by group, then by index; where each group's segment
-        starts in that order; and each position's segment. Kept until a feature is made."""
+        starts in that order; each position's segment; and each segment's group. Kept until a
+        feature is made."""
         if self._by_group_nf != nf:
             groups = self.feature_group[:nf]
             order = np.argsort(groups, kind="stable")
-            starts = np.flatnonzero(np.r_[True, groups[order[1:]] != groups[order[:-1]]])
-            segment = np.cumsum(np.r_[False, groups[order[1:]] != groups[order[:-1]]])
-            self._by_group_cache = (order, starts, segment)
+            first = np.r_[True, groups[order[1:]] != groups[order[:-1]]]
+            starts = np.flatnonzero(first)
+            self._by_group_cache = (order, starts, np.cumsum(first) - 1, groups[order[starts]])
             self._by_group_nf = nf
         return self._by_group_cache
 
