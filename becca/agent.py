@@ -25,12 +25,18 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 9
+FORMAT_VERSION = 10
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
-_BEFORE_9 = {"relevance_predictive": "level"}  # fields every file before version 9 lacks
+_ADDED_IN = {  # version -> the fields every file before it lacks
+    9: {"relevance_predictive": "level"},
+    10: {"value_target": "best", "coarse_target": "best"},
+}
 _CONFIG_BEFORE = {
-    version: {**fields, **(_BEFORE_9 if version < 9 else {})}
+    version: {
+        **fields,
+        **{k: v for since, added in _ADDED_IN.items() if version < since for k, v in added.items()},
+    }
     for version, fields in {
         1: {
             "cause_action": "summed",
@@ -53,6 +59,7 @@ _CONFIG_BEFORE = {
         7: {},
         8: {},
         9: {},
+        10: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is

@@ -344,6 +344,20 @@ class Config:
     value_rate: float = 0.2
     """Rate of the temporal-difference update of pair values (``"value"`` planner)."""
 
+    value_target: Literal["best", "chosen"] = "best"
+    """What the pairs' temporal-difference targets (``"value"`` planner) take the next context
+    to be worth. ``"best"``: the highest of its action estimates (Q-learning, Watkins 1989), the
+    value of acting greedily from there. ``"chosen"``: the estimate of the action the agent then
+    takes, optimism and all (SARSA, Rummery and Niranjan 1994; Sutton and Barto, section 6.4):
+    the value of the policy it follows, exploration included, so that a context where trying
+    an action is costly (a pole near its fall) is worth less. Both read the estimates without
+    the optimism bonus. Not in the paper; measured in docs/experiments.md ("the value of the
+    action taken next")."""
+
+    coarse_target: Literal["best", "chosen"] = "best"
+    """The same choice as ``value_target`` for the coarse-coded value's targets
+    (``coarse_weight`` > 0)."""
+
     unknown_value: float = 10.0
     """Value the ``"value"`` planner assumes for an action never tried in the current context.
     The default is optimistic, the largest return possible with rewards <= 1 at the default

@@ -22,8 +22,9 @@ paper      Algorithm 2                                           here
                                                                  :meth:`_coarse_values`)
 5.1-5.2    expected reward, the action of the best pair          :meth:`select_by_pair`,
                                                                  :meth:`greedy`
-(5.2+)     (not in the paper) learn the values: the pairs'       :meth:`update_value`,
-           and the coarse-coded value's                          :meth:`becca.coarse_value.
+(5.2+)     (not in the paper) learn the values: the pairs'       :meth:`bootstrap_value`,
+           and the coarse-coded value's                          :meth:`update_value`,
+                                                                 :meth:`becca.coarse_value.
                                                                  CoarseValue.update`
 5.3        random exploration on a fraction alpha of steps       :meth:`explore`
 6          update the reward map                                 :meth:`update_reward_map`
@@ -188,24 +189,25 @@ class ReinforcementLearner:
                 self.previous_action, self.previous_working_memory, self.attended
             )
         if self.config.planner == "pair":
-            action = self.select_by_pair()
+            action = self.explore(self.select_by_pair())
         else:
             if self.coarse is not None:
                 self.coarse.see_reward(reward)
                 self._phi = self.coarse.code(self.working_memory, self.context_weights)
                 self.coarse.learn_reward(self._phi, reward)
             self.action_values = self.predict_values()
+            action = self.explore(self.greedy(self.action_values))
             # The optimism of the coarse-coded value steers the choice only; the values learned
             # are those of the estimates (bootstrapped optimism would inflate every value).
             estimates = self.action_values - self._bonus
             if self.last_pair is not None:
-                self.update_value(self.last_pair, reward, estimates)
+                following = self.bootstrap_value(estimates, action, self.config.value_target)
+                self.update_value(self.last_pair, reward, following)
             if self.coarse is not None and self._previous_phi is not None:
-                target = reward + self.config.discount * max(estimates.tolist())
+                following = self.bootstrap_value(estimates, action, self.config.coarse_target)
+                target = reward + self.config.discount * following
                 self.coarse.update(self._previous_phi, self.previous_action + 1, target)
             self._previous_phi = self._phi
-            action = self.greedy(self.action_values)
-        action = self.explore(action)
         if self._unit is not None:
             self.coarse.visit(self._unit, action + 1)
         self.update_reward_map(f, reward)
@@ -584,9 +586,20 @@ class ReinforcementLearner:
         )
         return (weighted + c.prior_count * c.unknown_value) / (total + c.prior_count)
 
-    def update_value(self, pair: int, reward: float, action_values: np.ndarray) -> None:
-        """Temporal-difference update of the pair just observed: toward reward + discount x best value."""
-        target = reward + self.config.discount * max(action_values.tolist())
+    @staticmethod
+    def bootstrap_value(estimates: np.ndarray, action: int, target: str) -> float:
+        """What the present context is worth to a temporal-difference target of the last step:
+        the highest of the action ``estimates`` (one per slot, IDLE first) for ``target``
+        ``"best"`` (Q-learning), the estimate of the ``action`` just chosen for ``"chosen"``
+        (SARSA); see ``Config.value_target``."""
+        if target == "chosen":
+            return float(estimates[action + 1])
+        return max(estimates.tolist())
+
+    def update_value(self, pair: int, reward: float, following: float) -> None:
+        """Temporal-difference update of the pair just observed: toward reward + discount x
+        ``following``, the worth of the context that followed (:meth:`bootstrap_value`)."""
+        target = reward + self.config.discount * following
         if self.count[pair] == 1.0:
             self.value[pair] = target
         else:

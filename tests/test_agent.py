@@ -141,7 +141,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10\]",
     ):
         Agent.load(path)
 
@@ -301,6 +301,37 @@ def test_a_version_8_file_loads_with_the_level_test_and_no_change_moments(tmp_pa
     loaded = Agent.load(path)
     assert loaded.config.relevance_predictive == "level"
     assert not loaded.learner.relevance.change_moments.any()
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_9_file_loads_with_the_best_value_target(tmp_path):
+    """Version 9 files have no ``value_target`` and ``coarse_target``: their agents bootstrapped
+    from the best estimate, and load that way, whatever the defaults are now."""
+    stream, rewards = _stream(12, 1200)
+    agent = Agent(6, 4, config=Config(value_target="best"), seed=12)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    path = tmp_path / "v9.npz"
+    agent.save(path)
+    config = {
+        k: v
+        for k, v in agent.config.to_dict().items()
+        if k not in ("value_target", "coarse_target")
+    }
+    _rewrite_meta(path, version=9, config=config)
+    loaded = Agent.load(path)
+    assert loaded.config.value_target == loaded.config.coarse_target == "best"
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_the_chosen_value_targets_survive_a_save(tmp_path):
+    stream, rewards = _stream(13, 1200)
+    agent = Agent(6, 4, config=Config(value_target="chosen", coarse_target="chosen"), seed=13)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    agent.save(tmp_path / "chosen.npz")
+    loaded = Agent.load(tmp_path / "chosen.npz")
+    assert loaded.config.value_target == loaded.config.coarse_target == "chosen"
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 

@@ -143,14 +143,14 @@ def test_value_planner_learns_the_value_of_each_action_in_context():
     context = np.array([1.0, 0.0])
     for _ in range(20):
         good = rl.update_model(0, context, effect=0)
-        rl.update_value(good, 1.0, np.zeros(3))
+        rl.update_value(good, 1.0, 0.0)
         bad = rl.update_model(1, context, effect=0)
-        rl.update_value(bad, -1.0, np.zeros(3))
+        rl.update_value(bad, -1.0, 0.0)
     values = rl.predict_values()  # by action index + 1: [idle, action 0, action 1]
     assert values[1] == pytest.approx(1.0) and values[2] == pytest.approx(-1.0)
     assert rl.greedy(values) == -1  # idling is untried here: optimism tries it first
     idle = rl.update_model(-1, context, effect=0)
-    rl.update_value(idle, 0.0, np.zeros(3))
+    rl.update_value(idle, 0.0, 0.0)
     assert rl.greedy(rl.predict_values()) == 0
 
 
@@ -189,7 +189,7 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(ca
     for _ in range(300):
         context = contexts[rng.integers(6)] * (rng.random(40) < 0.9)
         pair = rl.update_model(int(rng.integers(-1, 3)), context, effect=int(rng.integers(40)))
-        rl.update_value(pair, float(rng.uniform(-1, 1)), np.zeros(4))
+        rl.update_value(pair, float(rng.uniform(-1, 1)), 0.0)
     n = rl.n_pairs
     assert 10 < n < 300
     causes = np.column_stack([rl.cause_action_weight[:n], rl.cause_working_memory[:, :n].T])
@@ -214,3 +214,47 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(ca
         np.testing.assert_allclose(rl.predict_values(), expected, rtol=1e-5)
         known += int((expected != Config().unknown_value).sum())
     assert known >= 2  # some predictions came from pairs, not only from optimism
+
+
+@pytest.mark.parametrize("value_target, worth", [("best", (10.0, 9.0)), ("chosen", (3.25, 2.25))])
+def test_value_target_bootstraps_from_the_best_or_the_chosen_action(value_target, worth):
+    """One context; action 0 earns 1 and every other slot (idle and actions 1, 2) earns 0, and
+    every action is random (exploration 1). With discount 0.9, Q-learning's targets learn the
+    greedy values, Q(0) = 1 / (1 - 0.9) = 10 and 9 for the others; SARSA's learn those of the
+    random policy followed, whose worth is 0.25 / (1 - 0.9) = 2.5: Q(0) = 1 + 0.9 x 2.5 = 3.25
+    and 2.25 for the others."""
+    config = Config(
+        context="working_memory", coarse_weight=0.0, exploration=1.0, value_target=value_target
+    )  # the pairs' values alone
+    rl = learner(config, n_features=2, n_actions=3, seed=4)
+    reward, values = 0.0, []
+    for t in range(6000):
+        action = rl.step(np.array([1.0, 0.0]), reward)
+        reward = 1.0 if action == 0 else 0.0
+        if t >= 3000:
+            values.append(rl.action_values.copy())  # slots: idle, action 0, 1, 2
+    mean = np.mean(values, axis=0)
+    assert mean[1] == pytest.approx(worth[0], rel=0.1)
+    np.testing.assert_allclose(mean[[0, 2, 3]], worth[1], rtol=0.1)
+
+
+@pytest.mark.parametrize("coarse_target", ["best", "chosen"])
+def test_the_coarse_value_bootstraps_from_its_own_target(coarse_target):
+    """Each step the coarse value moves the last step's code toward reward + discount x the
+    best estimate ("best") or the estimate of the action now chosen ("chosen")."""
+    rng = np.random.default_rng(2)
+    config = Config(coarse_target=coarse_target, value_target="best")
+    rl = learner(config, n_features=6, n_actions=3, seed=3)
+    rl.set_primitive(6)  # all six inputs are observation elements: the coarse value codes them
+    seen, update = [], rl.coarse.update
+    rl.coarse.update = lambda phi, slot, target: (seen.append(target), update(phi, slot, target))
+    reward = 0.0
+    rl.step((rng.random(6) < 0.5).astype(float), reward)  # no last step to update yet
+    for t in range(399):
+        features = (rng.random(6) < 0.5).astype(float)
+        action = rl.step(features, reward)
+        estimates = rl.action_values - rl._bonus
+        following = estimates[action + 1] if coarse_target == "chosen" else estimates.max()
+        assert seen[-1] == pytest.approx(reward + config.discount * following)
+        reward = float(rng.uniform(-1, 1))
+    assert len(seen) == 399
