@@ -101,6 +101,26 @@ def _rewrite_meta(path, **changes):
     np.savez_compressed(path, **arrays)
 
 
+def _as_older_file(path, agent, version, fields=(), arrays=()):
+    """Rewrite ``agent``'s file at ``path`` as a file of ``version`` would be: without the Config
+    ``fields`` and the state ``arrays`` that version did not have."""
+    with np.load(path, allow_pickle=False) as archive:
+        kept = {name: archive[name] for name in archive.files if name not in arrays}
+    np.savez_compressed(path, **kept)
+    config = {k: v for k, v in agent.config.to_dict().items() if k not in fields}
+    _rewrite_meta(path, version=version, config=config)
+
+
+def _half_run(config, seed, stream_seed):
+    """An agent (6 inputs, 4 actions) after the first 600 steps of stream ``stream_seed``, and
+    that stream's 1,200 observations and rewards."""
+    stream, rewards = _stream(stream_seed, 1200)
+    agent = Agent(6, 4, config=config, seed=seed)
+    for o, r in zip(stream[:600], rewards[:600]):
+        agent.step(o, r)
+    return agent, stream, rewards
+
+
 def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     """Version 1 files predate ``cause_action`` and ``attend_grouped_inputs``: their agents had a
     summed cause and left grouped inputs to their features, and load that way."""
@@ -176,17 +196,13 @@ def test_a_version_4_file_loads_without_the_traces_it_did_not_have(tmp_path):
     assert agent.learner.coarse is not None
     path = tmp_path / "v4.npz"
     agent.save(path)
-    with np.load(path, allow_pickle=False) as archive:
-        arrays = {
-            n: archive[n] for n in archive.files if n not in ("rl.coarse.trace", "rl.coarse.visits")
-        }
-    np.savez_compressed(path, **arrays)
-    config = {
-        k: v
-        for k, v in agent.config.to_dict().items()
-        if k not in ("coarse_trace", "coarse_counts")
-    }
-    _rewrite_meta(path, version=4, config=config)
+    _as_older_file(
+        path,
+        agent,
+        4,
+        fields=("coarse_trace", "coarse_counts"),
+        arrays=("rl.coarse.trace", "rl.coarse.visits"),
+    )
     loaded = Agent.load(path)
     assert loaded.config.coarse_trace == 0.0
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
@@ -234,11 +250,7 @@ def test_a_version_5_file_loads_without_the_pseudo_counts_it_did_not_have(tmp_pa
     assert agent.learner.coarse is not None and not agent.learner.coarse.visits.any()
     path = tmp_path / "v5.npz"
     agent.save(path)
-    with np.load(path, allow_pickle=False) as archive:
-        arrays = {n: archive[n] for n in archive.files if n != "rl.coarse.visits"}
-    np.savez_compressed(path, **arrays)
-    config = {k: v for k, v in agent.config.to_dict().items() if k != "coarse_counts"}
-    _rewrite_meta(path, version=5, config=config)
+    _as_older_file(path, agent, 5, fields=("coarse_counts",), arrays=("rl.coarse.visits",))
     loaded = Agent.load(path)
     assert loaded.config.coarse_counts is False
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
@@ -275,8 +287,7 @@ def test_a_version_7_file_loads_with_one_bar_for_both_relevance_tests(tmp_path):
         agent.step(o, r)
     path = tmp_path / "v7.npz"
     agent.save(path)
-    config = {k: v for k, v in agent.config.to_dict().items() if k != "relevance_predictive_z"}
-    _rewrite_meta(path, version=7, config=config)
+    _as_older_file(path, agent, 7, fields=("relevance_predictive_z",))
     loaded = Agent.load(path)
     assert loaded.config.relevance_predictive_z == 2.5
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
@@ -285,19 +296,13 @@ def test_a_version_7_file_loads_with_one_bar_for_both_relevance_tests(tmp_path):
 def test_a_version_8_file_loads_with_the_level_test_and_no_change_moments(tmp_path):
     """Version 8 files have no ``relevance_predictive`` and no moments of the change test:
     their agents read levels, and load that way."""
-    stream, rewards = _stream(10, 1200)
-    agent = Agent(6, 4, config=Config(relevance_predictive="level"), seed=11)
-    for o, r in zip(stream[:600], rewards[:600]):
-        agent.step(o, r)
+    agent, stream, rewards = _half_run(Config(relevance_predictive="level"), 11, 10)
     path = tmp_path / "v8.npz"
     agent.save(path)
+    names = [f"rl.relevance.{n}" for n in Relevance.SINCE_VERSION_9]
     with np.load(path, allow_pickle=False) as archive:
-        names = [f"rl.relevance.{n}" for n in Relevance.SINCE_VERSION_9]
         assert set(names) <= set(archive.files)
-        arrays = {n: archive[n] for n in archive.files if n not in names}
-    np.savez_compressed(path, **arrays)
-    config = {k: v for k, v in agent.config.to_dict().items() if k != "relevance_predictive"}
-    _rewrite_meta(path, version=8, config=config)
+    _as_older_file(path, agent, 8, fields=("relevance_predictive",), arrays=names)
     loaded = Agent.load(path)
     assert loaded.config.relevance_predictive == "level"
     assert not loaded.learner.relevance.change_moments.any()
@@ -307,28 +312,19 @@ def test_a_version_8_file_loads_with_the_level_test_and_no_change_moments(tmp_pa
 def test_a_version_9_file_loads_with_the_best_value_target(tmp_path):
     """Version 9 files have no ``value_target`` and ``coarse_target``: their agents bootstrapped
     from the best estimate, and load that way, whatever the defaults are now."""
-    stream, rewards = _stream(12, 1200)
-    agent = Agent(6, 4, config=Config(value_target="best"), seed=12)
-    for o, r in zip(stream[:600], rewards[:600]):
-        agent.step(o, r)
+    agent, stream, rewards = _half_run(Config(value_target="best"), 12, 12)
     path = tmp_path / "v9.npz"
     agent.save(path)
-    config = {
-        k: v
-        for k, v in agent.config.to_dict().items()
-        if k not in ("value_target", "coarse_target")
-    }
-    _rewrite_meta(path, version=9, config=config)
+    _as_older_file(path, agent, 9, fields=("value_target", "coarse_target"))
     loaded = Agent.load(path)
     assert loaded.config.value_target == loaded.config.coarse_target == "best"
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
 def test_the_chosen_value_targets_survive_a_save(tmp_path):
-    stream, rewards = _stream(13, 1200)
-    agent = Agent(6, 4, config=Config(value_target="chosen", coarse_target="chosen"), seed=13)
-    for o, r in zip(stream[:600], rewards[:600]):
-        agent.step(o, r)
+    agent, stream, rewards = _half_run(
+        Config(value_target="chosen", coarse_target="chosen"), 13, 13
+    )
     agent.save(tmp_path / "chosen.npz")
     loaded = Agent.load(tmp_path / "chosen.npz")
     assert loaded.config.value_target == loaded.config.coarse_target == "chosen"
