@@ -344,19 +344,22 @@ class Config:
     value_rate: float = 0.2
     """Rate of the temporal-difference update of pair values (``"value"`` planner)."""
 
-    value_target: Literal["best", "chosen"] = "best"
+    value_target: Literal["best", "chosen", "chosen_known"] = "best"
     """What the pairs' temporal-difference targets (``"value"`` planner) take the next context
     to be worth. ``"best"``: the highest of its action estimates (Q-learning, Watkins 1989), the
     value of acting greedily from there. ``"chosen"``: the estimate of the action the agent then
     takes, optimism and all (SARSA, Rummery and Niranjan 1994; Sutton and Barto, section 6.4):
     the value of the policy it follows, exploration included, so that a context where trying
-    an action is costly (a pole near its fall) is worth less. Both read the estimates without
-    the optimism bonus. Not in the paper; measured in docs/experiments.md ("the value of the
-    action taken next")."""
+    an action is costly (a pole near its fall) is worth less. ``"chosen_known"``: the chosen
+    action's estimate where pairs predict for it in that context (its estimate rests on
+    experience there), the highest estimate where none does (it would rest on the coarse value
+    alone), so that a step into the unknown keeps the promise of its best action. All read the
+    estimates without the optimism bonus. Not in the paper; measured in docs/experiments.md
+    ("the value of the action taken next")."""
 
     coarse_target: Literal["best", "chosen"] = "best"
-    """The same choice as ``value_target`` for the coarse-coded value's targets
-    (``coarse_weight`` > 0)."""
+    """The choice of ``value_target`` (``"best"`` or ``"chosen"``) for the coarse-coded value's
+    targets (``coarse_weight`` > 0)."""
 
     unknown_value: float = 10.0
     """Value the ``"value"`` planner assumes for an action never tried in the current context.

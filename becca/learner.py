@@ -131,6 +131,7 @@ class ReinforcementLearner:
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
+        self._pair_weight = np.zeros(self.n_actions + 1)  # per slot, its predicting pairs' counts
         self._unit: np.ndarray | None = None  # this step's unit coarse code, for coarse_counts
         # The similarity of this step's context to every pair (predict_values), which the next
         # step's model update needs again: its cause is this context. None once the pairs'
@@ -485,6 +486,7 @@ class ReinforcementLearner:
         """
         n = self.n_pairs
         values = np.full(self.n_actions + 1, self.config.unknown_value)
+        self._pair_weight = np.zeros(self.n_actions + 1)  # filled by the threshold prediction
         if n == 0:
             if self.coarse is not None:
                 self._near[:] = 0.0
@@ -521,6 +523,7 @@ class ReinforcementLearner:
         slot = self.cause_action[predicting] + 1
         weight = self.count[predicting]
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
+        self._pair_weight = total
         weighted = np.bincount(
             slot, weights=weight * self.value[predicting], minlength=self.n_actions + 1
         )
@@ -586,14 +589,16 @@ class ReinforcementLearner:
         )
         return (weighted + c.prior_count * c.unknown_value) / (total + c.prior_count)
 
-    @staticmethod
-    def bootstrap_value(estimates: np.ndarray, action: int, target: str) -> float:
+    def bootstrap_value(self, estimates: np.ndarray, action: int, target: str) -> float:
         """What the present context is worth to a temporal-difference target of the last step:
         the highest of the action ``estimates`` (one per slot, IDLE first) for ``target``
         ``"best"`` (Q-learning), the estimate of the ``action`` just chosen for ``"chosen"``
-        (SARSA); see ``Config.value_target``."""
-        if target == "chosen":
-            return float(estimates[action + 1])
+        (SARSA), and for ``"chosen_known"`` the chosen action's estimate where pairs predict
+        for it in this context (:meth:`predict_values`), the highest elsewhere; see
+        ``Config.value_target``."""
+        slot = action + 1
+        if target == "chosen" or (target == "chosen_known" and self._pair_weight[slot] > 0):
+            return float(estimates[slot])
         return max(estimates.tolist())
 
     def update_value(self, pair: int, reward: float, following: float) -> None:

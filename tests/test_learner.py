@@ -216,13 +216,16 @@ def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(ca
     assert known >= 2  # some predictions came from pairs, not only from optimism
 
 
-@pytest.mark.parametrize("value_target, worth", [("best", (10.0, 9.0)), ("chosen", (3.25, 2.25))])
+@pytest.mark.parametrize(
+    "value_target, worth",
+    [("best", (10.0, 9.0)), ("chosen", (3.25, 2.25)), ("chosen_known", (3.25, 2.25))],
+)
 def test_value_target_bootstraps_from_the_best_or_the_chosen_action(value_target, worth):
     """One context; action 0 earns 1 and every other slot (idle and actions 1, 2) earns 0, and
     every action is random (exploration 1). With discount 0.9, Q-learning's targets learn the
     greedy values, Q(0) = 1 / (1 - 0.9) = 10 and 9 for the others; SARSA's learn those of the
     random policy followed, whose worth is 0.25 / (1 - 0.9) = 2.5: Q(0) = 1 + 0.9 x 2.5 = 3.25
-    and 2.25 for the others."""
+    and 2.25 for the others. Once every action has its pair, "chosen_known" is "chosen"."""
     config = Config(
         context="working_memory", coarse_weight=0.0, exploration=1.0, value_target=value_target
     )  # the pairs' values alone
@@ -258,3 +261,13 @@ def test_the_coarse_value_bootstraps_from_its_own_target(coarse_target):
         assert seen[-1] == pytest.approx(reward + config.discount * following)
         reward = float(rng.uniform(-1, 1))
     assert len(seen) == 399
+
+
+def test_chosen_known_bootstraps_from_the_chosen_action_only_where_pairs_predict_it():
+    rl = learner(Config(value_target="chosen_known"), n_features=2, n_actions=3)
+    estimates = np.array([1.0, 5.0, 2.0, 0.0])  # idle, actions 0, 1, 2
+    rl._pair_weight = np.array([0.0, 3.0, 2.0, 0.0])  # pairs predict for actions 0 and 1
+    assert rl.bootstrap_value(estimates, 1, "chosen_known") == 2.0  # known: its own estimate
+    assert rl.bootstrap_value(estimates, 2, "chosen_known") == 5.0  # unknown: the best
+    assert rl.bootstrap_value(estimates, 2, "chosen") == 0.0
+    assert rl.bootstrap_value(estimates, 2, "best") == 5.0
