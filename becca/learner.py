@@ -131,7 +131,8 @@ class ReinforcementLearner:
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
-        self._pair_weight = np.zeros(self.n_actions + 1)  # per slot, its predicting pairs' counts
+        # Per slot, the counts of the pairs predicting for it this step (set by _values_of).
+        self._pair_weight = np.zeros(self.n_actions + 1)
         self._unit: np.ndarray | None = None  # this step's unit coarse code, for coarse_counts
         # The similarity of this step's context to every pair (predict_values), which the next
         # step's model update needs again: its cause is this context. None once the pairs'
@@ -486,7 +487,6 @@ class ReinforcementLearner:
         """
         n = self.n_pairs
         values = np.full(self.n_actions + 1, self.config.unknown_value)
-        self._pair_weight = np.zeros(self.n_actions + 1)  # filled by the threshold prediction
         if n == 0:
             if self.coarse is not None:
                 self._near[:] = 0.0
@@ -496,6 +496,7 @@ class ReinforcementLearner:
             similarity = self._context_similarity(self.working_memory[: self.width])
             self._context_to_pairs = similarity
             if self.config.prediction == "kernel":
+                self._pair_weight[:] = 0.0  # no pair predicts by the threshold here
                 return self._kernel_values(similarity)
             predicting = (similarity >= self.config.similarity_threshold).nonzero()[0]
             if self.coarse is not None:
