@@ -344,7 +344,7 @@ class Config:
     value_rate: float = 0.2
     """Rate of the temporal-difference update of pair values (``"value"`` planner)."""
 
-    value_target: Literal["best", "chosen", "chosen_known"] = "best"
+    value_target: Literal["best", "chosen", "chosen_known"] = "chosen_known"
     """What the pairs' temporal-difference targets (``"value"`` planner) take the next context
     to be worth. ``"best"``: the highest of its action estimates (Q-learning, Watkins 1989), the
     value of acting greedily from there. ``"chosen"``: the estimate of the action the agent then
@@ -354,8 +354,10 @@ class Config:
     action's estimate where pairs predict for it in that context (its estimate rests on
     experience there), the highest estimate where none does (it would rest on the coarse value
     alone), so that a step into the unknown keeps the promise of its best action. All read the
-    estimates without the optimism bonus. Not in the paper; measured in docs/experiments.md
-    ("the value of the action taken next")."""
+    estimates without the optimism bonus. The default is ``"chosen_known"`` (since session 16;
+    ``"best"`` before, and in agent files of versions 1-9). Not in the paper; measured in
+    docs/benchmarks.md, "Config defaults", and docs/experiments.md ("the value of the action
+    taken next", "the chosen action's value where it is known")."""
 
     coarse_target: Literal["best", "chosen"] = "best"
     """The choice of ``value_target`` (``"best"`` or ``"chosen"``) for the coarse-coded value's

@@ -44,6 +44,9 @@ VARIANTS = {
     "optimism fades with the near pairs' counts only (coarse_counts False)": DEFAULT.replace(
         coarse_counts=False
     ),
+    "value targets from the best estimate (value_target best: Q-learning, the default before session 16)": (
+        DEFAULT.replace(value_target="best")
+    ),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
     "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(
         working_memory_decay=0.4

@@ -322,7 +322,11 @@ def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_cont
         v = np.vstack([w[:, None] * (causes - m[:, None]), np.full(rl.n_pairs, bias)])
         return u @ v / (np.linalg.norm(u) * np.linalg.norm(v, axis=0))
 
-    config = Config(relevance_interval=50, max_pairs=300, similarity_threshold=0.999)
+    # value_target "best": under it this stream's weights change (which inputs are relevant
+    # moves), and the check needs more than one set of them.
+    config = Config(
+        relevance_interval=50, max_pairs=300, similarity_threshold=0.999, value_target="best"
+    )
     agent = Agent(2 + 10, 2, seed=0, config=config)
     rl = agent.learner
     rng = np.random.default_rng(1)
