@@ -354,7 +354,7 @@ class Config:
     action's estimate where pairs predict for it in that context (its estimate rests on
     experience there), the highest estimate where none does (it would rest on the coarse value
     alone), so that a step into the unknown keeps the promise of its best action. All read the
-    estimates without the optimism bonus. The default is ``"chosen_known"`` (since session 16;
+    estimates without the optimism bonus. The default is ``"chosen_known"`` (since 2026-12-21;
     ``"best"`` before, and in agent files of versions 1-9). Not in the paper; measured in
     docs/benchmarks.md, "Config defaults", and docs/experiments.md ("the value of the action
     taken next", "the chosen action's value where it is known")."""

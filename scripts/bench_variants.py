@@ -44,7 +44,7 @@ VARIANTS = {
     "optimism fades with the near pairs' counts only (coarse_counts False)": DEFAULT.replace(
         coarse_counts=False
     ),
-    "value targets from the best estimate (value_target best: Q-learning, the default before session 16)": (
+    "value targets from the best estimate (value_target best: Q-learning, the default before 2026-12-21)": (
         DEFAULT.replace(value_target="best")
     ),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
