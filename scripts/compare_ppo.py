@@ -150,6 +150,7 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
         for a in ("random", "becca", "qlearning", "ppo", "dqn")
         if any(c["agent"] == a for c in cells)
     )
+    timed = tuple(a for a in ("becca", "ppo") if a in agents)  # ms/step columns
     at = revision()
     lines = [
         f"Reward earned while learning, {steps:,} steps per run, {seeds} seed(s) per world "
@@ -164,8 +165,9 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
         + " | ".join(f"{a} last-half" for a in agents)
         + " | "
         + " | ".join(f"{a} whole run" for a in agents)
-        + " | becca ms/step | ppo ms/step |",
-        "|---|" + "---:|" * (2 * len(agents) + 2),
+        + "".join(f" | {a} ms/step" for a in timed)
+        + " |",
+        "|---|" + "---:|" * (2 * len(agents) + len(timed)),
     ]
     for world in dict.fromkeys(c["world"] for c in cells):
         pick = lambda agent, key: [
@@ -175,8 +177,8 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
             _mean_std(pick(a, "mean")) for a in agents
         ]
         row += [
-            f"{np.median(pick('becca', 'ms_per_step')):.2f}",
-            f"{np.median(pick('ppo', 'ms_per_step')):.2f}" if pick("ppo", "ms_per_step") else "",
+            f"{np.median(pick(a, 'ms_per_step')):.2f}" if pick(a, "ms_per_step") else ""
+            for a in timed
         ]
         lines.append(f"| {world} | " + " | ".join(row) + " |")
     return "\n".join(lines)
