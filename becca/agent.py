@@ -25,12 +25,13 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 10
+FORMAT_VERSION = 11
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
     9: {"relevance_predictive": "level"},
     10: {"value_target": "best", "coarse_target": "best"},
+    11: {"effect_lookahead": 0.0},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -60,6 +61,7 @@ _CONFIG_BEFORE = {
         8: {},
         9: {},
         10: {},
+        11: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
@@ -400,11 +402,13 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.effect": ("i", ("p",), lambda z: (0, z["l"] - 1)),
     "rl.count": ("f", ("p",), lambda z: (0, np.inf)),
     "rl.value": ("f", ("p",), None),
+    "rl.reward_effect": ("f", ("p",), None),  # the lookahead's (file version 11 on)
     "rl.cause_working_memory": ("f", ("p", "L"), None),
     "rl.working_memory": ("f", ("L",), None),
     "rl.reward_map": ("f", ("L",), None),
     "rl.previous_working_memory": ("f", ("L",), None),
     "rl.action_values": ("f", ("a+1",), None),
+    "rl.one_time_reward": ("f", ("a+1",), None),  # the lookahead's (file version 11 on)
     # Relevance-weighted contexts (file version 3 on; see _SINCE)
     "rl.cause_norm": ("f", ("p",), lambda z: (0, np.inf)),
     "rl.cause_centre": ("f", ("p",), None),
@@ -450,19 +454,30 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
 
 
 _SINCE = {
-    name: {
-        "rl.coarse.trace": 5,
-        "rl.coarse.visits": 6,
-        "rl.coarse.reward_weights": 7,
-        "rl.coarse.reward_moments": 7,
-        "rl.relevance.change_moments": 9,
-        "rl.relevance.reward_change_moments": 9,
-        "rl.relevance.reward_change_mean": 9,
-    }.get(name, 4 if name.startswith("rl.coarse.") else 3)
-    for name in _ARRAYS
-    if name.startswith(
-        ("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f", "rl.coarse.")
-    )
+    **{
+        name: {
+            "rl.coarse.trace": 5,
+            "rl.coarse.visits": 6,
+            "rl.coarse.reward_weights": 7,
+            "rl.coarse.reward_moments": 7,
+            "rl.relevance.change_moments": 9,
+            "rl.relevance.reward_change_moments": 9,
+            "rl.relevance.reward_change_mean": 9,
+        }.get(name, 4 if name.startswith("rl.coarse.") else 3)
+        for name in _ARRAYS
+        if name.startswith(
+            (
+                "rl.relevance.",
+                "rl.cause_n",
+                "rl.cause_c",
+                "rl.context",
+                "rl.previous_f",
+                "rl.coarse.",
+            )
+        )
+    },
+    "rl.reward_effect": 11,
+    "rl.one_time_reward": 11,
 }
 """The file version each array first appears in (arrays not named here are in every version)."""
 

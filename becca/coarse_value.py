@@ -80,6 +80,8 @@ class CoarseValue:
             ``"conjunctions"`` (its products, or its inputs where no product is active).
         potential: the weight of the reward potential Phi in every value, in [0, 1]; 0 is off.
         potential_rate: the normalized step size of the reward regression, in (0, 1].
+        fit_reward: fit the reward regression r_hat even with the potential off (for the
+            learner's lookahead, :attr:`becca.Config.effect_lookahead`).
     """
 
     def __init__(
@@ -92,6 +94,7 @@ class CoarseValue:
         count_code: str = "code",
         potential: float = 0.0,
         potential_rate: float = 0.05,
+        fit_reward: bool = False,
     ) -> None:
         if count_code not in ("code", "conjunctions"):
             raise ValueError(f"count_code is {count_code!r}, expected 'code' or 'conjunctions'")
@@ -112,6 +115,7 @@ class CoarseValue:
         self.visits = np.zeros_like(self.theta)  # per slot, the sum of its steps' unit codes
         self.potential = float(potential)
         self.potential_rate = float(potential_rate)
+        self.fit_reward = bool(fit_reward) or self.potential != 0.0
         self.reward_weights = np.zeros(self.theta.shape[1])  # w of r_hat = w . phi
         # Running mean of the reward, its variance and the prediction's squared error.
         self.reward_moments = np.zeros(3)
@@ -144,15 +148,20 @@ class CoarseValue:
         return self.theta @ phi + self.potential_of(phi)
 
     def learn_reward(self, phi: np.ndarray, reward: float) -> None:
-        """Fit r_hat to the ``reward`` seen at the code ``phi`` (nothing when the potential is off)."""
-        if self.potential == 0.0:
+        """Fit r_hat to the ``reward`` seen at the code ``phi`` (only with the potential on or
+        ``fit_reward``)."""
+        if not self.fit_reward:
             return
-        error = reward - float(self.reward_weights @ phi)
+        error = reward - self.predicted_reward(phi)
         self.reward_weights += self.potential_rate * error * phi / float(phi @ phi)
         moments = self.reward_moments
         moments[0] += REWARD_FIT_RATE * (reward - moments[0])
         moments[1] += REWARD_FIT_RATE * ((reward - moments[0]) ** 2 - moments[1])
         moments[2] += REWARD_FIT_RATE * (error**2 - moments[2])
+
+    def predicted_reward(self, phi: np.ndarray) -> float:
+        """r_hat at the code ``phi``: the reward the regression predicts there."""
+        return float(self.reward_weights @ phi)
 
     def reward_fit(self) -> float:
         """R^2 of the reward prediction: 1 - (its mean squared error) / (the reward's
@@ -166,7 +175,7 @@ class CoarseValue:
         """Phi at the code ``phi``: potential x R^2 x r_hat / (1 - discount), value units."""
         if self.potential == 0.0:
             return 0.0
-        return self.potential * self.reward_fit() * self.horizon * float(self.reward_weights @ phi)
+        return self.potential * self.reward_fit() * self.horizon * self.predicted_reward(phi)
 
     def unit_code(self, phi: np.ndarray) -> np.ndarray:
         """The code the pseudo-counts are taken in: phi without its constant element (with

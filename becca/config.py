@@ -300,6 +300,21 @@ class Config:
     reward_potential_rate: float = 0.05
     """Normalized step size of the reward regression of ``reward_potential``, in (0, 1]."""
 
+    effect_lookahead: float = 0.0
+    """Weight of the pairs' lookahead in each choice, in [0, 1]; 0 (the default) turns it off
+    (file versions 1-10). The paper's planner rates a pair by the reward of its effect; this
+    rates it by the change of reward its effect brought. Each pair also keeps its effect on
+    the reward: the mean change of the predicted reward r_hat (the regression of
+    ``reward_potential``, fitted whenever this is on) over the transitions counted in it. Each
+    action keeps its one-time reward: the mean of the reward it brings beyond r_hat (an energy
+    cost, say). The choice adds effect_lookahead x R^2 x (the predicting pairs' count-weighted
+    mean effect / (1 - discount) + the action's one-time reward): a move that has raised the
+    predicted reward is worth that gain for as long as it lasts. Like the optimism it steers
+    the choice and is left out of what is learned. Needs the coarse value (``coarse_weight``
+    > 0). Measured in docs/experiments.md ("reach: the score comes from holding still"): with
+    ``reward_potential=1`` it takes reach from 0.29 to 0.39 at 50,000 steps (medians over six
+    seeds), and alone it costs arm_camera 0.11, so the default is off."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -375,6 +390,17 @@ class Config:
     """Whether "no action" (all zeros) is one of the agent's choices, beside the one-hot
     actions. The paper's actions are one-hot (False); the default allows idling, which the
     worlds accept and which costs nothing where moving costs energy."""
+
+    def has_coarse_value(self) -> bool:
+        """Whether this config asks for a coarse-coded value (:mod:`becca.coarse_value`):
+        ``coarse_weight`` > 0 with the value planner, relevant contexts and threshold
+        prediction. The learner keeps one when it also has observation inputs to code."""
+        return (
+            self.coarse_weight > 0
+            and self.planner == "value"
+            and self.context == "relevant"
+            and self.prediction == "threshold"
+        )
 
     def replace(self, **changes: Any) -> "Config":
         """A copy with ``changes`` applied (validated)."""
@@ -455,6 +481,7 @@ class Config:
         _check_range("kernel_floor", self.kernel_floor, 0.0, 1.0, high_open=True)
         _check_range("optimism_power", self.optimism_power, 0.0, 4.0, low_open=True)
         _check_range("reward_potential", self.reward_potential, 0.0, 1.0)
+        _check_range("effect_lookahead", self.effect_lookahead, 0.0, 1.0)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),
@@ -476,6 +503,13 @@ class Config:
                 raise ValueError(
                     f"Config.{name} must be True or False, got {getattr(self, name)!r}"
                 )
+        if self.effect_lookahead > 0 and not self.has_coarse_value():
+            raise ValueError(
+                f"Config.effect_lookahead is {self.effect_lookahead!r}, which needs the coarse "
+                "value: coarse_weight > 0, planner 'value', context 'relevant' and prediction "
+                f"'threshold' (got {self.coarse_weight!r}, {self.planner!r}, {self.context!r}, "
+                f"{self.prediction!r})"
+            )
 
 
 @functools.cache

@@ -35,7 +35,11 @@ weighted by each input's relevance (:mod:`becca.relevance`) and taken about each
 mean; ``Config.paper()`` compares whole working memories, as the paper does. With
 ``Config.coarse_weight`` > 0 (the default) each action's value also draws on a coarse-coded
 value (:mod:`becca.coarse_value`), which generalizes across contexts, and exploration is an
-optimism bonus that fades with the action's experience near the present context.
+optimism bonus that fades with the action's experience near the present context. With
+``Config.effect_lookahead`` > 0 (off by default) each pair also keeps the change of predicted
+reward its transitions brought (:meth:`learn_reward_effect`), and the choice adds it as if it
+lasted (:meth:`_lookahead_of`): the paper's step 5.1, the reward of a pair's effect, taken as a
+change.
 
 Actions are discrete: index ``a`` in 0..n_actions-1 is the one-hot action vector
 ``e_a``; ``IDLE`` (-1) is the all-zeros vector (no action).
@@ -52,18 +56,19 @@ from .relevance import Relevance
 IDLE = -1
 _INITIAL_CAPACITY = 256
 
+# Rates of the lookahead's learning (Config.effect_lookahead): a pair's reward effect is the mean
+# of its transitions' changes of r_hat while it has few (rate 1 / count), then a running mean at
+# EFFECT_RATE, so that it follows r_hat as r_hat is learned; an action's one-time reward is a
+# running mean over about the last hundred times it was taken.
+EFFECT_RATE = 0.05
+ONE_TIME_RATE = 0.01
+
 
 def uses_coarse_value(config: Config, n_primitive: int) -> bool:
     """Whether a learner with ``config`` and ``n_primitive`` observation inputs keeps a
     coarse-coded value: ``coarse_weight`` > 0 with the value planner, relevant contexts and
     threshold prediction."""
-    return (
-        config.coarse_weight > 0
-        and config.planner == "value"
-        and config.context == "relevant"
-        and config.prediction == "threshold"
-        and n_primitive > 0
-    )
+    return config.has_coarse_value() and n_primitive > 0
 
 
 class ReinforcementLearner:
@@ -131,6 +136,10 @@ class ReinforcementLearner:
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
+        self._lookahead = np.zeros(self.n_actions + 1)  # the part that is the pairs' lookahead
+        self._effect_sum = np.zeros(self.n_actions + 1)  # per slot, sum of count x reward effect
+        # Per action slot, the mean reward beyond r_hat that it brings (Config.effect_lookahead).
+        self.one_time_reward = np.zeros(self.n_actions + 1)
         # Per slot, the counts of the pairs predicting for it this step (set by _values_of).
         self._pair_weight = np.zeros(self.n_actions + 1)
         self._unit: np.ndarray | None = None  # this step's unit coarse code, for coarse_counts
@@ -147,6 +156,7 @@ class ReinforcementLearner:
             "effect": np.int64,
             "count": np.float64,
             "value": np.float64,
+            "reward_effect": np.float64,
             "cause_norm": np.float64,
             "cause_centre": np.float64,
         }
@@ -197,11 +207,13 @@ class ReinforcementLearner:
                 self.coarse.see_reward(reward)
                 self._phi = self.coarse.code(self.working_memory, self.context_weights)
                 self.coarse.learn_reward(self._phi, reward)
+                if self.config.effect_lookahead > 0 and self._previous_phi is not None:
+                    self.learn_reward_effect(reward)
             self.action_values = self.predict_values()
             action = self.explore(self.greedy(self.action_values))
             # The optimism of the coarse-coded value steers the choice only; the values learned
             # are those of the estimates (bootstrapped optimism would inflate every value).
-            estimates = self.action_values - self._bonus
+            estimates = self.action_values - self._bonus - self._lookahead
             if self.last_pair is not None:
                 following = self.bootstrap_value(estimates, action, self.config.value_target)
                 self.update_value(self.last_pair, reward, following)
@@ -310,6 +322,7 @@ class ReinforcementLearner:
                 c.coarse_count_code,
                 c.reward_potential,
                 c.reward_potential_rate,
+                fit_reward=c.effect_lookahead > 0,
             )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
@@ -418,6 +431,7 @@ class ReinforcementLearner:
         self.effect[pair] = effect
         self.count[pair] = 1.0
         self.value[pair] = 0.0
+        self.reward_effect[pair] = 0.0
         return pair
 
     def working_memory_similarity(self) -> np.ndarray:
@@ -525,6 +539,10 @@ class ReinforcementLearner:
         weight = self.count[predicting]
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
         self._pair_weight = total
+        if self.config.effect_lookahead > 0:
+            self._effect_sum = np.bincount(
+                slot, weights=weight * self.reward_effect[predicting], minlength=total.size
+            ).astype(np.float64)
         weighted = np.bincount(
             slot, weights=weight * self.value[predicting], minlength=self.n_actions + 1
         )
@@ -557,6 +575,8 @@ class ReinforcementLearner:
             near = np.maximum(near, self.coarse.counts(self._unit))
         self._bonus[:] = self.config.unknown_value / (1.0 + near) ** self.config.optimism_power
         values[:] = (weighted + k * q) / (total + k) + self._bonus
+        if self.config.effect_lookahead > 0:
+            values += self._lookahead_of(total)
         return values
 
     def _near_pairs(self, similarity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -589,6 +609,29 @@ class ReinforcementLearner:
             slot, weights=weight * self.value[near], minlength=self.n_actions + 1
         )
         return (weighted + c.prior_count * c.unknown_value) / (total + c.prior_count)
+
+    def learn_reward_effect(self, reward: float) -> None:
+        """The lookahead's learning (``Config.effect_lookahead``), on the transition just seen:
+        the pair it was counted in moves its reward effect toward the change of the predicted
+        reward r_hat over it (at rate 1 / count, at least ``EFFECT_RATE``), and the action its
+        one-time reward toward the reward beyond r_hat (at ``ONE_TIME_RATE``)."""
+        now = self.coarse.predicted_reward(self._phi)
+        if self.last_pair is not None:
+            pair = self.last_pair
+            change = now - self.coarse.predicted_reward(self._previous_phi)
+            rate = max(1.0 / self.count[pair], EFFECT_RATE)
+            self.reward_effect[pair] += rate * (change - self.reward_effect[pair])
+        slot = self.previous_action + 1
+        self.one_time_reward[slot] += ONE_TIME_RATE * (reward - now - self.one_time_reward[slot])
+
+    def _lookahead_of(self, total: np.ndarray) -> np.ndarray:
+        """Each action's lookahead, into ``_lookahead``: effect_lookahead x R^2 x (its predicting
+        pairs' count-weighted mean reward effect / (1 - discount), 0 where none predicts, plus
+        its one-time reward)."""
+        effect = np.divide(self._effect_sum, total, out=np.zeros(total.size), where=total > 0)
+        trust = self.config.effect_lookahead * self.coarse.reward_fit()
+        self._lookahead[:] = trust * (effect * self.coarse.horizon + self.one_time_reward)
+        return self._lookahead
 
     def bootstrap_value(self, estimates: np.ndarray, action: int, target: str) -> float:
         """What the present context is worth to a temporal-difference target of the last step:
@@ -643,6 +686,7 @@ class ReinforcementLearner:
         "effect",
         "count",
         "value",
+        "reward_effect",
         "cause_norm",
         "cause_centre",
     )
@@ -688,6 +732,7 @@ class ReinforcementLearner:
             self.coarse.reward_moments if self.coarse is not None else np.zeros(3)
         )
         arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
+        arrays["one_time_reward"] = self.one_time_reward
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
@@ -701,6 +746,8 @@ class ReinforcementLearner:
         for name in self._PAIR_FIELDS:
             if name in ("cause_norm", "cause_centre") and name not in arrays:  # before version 3
                 continue
+            if name == "reward_effect" and name not in arrays:  # before version 11
+                continue
             getattr(self, name)[:n] = arrays[name]
         self.cause_working_memory[:, :n] = np.asarray(arrays["cause_working_memory"]).T
         self.n_pairs = n
@@ -709,6 +756,8 @@ class ReinforcementLearner:
         self.reward_map = np.array(arrays["reward_map"], dtype=np.float64)
         self.previous_working_memory = np.array(arrays["previous_working_memory"], dtype=np.float64)
         self.action_values = np.array(arrays["action_values"], dtype=np.float64)
+        if "one_time_reward" in arrays:  # file version 11 on
+            self.one_time_reward = np.array(arrays["one_time_reward"], dtype=np.float64)
         if self.relevant:  # the state of relevance-weighted contexts (file version 3 on)
             self.context_weights = np.array(arrays["context_weights"], dtype=np.float64)
             self.previous_features = np.array(arrays["previous_features"], dtype=np.float64)

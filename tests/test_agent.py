@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11\]",
     ):
         Agent.load(path)
 
@@ -485,3 +485,21 @@ def test_attention_takes_grouped_inputs_only_when_configured(attend_grouped):
     assert ungrouped.size > 0 and attendable[ungrouped].all()
     own = 6 + np.flatnonzero(fc.feature_group[: agent.n_features] == g)
     assert own.size > 0 and attendable[own].all()
+
+
+def test_a_version_10_file_loads_without_the_lookahead_it_did_not_have(tmp_path):
+    """Version 10 files predate ``effect_lookahead``: they hold no reward effects and no
+    one-time rewards, and load with the lookahead off."""
+    agent, stream, rewards = _half_run(Config(), 14, 14)
+    path = tmp_path / "v10.npz"
+    agent.save(path)
+    _as_older_file(
+        path,
+        agent,
+        10,
+        fields=("effect_lookahead",),
+        arrays=("rl.reward_effect", "rl.one_time_reward"),
+    )
+    loaded = Agent.load(path)
+    assert loaded.config.effect_lookahead == 0.0
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
