@@ -313,7 +313,8 @@ class Config:
     the choice and is left out of what is learned. Needs the coarse value (``coarse_weight``
     > 0). Measured in docs/experiments.md ("reach: the score comes from holding still"): with
     ``reward_potential=1`` it takes reach from 0.29 to 0.39 at 50,000 steps (medians over six
-    seeds), and alone it costs arm_camera 0.11, so the default is off."""
+    seeds) and to 0.478 at 100,000 (PPO 0.412); alone it costs arm_camera 0.11 and drops
+    CartPole to 15-18 steps per episode, so the default is off."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
