@@ -137,7 +137,6 @@ class ReinforcementLearner:
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
         self._lookahead = np.zeros(self.n_actions + 1)  # the part that is the pairs' lookahead
-        self._effect_sum = np.zeros(self.n_actions + 1)  # per slot, sum of count x reward effect
         # Per action slot, the mean reward beyond r_hat that it brings (Config.effect_lookahead).
         self.one_time_reward = np.zeros(self.n_actions + 1)
         # Per slot, the counts of the pairs predicting for it this step (set by _values_of).
@@ -213,7 +212,9 @@ class ReinforcementLearner:
             action = self.explore(self.greedy(self.action_values))
             # The optimism of the coarse-coded value steers the choice only; the values learned
             # are those of the estimates (bootstrapped optimism would inflate every value).
-            estimates = self.action_values - self._bonus - self._lookahead
+            estimates = self.action_values - self._bonus
+            if self.config.effect_lookahead > 0:
+                estimates -= self._lookahead
             if self.last_pair is not None:
                 following = self.bootstrap_value(estimates, action, self.config.value_target)
                 self.update_value(self.last_pair, reward, following)
@@ -539,15 +540,14 @@ class ReinforcementLearner:
         weight = self.count[predicting]
         total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
         self._pair_weight = total
-        if self.config.effect_lookahead > 0:
-            self._effect_sum = np.bincount(
-                slot, weights=weight * self.reward_effect[predicting], minlength=total.size
-            ).astype(np.float64)
         weighted = np.bincount(
             slot, weights=weight * self.value[predicting], minlength=self.n_actions + 1
         )
         if self.coarse is not None:
-            return self._coarse_values(total, weighted, values)
+            self._coarse_values(total, weighted, values)
+            if self.config.effect_lookahead > 0:
+                values += self._lookahead_of(slot, weight * self.reward_effect[predicting], total)
+            return values
         known = total > 0
         values[known] = weighted[known] / total[known]
         return values
@@ -575,8 +575,6 @@ class ReinforcementLearner:
             near = np.maximum(near, self.coarse.counts(self._unit))
         self._bonus[:] = self.config.unknown_value / (1.0 + near) ** self.config.optimism_power
         values[:] = (weighted + k * q) / (total + k) + self._bonus
-        if self.config.effect_lookahead > 0:
-            values += self._lookahead_of(total)
         return values
 
     def _near_pairs(self, similarity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -624,11 +622,15 @@ class ReinforcementLearner:
         slot = self.previous_action + 1
         self.one_time_reward[slot] += ONE_TIME_RATE * (reward - now - self.one_time_reward[slot])
 
-    def _lookahead_of(self, total: np.ndarray) -> np.ndarray:
+    def _lookahead_of(
+        self, slot: np.ndarray, weighted_effect: np.ndarray, total: np.ndarray
+    ) -> np.ndarray:
         """Each action's lookahead, into ``_lookahead``: effect_lookahead x R^2 x (its predicting
         pairs' count-weighted mean reward effect / (1 - discount), 0 where none predicts, plus
-        its one-time reward)."""
-        effect = np.divide(self._effect_sum, total, out=np.zeros(total.size), where=total > 0)
+        its one-time reward). The predicting pairs' action ``slot`` and count x reward effect
+        ``weighted_effect`` come from :meth:`_values_of`, with ``total`` their counts per slot."""
+        effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
+        effect = np.divide(effect_sum, total, out=np.zeros(total.size), where=total > 0)
         trust = self.config.effect_lookahead * self.coarse.reward_fit()
         self._lookahead[:] = trust * (effect * self.coarse.horizon + self.one_time_reward)
         return self._lookahead
@@ -690,6 +692,7 @@ class ReinforcementLearner:
         "cause_norm",
         "cause_centre",
     )
+    _PAIR_FIELDS_SINCE = {"cause_norm": 3, "cause_centre": 3, "reward_effect": 11}  # file version
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         n = self.n_pairs
@@ -744,9 +747,7 @@ class ReinforcementLearner:
         self.n_pairs = 0
         self._allocate(max(_INITIAL_CAPACITY, n))
         for name in self._PAIR_FIELDS:
-            if name in ("cause_norm", "cause_centre") and name not in arrays:  # before version 3
-                continue
-            if name == "reward_effect" and name not in arrays:  # before version 11
+            if name in self._PAIR_FIELDS_SINCE and name not in arrays:  # an older file
                 continue
             getattr(self, name)[:n] = arrays[name]
         self.cause_working_memory[:, :n] = np.asarray(arrays["cause_working_memory"]).T
