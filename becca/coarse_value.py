@@ -38,10 +38,13 @@ slot's value also holds a part all slots share, the potential of the context,
 
     q(a) = theta[a] . phi(x) + Phi(x),   Phi(x) = potential x R^2 x r_hat(x) / (1 - discount)
 
-with r_hat(x) = w . phi(x) the reward predicted at the context (normalized LMS on the reward
-seen with each code, at ``potential_rate``) and R^2 the fraction of the reward's variance
-that prediction explains (running moments, 0 to 1): the worth of holding the present reward,
-trusted as far as the reward is predictable from what is observed. The temporal-difference
+with r_hat(x) = w . phi(x) the reward predicted to follow the context (normalized LMS on the
+reward of the step taken from each code, at ``potential_rate``) and R^2 the fraction of the
+reward's variance that prediction explains (running moments, 0 to 1): the worth of holding
+the reward the context leads to, trusted as far as it is predictable from what is observed.
+The reward is fitted to the context it follows, not to the one it arrives with, because a
+world may pay for a transition: CartPole's -1 for a fall arrives with the next episode's
+first observation, and fitted to that it would make the balanced start look bad. The temporal-difference
 error is that of q, so theta learns what the potential leaves: how each action differs from
 the context's worth (in the spirit of potential-based shaping, Ng, Harada and Russell, 1999,
 and of a dueling split of value and advantage, Wang et al., 2016, with the context's part
@@ -148,8 +151,8 @@ class CoarseValue:
         return self.theta @ phi + self.potential_of(phi)
 
     def learn_reward(self, phi: np.ndarray, reward: float) -> None:
-        """Fit r_hat to the ``reward`` seen at the code ``phi`` (only with the potential on or
-        ``fit_reward``)."""
+        """Fit r_hat at the code ``phi`` to the ``reward`` of the step taken from it (only with
+        the potential on or ``fit_reward``)."""
         if not self.fit_reward:
             return
         error = reward - self.predicted_reward(phi)
@@ -160,7 +163,7 @@ class CoarseValue:
         moments[2] += REWARD_FIT_RATE * (error**2 - moments[2])
 
     def predicted_reward(self, phi: np.ndarray) -> float:
-        """r_hat at the code ``phi``: the reward the regression predicts there."""
+        """r_hat at the code ``phi``: the reward the regression predicts for the next step."""
         return float(self.reward_weights @ phi)
 
     def reward_fit(self) -> float:

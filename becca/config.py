@@ -284,18 +284,20 @@ class Config:
     reward_potential: float = 0.0
     """How much of the coarse-coded value (``coarse_weight`` > 0) is a shared potential, in
     [0, 1]: every action's coarse value is theta[a] . phi plus Phi(context), with Phi =
-    reward_potential x R^2 x r_hat / (1 - discount). r_hat is the reward predicted from the
-    coarse code phi of the present context (a linear regression learned at
-    ``reward_potential_rate``), R^2 the fraction of the reward's variance it explains (0 to
-    1, running), and r_hat / (1 - discount) the value of keeping that reward. The part every
-    action shares (the context's worth) is then learned once, from the reward, instead of
-    once per action by temporal differences, and the action weights learn only how actions
-    differ from it. Where the reward is not a function of what is observed (CartPole's -1
-    arrives with the reset observation) R^2 is near 0 and so is Phi. 0 (the default) turns
-    it off (file versions 1-6). Measured in docs/experiments.md ("a reward potential for
-    the coarse value"): 1 takes reach from 0.19 to 0.30 at 50,000 steps, and costs CartPole,
-    dmc:reacher-easy and distracted:tracking, where a reward seen now does not last; so the
-    default is off."""
+    reward_potential x R^2 x r_hat / (1 - discount). r_hat is the reward predicted to follow
+    the present context, from its coarse code phi (a linear regression, learned at
+    ``reward_potential_rate`` on the reward of the step taken from each context), R^2 the
+    fraction of the reward's variance it explains (0 to 1, running), and r_hat / (1 -
+    discount) the value of keeping that reward. The part every action shares (the context's
+    worth) is then learned once, from the reward, instead of once per action by temporal
+    differences, and the action weights learn only how actions differ from it. Where the
+    reward is not predictable from what is observed R^2 is near 0 and so is Phi. 0 (the
+    default) turns it off (file versions 1-6). Measured in docs/experiments.md ("a reward
+    potential for the coarse value", and "the predicted reward is that of the step a context
+    leads to" for the present fit): 1 takes reach from 0.21 to 0.31 at 50,000 steps (medians
+    over six seeds) and costs CartPole (166 steps per episode against 268, six seeds) and,
+    measured with the earlier fit to the reward arriving with a context, dmc:reacher-easy
+    and distracted:tracking, where a reward seen now does not last; so the default is off."""
 
     reward_potential_rate: float = 0.05
     """Normalized step size of the reward regression of ``reward_potential``, in (0, 1]."""
@@ -306,15 +308,18 @@ class Config:
     rates it by the change of reward its effect brought. Each pair also keeps its effect on
     the reward: the mean change of the predicted reward r_hat (the regression of
     ``reward_potential``, fitted whenever this is on) over the transitions counted in it. Each
-    action keeps its one-time reward: the mean of the reward it brings beyond r_hat (an energy
-    cost, say). The choice adds effect_lookahead x R^2 x (the predicting pairs' count-weighted
-    mean effect / (1 - discount) + the action's one-time reward): a move that has raised the
-    predicted reward is worth that gain for as long as it lasts. Like the optimism it steers
-    the choice and is left out of what is learned. Needs the coarse value (``coarse_weight``
-    > 0). Measured in docs/experiments.md ("reach: the score comes from holding still"): with
-    ``reward_potential=1`` it takes reach from 0.29 to 0.39 at 50,000 steps (medians over six
-    seeds) and to 0.478 at 100,000 (PPO 0.412); alone it costs arm_camera 0.11 and drops
-    CartPole to 15-18 steps per episode, so the default is off."""
+    action keeps its one-time reward: the mean of the reward it brings beyond what r_hat
+    predicted before it (an energy cost, say). The choice adds effect_lookahead x R^2 x (the
+    predicting pairs' count-weighted mean effect / (1 - discount) + the action's one-time
+    reward): a move that has raised the predicted reward is worth that gain for as long as it
+    lasts. Like the optimism it steers the choice and is left out of what is learned. Needs
+    the coarse value (``coarse_weight`` > 0). Measured in docs/experiments.md ("reach: the
+    score comes from holding still", and "the predicted reward is that of the step a context
+    leads to" for the present fit of r_hat): with ``reward_potential=1`` it takes reach from
+    0.31 to 0.45 at 50,000 steps (normalized medians over six seeds; the default 0.21) and to
+    a last-half reward of 0.483 at 100,000 (PPO 0.412), and costs arm_camera (a last-half
+    0.778 against 0.853, three seeds) and CartPole (183 steps per episode against 268, six
+    seeds), so the default is off."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity

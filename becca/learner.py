@@ -205,9 +205,10 @@ class ReinforcementLearner:
             if self.coarse is not None:
                 self.coarse.see_reward(reward)
                 self._phi = self.coarse.code(self.working_memory, self.context_weights)
-                self.coarse.learn_reward(self._phi, reward)
-                if self.config.effect_lookahead > 0 and self._previous_phi is not None:
-                    self.learn_reward_effect(reward)
+                if self._previous_phi is not None:
+                    self.coarse.learn_reward(self._previous_phi, reward)
+                    if self.config.effect_lookahead > 0:
+                        self.learn_reward_effect(reward)
             self.action_values = self.predict_values()
             action = self.explore(self.greedy(self.action_values))
             # The optimism of the coarse-coded value steers the choice only; the values learned
@@ -612,15 +613,16 @@ class ReinforcementLearner:
         """The lookahead's learning (``Config.effect_lookahead``), on the transition just seen:
         the pair it was counted in moves its reward effect toward the change of the predicted
         reward r_hat over it (at rate 1 / count, at least ``EFFECT_RATE``), and the action its
-        one-time reward toward the reward beyond r_hat (at ``ONE_TIME_RATE``)."""
-        now = self.coarse.predicted_reward(self._phi)
+        one-time reward toward the reward beyond what r_hat predicted for it (at
+        ``ONE_TIME_RATE``)."""
+        before = self.coarse.predicted_reward(self._previous_phi)
         if self.last_pair is not None:
             pair = self.last_pair
-            change = now - self.coarse.predicted_reward(self._previous_phi)
+            change = self.coarse.predicted_reward(self._phi) - before
             rate = max(1.0 / self.count[pair], EFFECT_RATE)
             self.reward_effect[pair] += rate * (change - self.reward_effect[pair])
         slot = self.previous_action + 1
-        self.one_time_reward[slot] += ONE_TIME_RATE * (reward - now - self.one_time_reward[slot])
+        self.one_time_reward[slot] += ONE_TIME_RATE * (reward - before - self.one_time_reward[slot])
 
     def _lookahead_of(
         self, slot: np.ndarray, weighted_effect: np.ndarray, total: np.ndarray

@@ -39,14 +39,17 @@ def test_climbing_pairs_raise_the_predicted_reward_and_moving_costs_once():
     effect, action = learner.reward_effect[:n], learner.cause_action[:n]
     climbs, descents, idles = effect[action == 0], effect[action == 1], effect[action == -1]
     assert climbs.size and descents.size and idles.size
-    # A climb from below the top raises the height by 1/7, a descent lowers it, idling keeps it.
-    assert np.median(climbs) == pytest.approx(1 / 7, abs=0.03)
-    assert np.median(descents) == pytest.approx(-1 / 7, abs=0.03)
+    # r_hat of a rung is the mean reward of the next step under random actions: the rung's
+    # height (the neighbours' +-1/7 cancel) inside the ladder, so a climb raises it by 1/7
+    # there and by 2/21 to or from an end rung (where one move is blocked); a descent lowers
+    # it as much; idling keeps it.
+    assert 2 / 21 - 0.02 < np.median(climbs) < 1 / 7 + 0.02
+    assert -1 / 7 - 0.02 < np.median(descents) < -2 / 21 + 0.02
     assert np.abs(idles).max() < 1e-3
-    # A move brings its cost beyond the predicted reward, idling nothing; r_hat's own level
-    # (it averages the costs paid on arrival) shifts all three alike.
+    # Beyond r_hat, idling brings back the mean cost of a step (2/3 COST), a climb the 1/7 it
+    # gains less the third of COST it pays above that mean, a descent the 1/7 it loses more.
     assert learner.one_time_reward[0] - learner.one_time_reward[1:] == pytest.approx(
-        [COST, COST], abs=0.05
+        [COST - 1 / 7, COST + 1 / 7], abs=0.05
     )
 
 
@@ -75,3 +78,26 @@ def test_the_lookahead_survives_a_save(tmp_path):
     np.testing.assert_array_equal(
         _climb(agent, 500, rung, reward)[0], _climb(loaded, 500, rung, reward)[0]
     )
+
+
+def test_the_predicted_reward_is_that_of_the_step_a_context_leads_to():
+    # A cliff: stepping up from the top rung pays -1 and restarts at the middle rung, whose
+    # observation is the one that arrives with the -1 (as CartPole's fall arrives with the
+    # next episode's first observation). r_hat must put the -1 at the top, not at the start.
+    agent = Agent(POSITIONS, 2, config=Config(effect_lookahead=1.0, exploration=1.0), seed=1)
+    start, top = POSITIONS // 2, POSITIONS - 1
+    rung, reward, predicted = start, 0.0, [[] for _ in range(POSITIONS)]
+    for step in range(4000):
+        action = agent.step(np.eye(POSITIONS)[rung], reward)
+        learner = agent.learner
+        if step >= 2000:
+            predicted[rung].append(learner.coarse.predicted_reward(learner._phi))
+        reward = 0.0
+        if action[0] and rung == top:
+            rung, reward = start, -1.0
+        elif action.any():
+            rung = int(np.clip(rung + (1 if action[0] else -1), 0, top))
+    r_hat = np.array([np.mean(p) for p in predicted])
+    # From the top a third of the random actions fall; from anywhere else none does.
+    assert r_hat[top] == pytest.approx(-1 / 3, abs=0.1)
+    assert np.abs(np.delete(r_hat, top)).max() < 0.05
