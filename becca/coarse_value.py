@@ -44,11 +44,11 @@ reward's variance that prediction explains (running moments, 0 to 1): the worth 
 the reward the context leads to, trusted as far as it is predictable from what is observed.
 The reward is fitted to the context it follows, not to the one it arrives with, because a
 world may pay for a transition: CartPole's -1 for a fall arrives with the next episode's
-first observation, and fitted to that it would make the balanced start look bad. The temporal-difference
-error is that of q, so theta learns what the potential leaves: how each action differs from
-the context's worth (in the spirit of potential-based shaping, Ng, Harada and Russell, 1999,
-and of a dueling split of value and advantage, Wang et al., 2016, with the context's part
-learned from the reward rather than by bootstrapping).
+first observation, and fitted to that it would make the balanced start look bad. The
+temporal-difference error is that of q, so theta learns what the potential leaves: how each
+action differs from the context's worth (in the spirit of potential-based shaping, Ng,
+Harada and Russell, 1999, and of a dueling split of value and advantage, Wang et al., 2016,
+with the context's part learned from the reward rather than by bootstrapping).
 
 Products are taken over the first ``MAX_CONJUNCTION_INPUTS`` inputs only (at most
 8,128 of them); beyond that the code is the inputs alone.
