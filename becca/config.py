@@ -318,8 +318,9 @@ class Config:
     leads to" for the present fit of r_hat): with ``reward_potential=1`` it takes reach from
     0.31 to 0.45 at 50,000 steps (normalized medians over six seeds; the default 0.21) and to
     a last-half reward of 0.483 at 100,000 (PPO 0.412), and costs arm_camera (a last-half
-    0.778 against 0.853, three seeds) and CartPole (183 steps per episode against 268, six
-    seeds), so the default is off."""
+    0.778 against 0.853, three seeds), CartPole (183 steps per episode against 268, six
+    seeds) and dmc:reacher-easy (0.186 against 0.549 at 100,000 steps), so the default is
+    off."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
