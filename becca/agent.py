@@ -454,31 +454,20 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
 
 
 _SINCE = {
-    **{
-        name: {
-            "rl.coarse.trace": 5,
-            "rl.coarse.visits": 6,
-            "rl.coarse.reward_weights": 7,
-            "rl.coarse.reward_moments": 7,
-            "rl.relevance.change_moments": 9,
-            "rl.relevance.reward_change_moments": 9,
-            "rl.relevance.reward_change_mean": 9,
-        }.get(name, 4 if name.startswith("rl.coarse.") else 3)
-        for name in _ARRAYS
-        if name.startswith(
-            (
-                "rl.relevance.",
-                "rl.cause_n",
-                "rl.cause_c",
-                "rl.context",
-                "rl.previous_f",
-                "rl.coarse.",
-            )
-        )
-    },
-    "rl.reward_effect": 11,
-    "rl.one_time_reward": 11,
-}
+    name: {
+        "rl.coarse.trace": 5,
+        "rl.coarse.visits": 6,
+        "rl.coarse.reward_weights": 7,
+        "rl.coarse.reward_moments": 7,
+        "rl.relevance.change_moments": 9,
+        "rl.relevance.reward_change_moments": 9,
+        "rl.relevance.reward_change_mean": 9,
+    }.get(name, 4 if name.startswith("rl.coarse.") else 3)
+    for name in _ARRAYS
+    if name.startswith(
+        ("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f", "rl.coarse.")
+    )
+} | {"rl.reward_effect": 11, "rl.one_time_reward": 11}
 """The file version each array first appears in (arrays not named here are in every version)."""
 
 

@@ -694,7 +694,6 @@ class ReinforcementLearner:
         "cause_norm",
         "cause_centre",
     )
-    _PAIR_FIELDS_SINCE = {"cause_norm": 3, "cause_centre": 3, "reward_effect": 11}  # file version
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         n = self.n_pairs
@@ -749,7 +748,7 @@ class ReinforcementLearner:
         self.n_pairs = 0
         self._allocate(max(_INITIAL_CAPACITY, n))
         for name in self._PAIR_FIELDS:
-            if name in self._PAIR_FIELDS_SINCE and name not in arrays:  # an older file
+            if name not in arrays:  # a field older files lack (agent.py's _SINCE says which)
                 continue
             getattr(self, name)[:n] = arrays[name]
         self.cause_working_memory[:, :n] = np.asarray(arrays["cause_working_memory"]).T
