@@ -25,13 +25,14 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 11
+FORMAT_VERSION = 12
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
     9: {"relevance_predictive": "level"},
     10: {"value_target": "best", "coarse_target": "best"},
     11: {"effect_lookahead": 0.0},
+    12: {"reward_persistence": "kept"},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -62,6 +63,7 @@ _CONFIG_BEFORE = {
         9: {},
         10: {},
         11: {},
+        12: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
@@ -444,6 +446,7 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.coarse.visits": ("f", ("C", "D"), None),  # pseudo-counts' unit codes (version 6 on)
     "rl.coarse.reward_weights": ("f", ("D",), None),  # the reward potential's (version 7 on)
     "rl.coarse.reward_moments": ("f", (3,), None),
+    "rl.coarse.persistence_moments": ("f", (3,), None),  # of r_hat (version 12 on)
     # previous action, has previous, attended, last pair, width
     "rl.scalars": (
         "i",
@@ -459,6 +462,7 @@ _SINCE = {
         "rl.coarse.visits": 6,
         "rl.coarse.reward_weights": 7,
         "rl.coarse.reward_moments": 7,
+        "rl.coarse.persistence_moments": 12,
         "rl.relevance.change_moments": 9,
         "rl.relevance.reward_change_moments": 9,
         "rl.relevance.reward_change_mean": 9,

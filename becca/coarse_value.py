@@ -50,6 +50,17 @@ action differs from the context's worth (in the spirit of potential-based shapin
 Harada and Russell, 1999, and of a dueling split of value and advantage, Wang et al., 2016,
 with the context's part learned from the reward rather than by bootstrapping).
 
+With ``persistence="learned"`` (:attr:`becca.Config.reward_persistence`) the reward is not
+taken to be held for ever, but for as long as r_hat has been seen to last: rho, the
+regression of the next step's r_hat on this one's (running moments around r_hat's mean mu,
+clipped to [0, 1]), says how much of a departure from mu is left a step later, and
+
+    Phi(x) = potential x R^2 x (mu / (1 - discount) + (r_hat(x) - mu) / (1 - discount x rho))
+
+A world that resets after its reward (CartPole's fall) or that a reward is passed through
+has a small rho, and the potential is about what the next few steps bring; a reward the
+agent can hold (an arm at its target) has rho near 1, and Phi is about the one above.
+
 Products are taken over the first ``MAX_CONJUNCTION_INPUTS`` inputs only (at most
 8,128 of them); beyond that the code is the inputs alone.
 """
@@ -83,6 +94,8 @@ class CoarseValue:
             ``"conjunctions"`` (its products, or its inputs where no product is active).
         potential: the weight of the reward potential Phi in every value, in [0, 1]; 0 is off.
         potential_rate: the normalized step size of the reward regression, in (0, 1].
+        persistence: how long a predicted reward is taken to last, ``"kept"`` (for ever) or
+            ``"learned"`` (as long as r_hat has been seen to last; :meth:`persistence`).
         fit_reward: fit the reward regression r_hat even with the potential off (for the
             learner's lookahead, :attr:`becca.Config.effect_lookahead`).
     """
@@ -98,9 +111,12 @@ class CoarseValue:
         potential: float = 0.0,
         potential_rate: float = 0.05,
         fit_reward: bool = False,
+        persistence: str = "kept",
     ) -> None:
         if count_code not in ("code", "conjunctions"):
             raise ValueError(f"count_code is {count_code!r}, expected 'code' or 'conjunctions'")
+        if persistence not in ("kept", "learned"):
+            raise ValueError(f"persistence is {persistence!r}, expected 'kept' or 'learned'")
         self.n_inputs = int(n_inputs)
         self.count_code = count_code
         self.rate = float(rate)
@@ -122,6 +138,9 @@ class CoarseValue:
         self.reward_weights = np.zeros(self.theta.shape[1])  # w of r_hat = w . phi
         # Running mean of the reward, its variance and the prediction's squared error.
         self.reward_moments = np.zeros(3)
+        self.learns_persistence = persistence == "learned" and self.fit_reward
+        # Running mean of r_hat, its variance and its covariance with the next step's r_hat.
+        self.persistence_moments = np.zeros(3)
 
     def see_reward(self, reward: float) -> None:
         """Raise every value by what a better reward than any before adds to the optimism."""
@@ -166,6 +185,31 @@ class CoarseValue:
         """r_hat at the code ``phi``: the reward the regression predicts for the next step."""
         return float(self.reward_weights @ phi)
 
+    def learn_persistence(self, phi: np.ndarray, next_phi: np.ndarray) -> None:
+        """Count a step from the code ``phi`` to ``next_phi`` in the moments of r_hat's
+        persistence (only with ``persistence="learned"`` and r_hat fitted)."""
+        if not self.learns_persistence:
+            return
+        now, then = self.predicted_reward(phi), self.predicted_reward(next_phi)
+        moments = self.persistence_moments
+        moments[0] += REWARD_FIT_RATE * (now - moments[0])
+        moments[1] += REWARD_FIT_RATE * ((now - moments[0]) ** 2 - moments[1])
+        moments[2] += REWARD_FIT_RATE * ((now - moments[0]) * (then - moments[0]) - moments[2])
+
+    def persistence(self) -> float:
+        """rho: how much of r_hat's departure from its mean is left a step later, the lag-1
+        regression of r_hat along the steps taken, clipped to [0, 1]; 1 while r_hat has not
+        varied, and always with ``persistence="kept"``."""
+        variance, covariance = self.persistence_moments[1], self.persistence_moments[2]
+        if not self.learns_persistence or variance <= 1e-12:
+            return 1.0
+        return min(max(covariance / variance, 0.0), 1.0)
+
+    def lasting_horizon(self) -> float:
+        """1 / (1 - discount x rho), steps: the discounted time a change of r_hat lasts;
+        1 / (1 - discount) when it lasts for ever."""
+        return 1.0 / (1.0 - (1.0 - 1.0 / self.horizon) * self.persistence())
+
     def reward_fit(self) -> float:
         """R^2 of the reward prediction: 1 - (its mean squared error) / (the reward's
         variance), clipped to [0, 1]; 0 while the reward has not varied."""
@@ -175,10 +219,17 @@ class CoarseValue:
         return min(max(1.0 - square_error / variance, 0.0), 1.0)
 
     def potential_of(self, phi: np.ndarray) -> float:
-        """Phi at the code ``phi``: potential x R^2 x r_hat / (1 - discount), value units."""
+        """Phi at the code ``phi``, value units: potential x R^2 x the worth of the reward
+        r_hat predicts, r_hat / (1 - discount) if it lasts for ever, with mean mu and
+        persistence rho mu / (1 - discount) + (r_hat - mu) / (1 - discount x rho)."""
         if self.potential == 0.0:
             return 0.0
-        return self.potential * self.reward_fit() * self.horizon * self.predicted_reward(phi)
+        r_hat = self.predicted_reward(phi)
+        if not self.learns_persistence:
+            return self.potential * self.reward_fit() * self.horizon * r_hat
+        mean = self.persistence_moments[0]
+        worth = mean * self.horizon + (r_hat - mean) * self.lasting_horizon()
+        return self.potential * self.reward_fit() * worth
 
     def unit_code(self, phi: np.ndarray) -> np.ndarray:
         """The code the pseudo-counts are taken in: phi without its constant element (with

@@ -291,7 +291,9 @@ class Config:
     discount) the value of keeping that reward. The part every action shares (the context's
     worth) is then learned once, from the reward, instead of once per action by temporal
     differences, and the action weights learn only how actions differ from it. Where the
-    reward is not predictable from what is observed R^2 is near 0 and so is Phi. 0 (the
+    reward is not predictable from what is observed R^2 is near 0 and so is Phi. With
+    ``reward_persistence="learned"`` (the default) r_hat / (1 - discount) becomes the worth
+    of r_hat for as long as it has been seen to last. 0 (the
     default) turns it off (file versions 1-6). Measured in docs/experiments.md ("a reward
     potential for the coarse value", and "the predicted reward is that of the step a context
     leads to" for the present fit): 1 takes reach from 0.21 to 0.31 at 50,000 steps (medians
@@ -302,6 +304,20 @@ class Config:
     reward_potential_rate: float = 0.05
     """Normalized step size of the reward regression of ``reward_potential``, in (0, 1]."""
 
+    reward_persistence: Literal["kept", "learned"] = "learned"
+    """How long the reward r_hat predicts is taken to last, in the potential
+    (``reward_potential``) and the lookahead (``effect_lookahead``); with both off it does
+    nothing. ``"kept"``: for ever, a discounted 1 / (1 - discount) steps (file versions 1-11).
+    ``"learned"``: as long as r_hat has been seen to last along the steps taken. rho, the
+    lag-1 regression of r_hat on itself (running moments, clipped to [0, 1]), is what is left
+    of a departure of r_hat from its mean a step later, and the departure is worth
+    1 / (1 - discount x rho) steps of it (:meth:`becca.coarse_value.CoarseValue.persistence`).
+    Where a reward ends an episode (CartPole's fall, then a reset) rho is about 0.7 and a
+    change of r_hat is worth about 2.7 steps; where the agent can hold a reward (reach) rho
+    is about 0.98. Measured in docs/experiments.md ("how long a predicted reward lasts"):
+    with both options at 1, CartPole 221 steps per episode against 183 with ``"kept"`` (six
+    seeds), reach and arm_camera alike."""
+
     effect_lookahead: float = 0.0
     """Weight of the pairs' lookahead in each choice, in [0, 1]; 0 (the default) turns it off
     (file versions 1-10). The paper's planner rates a pair by the reward of its effect; this
@@ -310,17 +326,19 @@ class Config:
     ``reward_potential``, fitted whenever this is on) over the transitions counted in it. Each
     action keeps its one-time reward: the mean of the reward it brings beyond what r_hat
     predicted before it (an energy cost, say). The choice adds effect_lookahead x R^2 x (the
-    predicting pairs' count-weighted mean effect / (1 - discount) + the action's one-time
-    reward): a move that has raised the predicted reward is worth that gain for as long as it
-    lasts. Like the optimism it steers the choice and is left out of what is learned. Needs
-    the coarse value (``coarse_weight`` > 0). Measured in docs/experiments.md ("reach: the
-    score comes from holding still", and "the predicted reward is that of the step a context
-    leads to" for the present fit of r_hat): with ``reward_potential=1`` it takes reach from
-    0.31 to 0.45 at 50,000 steps (normalized medians over six seeds; the default 0.21) and to
-    a last-half reward of 0.483 at 100,000 (PPO 0.412), and costs arm_camera (a last-half
-    0.778 against 0.853, three seeds), CartPole (183 steps per episode against 268, six
-    seeds) and dmc:reacher-easy (0.186 against 0.549 at 100,000 steps), so the default is
-    off."""
+    predicting pairs' count-weighted mean effect x how long it lasts + the action's one-time
+    reward): a move that has raised the predicted reward is worth that gain for as long as
+    it lasts (1 / (1 - discount) steps, or as ``reward_persistence`` learns). Like the
+    optimism it steers the choice and is left out of what is learned. Needs the coarse value
+    (``coarse_weight`` > 0). Measured in docs/experiments.md ("reach: the score comes from
+    holding still", "the predicted reward is that of the step a context leads to" and "how
+    long a predicted reward lasts"): with ``reward_potential=1`` it takes reach from 0.31 (the
+    potential alone, ``"kept"``) to 0.42 at 50,000 steps (normalized medians over six seeds; the default 0.21; 0.45 with
+    ``reward_persistence="kept"``, and a last-half reward of 0.483 at 100,000 steps against
+    PPO's 0.412), and costs arm_camera (0.78 against 0.87, three seeds) and dmc:reacher-easy
+    (a last-half 0.132 against 0.549 at 100,000 steps); CartPole, 221 steps per episode
+    against the default's 268 (six seeds), keeps its target of 195 (183 with ``"kept"``).
+    So the default is off."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity

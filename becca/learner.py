@@ -37,9 +37,10 @@ mean; ``Config.paper()`` compares whole working memories, as the paper does. Wit
 value (:mod:`becca.coarse_value`), which generalizes across contexts, and exploration is an
 optimism bonus that fades with the action's experience near the present context. With
 ``Config.effect_lookahead`` > 0 (off by default) each pair also keeps the change of predicted
-reward its transitions brought (:meth:`learn_reward_effect`), and the choice adds it as if it
-lasted (:meth:`_lookahead_of`): the paper's step 5.1, the reward of a pair's effect, taken as a
-change.
+reward its transitions brought (:meth:`learn_reward_effect`), and the choice adds it for as
+long as a predicted reward has been seen to last (:meth:`_lookahead_of`,
+``Config.reward_persistence``): the paper's step 5.1, the reward of a pair's effect, taken as
+a change.
 
 Actions are discrete: index ``a`` in 0..n_actions-1 is the one-hot action vector
 ``e_a``; ``IDLE`` (-1) is the all-zeros vector (no action).
@@ -207,6 +208,7 @@ class ReinforcementLearner:
                 self._phi = self.coarse.code(self.working_memory, self.context_weights)
                 if self._previous_phi is not None:
                     self.coarse.learn_reward(self._previous_phi, reward)
+                    self.coarse.learn_persistence(self._previous_phi, self._phi)
                     if self.config.effect_lookahead > 0:
                         self.learn_reward_effect(reward)
             self.action_values = self.predict_values()
@@ -325,6 +327,7 @@ class ReinforcementLearner:
                 c.reward_potential,
                 c.reward_potential_rate,
                 fit_reward=c.effect_lookahead > 0,
+                persistence=c.reward_persistence,
             )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
@@ -628,13 +631,14 @@ class ReinforcementLearner:
         self, slot: np.ndarray, weighted_effect: np.ndarray, total: np.ndarray
     ) -> np.ndarray:
         """Each action's lookahead, into ``_lookahead``: effect_lookahead x R^2 x (its predicting
-        pairs' count-weighted mean reward effect / (1 - discount), 0 where none predicts, plus
+        pairs' count-weighted mean reward effect times how long it lasts (1 / (1 - discount x rho),
+        :meth:`becca.coarse_value.CoarseValue.lasting_horizon`), 0 where none predicts, plus
         its one-time reward). The predicting pairs' action ``slot`` and count x reward effect
         ``weighted_effect`` come from :meth:`_values_of`, with ``total`` their counts per slot."""
         effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
         effect = np.divide(effect_sum, total, out=np.zeros(total.size), where=total > 0)
         trust = self.config.effect_lookahead * self.coarse.reward_fit()
-        self._lookahead[:] = trust * (effect * self.coarse.horizon + self.one_time_reward)
+        self._lookahead[:] = trust * (effect * self.coarse.lasting_horizon() + self.one_time_reward)
         return self._lookahead
 
     def bootstrap_value(self, estimates: np.ndarray, action: int, target: str) -> float:
@@ -735,6 +739,9 @@ class ReinforcementLearner:
         arrays["coarse.reward_moments"] = (
             self.coarse.reward_moments if self.coarse is not None else np.zeros(3)
         )
+        arrays["coarse.persistence_moments"] = (
+            self.coarse.persistence_moments if self.coarse is not None else np.zeros(3)
+        )
         arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
         arrays["one_time_reward"] = self.one_time_reward
         return arrays
@@ -782,6 +789,10 @@ class ReinforcementLearner:
                 )
                 self.coarse.reward_moments = np.array(
                     arrays["coarse.reward_moments"], dtype=np.float64
+                )
+            if "coarse.persistence_moments" in arrays:  # file version 12 on
+                self.coarse.persistence_moments = np.array(
+                    arrays["coarse.persistence_moments"], dtype=np.float64
                 )
             self._previous_phi = (
                 np.array(arrays["coarse.previous_phi"], dtype=np.float64) if has_phi else None

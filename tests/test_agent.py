@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12\]",
     ):
         Agent.load(path)
 
@@ -502,4 +502,21 @@ def test_a_version_10_file_loads_without_the_lookahead_it_did_not_have(tmp_path)
     )
     loaded = Agent.load(path)
     assert loaded.config.effect_lookahead == 0.0
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_11_file_loads_with_the_reward_kept_for_ever(tmp_path):
+    """Version 11 files predate ``reward_persistence``: their potential and lookahead took a
+    predicted reward to last for ever, and they hold no persistence moments."""
+    agent, stream, rewards = _half_run(
+        Config(effect_lookahead=1.0, reward_persistence="kept"), 15, 15
+    )
+    path = tmp_path / "v11.npz"
+    agent.save(path)
+    _as_older_file(
+        path, agent, 11, fields=("reward_persistence",), arrays=("rl.coarse.persistence_moments",)
+    )
+    loaded = Agent.load(path)
+    assert loaded.config.reward_persistence == "kept"
+    assert not loaded.learner.coarse.persistence_moments.any()
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])

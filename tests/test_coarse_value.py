@@ -263,6 +263,36 @@ def test_the_reward_potential_is_the_worth_of_a_reward_the_inputs_predict():
         np.testing.assert_allclose(value.values(phi), value.potential_of(phi))  # theta is 0
 
 
+def test_a_learned_persistence_values_a_departure_from_the_mean_for_as_long_as_it_lasts():
+    """x drifts back to 0.5 by AR(1) with rho = 0.6 and the reward is x: r_hat fits x, its
+    persistence is 0.6, and the potential is mu / (1 - discount) + (x - mu) / (1 - discount x
+    rho) instead of x / (1 - discount)."""
+    value = CoarseValue(
+        10, 3, rate=0.1, discount=0.9, potential=1.0, potential_rate=0.2, persistence="learned"
+    )
+    ones = np.ones(10)
+    rng = np.random.default_rng(6)
+    x, phi = 0.5, None
+    for _ in range(20_000):
+        next_x = float(np.clip(0.5 + 0.6 * (x - 0.5) + rng.normal(0.0, 0.15), 0.0, 1.0))
+        next_phi = value.code(population(next_x), ones)
+        if phi is not None:
+            value.learn_reward(phi, x)
+            value.learn_persistence(phi, next_phi)
+        x, phi = next_x, next_phi
+    assert value.reward_fit() > 0.95
+    assert value.persistence() == pytest.approx(0.6, abs=0.06)
+    assert value.lasting_horizon() == pytest.approx(1 / (1 - 0.9 * value.persistence()))
+    low, high = (value.potential_of(value.code(population(x), ones)) for x in (0.2, 0.8))
+    assert high - low == pytest.approx(0.6 * value.reward_fit() / (1 - 0.9 * 0.6), rel=0.2)
+    assert (low + high) / 2 == pytest.approx(0.5 * value.reward_fit() / (1 - 0.9), rel=0.1)
+
+
+def test_an_unknown_persistence_is_refused():
+    with pytest.raises(ValueError, match="persistence is 'forever', expected 'kept' or 'learned'"):
+        CoarseValue(4, 2, rate=0.1, discount=0.9, persistence="forever")
+
+
 def test_a_reward_the_inputs_do_not_predict_gives_no_potential():
     """A coin-flip reward, independent of the inputs, is not predictable: R^2 stays near 0 and
     the potential with it, so it adds nothing to any value."""

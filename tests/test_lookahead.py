@@ -58,6 +58,7 @@ def test_off_by_default_nothing_is_learned_for_it():
     assert not learner.reward_effect[: learner.n_pairs].any()
     assert not learner.one_time_reward.any() and not learner._lookahead.any()
     assert not learner.coarse.reward_weights.any()  # no reward regression without a use
+    assert not learner.coarse.persistence_moments.any()
 
 
 def test_the_lookahead_needs_the_coarse_value():
@@ -75,29 +76,61 @@ def test_the_lookahead_survives_a_save(tmp_path):
     loaded = Agent.load(tmp_path / "lookahead.npz")
     np.testing.assert_array_equal(loaded.learner.reward_effect, agent.learner.reward_effect)
     np.testing.assert_array_equal(loaded.learner.one_time_reward, agent.learner.one_time_reward)
+    moments = agent.learner.coarse.persistence_moments
+    assert moments.any()
+    np.testing.assert_array_equal(loaded.learner.coarse.persistence_moments, moments)
     np.testing.assert_array_equal(
         _climb(agent, 500, rung, reward)[0], _climb(loaded, 500, rung, reward)[0]
     )
 
 
-def test_the_predicted_reward_is_that_of_the_step_a_context_leads_to():
-    # A cliff: stepping up from the top rung pays -1 and restarts at the middle rung, whose
-    # observation is the one that arrives with the -1 (as CartPole's fall arrives with the
-    # next episode's first observation). r_hat must put the -1 at the top, not at the start.
-    agent = Agent(POSITIONS, 2, config=Config(effect_lookahead=1.0, exploration=1.0), seed=1)
+def _cliff(agent, steps):
+    """Run ``agent`` on a cliff: the ladder's rungs and moves, no reward but -1 for stepping up
+    from the top rung, which restarts at the middle rung; the observation that arrives with
+    the -1 is the middle rung's (as CartPole's fall arrives with the next episode's first
+    observation). Returns each rung's r_hat over the second half of the steps."""
     start, top = POSITIONS // 2, POSITIONS - 1
     rung, reward, predicted = start, 0.0, [[] for _ in range(POSITIONS)]
-    for step in range(4000):
+    for step in range(steps):
         action = agent.step(np.eye(POSITIONS)[rung], reward)
         learner = agent.learner
-        if step >= 2000:
+        if step >= steps // 2:
             predicted[rung].append(learner.coarse.predicted_reward(learner._phi))
         reward = 0.0
         if action[0] and rung == top:
             rung, reward = start, -1.0
         elif action.any():
             rung = int(np.clip(rung + (1 if action[0] else -1), 0, top))
-    r_hat = np.array([np.mean(p) for p in predicted])
+    return np.array([np.mean(p) for p in predicted])
+
+
+def test_the_predicted_reward_is_that_of_the_step_a_context_leads_to():
+    # r_hat must put the cliff's -1 at the top, not at the start it arrives with.
+    agent = Agent(POSITIONS, 2, config=Config(effect_lookahead=1.0, exploration=1.0), seed=1)
+    r_hat = _cliff(agent, 4000)
+    top = POSITIONS - 1
     # From the top a third of the random actions fall; from anywhere else none does.
     assert r_hat[top] == pytest.approx(-1 / 3, abs=0.1)
     assert np.abs(np.delete(r_hat, top)).max() < 0.05
+
+
+def test_a_predicted_reward_lasts_as_long_as_it_has_been_seen_to():
+    # On the ladder a rung's reward is held as long as the agent stays near it: r_hat changes
+    # by a seventh a step, and most of a departure from its mean is left a step later. On the
+    # cliff the -1 predicted at the top is left only while the agent idles there (a third of
+    # the random actions); the other two thirds go down or fall back to the start, where
+    # nothing is predicted.
+    kept = Config(effect_lookahead=1.0, exploration=1.0, reward_persistence="kept")
+    for seed in range(3):
+        ladder = _ladder(kept.replace(reward_persistence="learned"), 4000, seed).learner.coarse
+        assert ladder.persistence() > 0.9 and ladder.lasting_horizon() > 6.0
+        cliff = Agent(POSITIONS, 2, config=kept.replace(reward_persistence="learned"), seed=seed)
+        _cliff(cliff, 4000)
+        assert 0.1 < cliff.learner.coarse.persistence() < 0.5
+        assert cliff.learner.coarse.lasting_horizon() < 2.0
+    # "kept" takes every predicted reward to last for ever and learns no moments for it.
+    held = Agent(POSITIONS, 2, config=kept, seed=0)
+    _cliff(held, 2000)
+    assert held.learner.coarse.persistence() == 1.0
+    assert held.learner.coarse.lasting_horizon() == pytest.approx(1 / (1 - 0.9))
+    assert not held.learner.coarse.persistence_moments.any()
