@@ -336,7 +336,7 @@ class Config:
     potential alone, ``"kept"``) to 0.42 at 50,000 steps (normalized medians over six seeds; the default 0.21; 0.45 with
     ``reward_persistence="kept"``, and a last-half reward of 0.483 at 100,000 steps against
     PPO's 0.412), and costs arm_camera (0.78 against 0.87, three seeds) and dmc:reacher-easy
-    (a last-half 0.132 against 0.549 at 100,000 steps); CartPole, 221 steps per episode
+    (a last-half 0.151 against 0.415 at 100,000 steps, six seeds); CartPole, 221 steps per episode
     against the default's 268 (six seeds), keeps its target of 195 (183 with ``"kept"``).
     So the default is off."""
 
