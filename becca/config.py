@@ -316,7 +316,8 @@ class Config:
     change of r_hat is worth about 2.7 steps; where the agent can hold a reward (reach) rho
     is about 0.98. Measured in docs/experiments.md ("how long a predicted reward lasts"):
     with both options at 1, CartPole 221 steps per episode against 183 with ``"kept"`` (six
-    seeds), reach and arm_camera alike."""
+    seeds), reach and arm_camera alike, dmc:reacher-easy a last-half 0.151 against 0.200
+    (six seeds; both far below the options-off default's 0.415)."""
 
     effect_lookahead: float = 0.0
     """Weight of the pairs' lookahead in each choice, in [0, 1]; 0 (the default) turns it off
