@@ -125,7 +125,8 @@ class CoarseValue:
         self._upper = np.ravel_multi_index(np.triu_indices(crossed, 1), (crossed, crossed))
         self.theta = np.zeros((int(n_slots), self.size(self.n_inputs)))
         self._crossed = crossed
-        self.horizon = 1.0 / (1.0 - float(discount))
+        self.discount = float(discount)
+        self.horizon = 1.0 / (1.0 - self.discount)
         self.best_reward = 0.0
         self.trace_decay = float(discount) * float(trace)
         self.trace = np.zeros_like(self.theta)
@@ -207,8 +208,9 @@ class CoarseValue:
 
     def lasting_horizon(self) -> float:
         """1 / (1 - discount x rho), steps: the discounted time a change of r_hat lasts;
-        1 / (1 - discount) when it lasts for ever."""
-        return 1.0 / (1.0 - (1.0 - 1.0 / self.horizon) * self.persistence())
+        exactly ``horizon``, 1 / (1 - discount), when it lasts for ever."""
+        rho = self.persistence()
+        return self.horizon if rho == 1.0 else 1.0 / (1.0 - self.discount * rho)
 
     def reward_fit(self) -> float:
         """R^2 of the reward prediction: 1 - (its mean squared error) / (the reward's
@@ -225,7 +227,7 @@ class CoarseValue:
         if self.potential == 0.0:
             return 0.0
         r_hat = self.predicted_reward(phi)
-        if not self.learns_persistence:
+        if not self.learns_persistence:  # the product in the order of file versions 1-11
             return self.potential * self.reward_fit() * self.horizon * r_hat
         mean = self.persistence_moments[0]
         worth = mean * self.horizon + (r_hat - mean) * self.lasting_horizon()

@@ -293,8 +293,8 @@ class Config:
     differences, and the action weights learn only how actions differ from it. Where the
     reward is not predictable from what is observed R^2 is near 0 and so is Phi. With
     ``reward_persistence="learned"`` (the default) r_hat / (1 - discount) becomes the worth
-    of r_hat for as long as it has been seen to last. 0 (the
-    default) turns it off (file versions 1-6). Measured in docs/experiments.md ("a reward
+    of r_hat for as long as it has been seen to last. 0 (the default) turns it off (file
+    versions 1-6). Measured in docs/experiments.md ("a reward
     potential for the coarse value", and "the predicted reward is that of the step a context
     leads to" for the present fit): 1 takes reach from 0.21 to 0.31 at 50,000 steps (medians
     over six seeds) and costs CartPole (166 steps per episode against 268, six seeds) and,
@@ -333,13 +333,13 @@ class Config:
     optimism it steers the choice and is left out of what is learned. Needs the coarse value
     (``coarse_weight`` > 0). Measured in docs/experiments.md ("reach: the score comes from
     holding still", "the predicted reward is that of the step a context leads to" and "how
-    long a predicted reward lasts"): with ``reward_potential=1`` it takes reach from 0.31 (the
-    potential alone, ``"kept"``) to 0.42 at 50,000 steps (normalized medians over six seeds; the default 0.21; 0.45 with
-    ``reward_persistence="kept"``, and a last-half reward of 0.483 at 100,000 steps against
-    PPO's 0.412), and costs arm_camera (0.78 against 0.87, three seeds) and dmc:reacher-easy
-    (a last-half 0.151 against 0.415 at 100,000 steps, six seeds); CartPole, 221 steps per episode
-    against the default's 268 (six seeds), keeps its target of 195 (183 with ``"kept"``).
-    So the default is off."""
+    long a predicted reward lasts"), with ``reward_potential=1``: reach 0.42 at 50,000 steps
+    (normalized median over six seeds; 0.45 with ``reward_persistence="kept"``, 0.31 for the
+    potential alone with ``"kept"``, 0.21 for the default) and a last-half reward of 0.462 at
+    100,000 steps (0.483 with ``"kept"``; PPO 0.412). It costs arm_camera (0.78 against 0.87,
+    three seeds) and dmc:reacher-easy (a last-half 0.151 against 0.415 at 100,000 steps, six
+    seeds); CartPole, at 221 steps per episode against the default's 268 (six seeds), keeps
+    its target of 195 (183 with ``"kept"``). So the default is off."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
