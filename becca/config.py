@@ -317,7 +317,8 @@ class Config:
     is about 0.98. Measured in docs/experiments.md ("how long a predicted reward lasts"):
     with both options at 1, CartPole 221 steps per episode against 183 with ``"kept"`` (six
     seeds), reach and arm_camera alike, dmc:reacher-easy a last-half 0.151 against 0.200
-    (six seeds; both far below the options-off default's 0.415)."""
+    (six seeds; both below the options-off default's 0.415 there, and over twelve seeds the
+    learned persistence 0.169 against the default's 0.291)."""
 
     effect_lookahead: float = 0.0
     """Weight of the pairs' lookahead in each choice, in [0, 1]; 0 (the default) turns it off
@@ -337,8 +338,8 @@ class Config:
     (normalized median over six seeds; 0.45 with ``reward_persistence="kept"``, 0.31 for the
     potential alone with ``"kept"``, 0.21 for the default) and a last-half reward of 0.462 at
     100,000 steps (0.483 with ``"kept"``; PPO 0.412). It costs arm_camera (0.78 against 0.87,
-    three seeds) and dmc:reacher-easy (a last-half 0.151 against 0.415 at 100,000 steps, six
-    seeds); CartPole, at 221 steps per episode against the default's 268 (six seeds), keeps
+    three seeds) and dmc:reacher-easy (a last-half 0.169 against 0.291 at 100,000 steps over
+    twelve seeds, below PPO's 0.217; session 20); CartPole, at 221 steps per episode against the default's 268 (six seeds), keeps
     its target of 195 (183 with ``"kept"``). So the default is off."""
 
     similarity_threshold: float = 0.9
