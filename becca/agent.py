@@ -235,10 +235,10 @@ class Agent:
     def model_pairs(self) -> dict[str, np.ndarray]:
         """The model: per pair its cause's action (-1 for none), the cause's working-memory part,
         its effect (index into the learner's features), its count and (value planner) value."""
-        n, l = self.learner.n_pairs, self._primitive + self.n_features
+        n, width = self.learner.n_pairs, self._primitive + self.n_features
         return {
             "action": self.learner.cause_action[:n].copy(),
-            "cause": self.learner.cause_working_memory[:l, :n].T.astype(np.float64),
+            "cause": self.learner.cause_working_memory[:width, :n].T.astype(np.float64),
             "effect": self.learner.effect[:n].copy(),
             "count": self.learner.count[:n].copy(),
             "value": self.learner.value[:n].copy(),

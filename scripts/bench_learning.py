@@ -111,7 +111,7 @@ def write(rows, cells, seeds: int, ran: list[str] | None = None) -> None:
     lines = [
         "## Learning what matters (`scripts/bench_learning.py`)",
         "",
-        f"Issue 12's target worlds and our own harder ones: BECCA (default config), random, tabular Q-learning and",
+        "Issue 12's target worlds and our own harder ones: BECCA (default config), random, tabular Q-learning and",
         f"the expert, seeds 0-{seeds - 1}; normalized = (agent - random) / (expert - random) over the second half of each",
         "run, per seed against the same seed's random and expert; the table shows the median over seeds (and every seed).",
         f"Made with `python scripts/bench_learning.py --seeds {seeds}` at revision `{bench.revision()}`"

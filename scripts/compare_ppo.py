@@ -170,9 +170,9 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
         "|---|" + "---:|" * (2 * len(agents) + len(timed)),
     ]
     for world in dict.fromkeys(c["world"] for c in cells):
-        pick = lambda agent, key: [
-            c[key] for c in cells if c["world"] == world and c["agent"] == agent
-        ]  # noqa: E731
+        def pick(agent: str, key: str, world: str = world) -> list[float]:
+            return [c[key] for c in cells if c["world"] == world and c["agent"] == agent]
+
         row = [_mean_std(pick(a, "last_half_mean")) for a in agents] + [
             _mean_std(pick(a, "mean")) for a in agents
         ]

@@ -188,7 +188,6 @@ def write_report(
             f"write_report: max_features must be an integer in [1, 400], got {max_features!r}"
         )
     episode = read(log_path)
-    meta = episode.metadata
     T = len(episode)
     window = window or int(np.clip(T // 20, 1, 1000))
 

@@ -17,7 +17,7 @@ import pytest
 
 import becca
 import worlds
-from becca import Agent, Config
+from becca import Agent
 
 ROOT = Path(__file__).resolve().parents[1]
 

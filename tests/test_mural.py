@@ -17,7 +17,7 @@ import pytest
 
 import becca
 import worlds
-from worlds.mural import Mural, textures
+from worlds.mural import textures
 
 RIGHT_BY_QUARTER = np.eye(8)[1]  # +1/4 of the half view
 LEFT_BY_QUARTER = np.eye(8)[5]

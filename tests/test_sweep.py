@@ -8,7 +8,6 @@ import signal
 from pathlib import Path
 
 import matplotlib.image
-import numpy as np
 import pytest
 
 from testbed import logs
