@@ -339,8 +339,10 @@ class Config:
     potential alone with ``"kept"``, 0.21 for the default) and a last-half reward of 0.462 at
     100,000 steps (0.483 with ``"kept"``; PPO 0.412). It costs arm_camera (0.78 against 0.87,
     three seeds) and dmc:reacher-easy (a last-half 0.169 against 0.291 at 100,000 steps over
-    twelve seeds, below PPO's 0.217; session 20); CartPole, at 221 steps per episode against the default's 268 (six seeds), keeps
-    its target of 195 (183 with ``"kept"``). So the default is off."""
+    twelve seeds, below PPO's 0.217; session 20); CartPole, at 221 steps per episode against
+    the default's 268 (six seeds), keeps its target of 195 (183 with ``"kept"``). So the
+    default is off; ``reward_potential=0.5`` with this at 1 is the candidate for the next
+    default (docs/experiments.md, "half the potential with the whole lookahead")."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
