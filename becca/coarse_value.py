@@ -128,7 +128,7 @@ class CoarseValue:
         self.discount = float(discount)
         self.horizon = 1.0 / (1.0 - self.discount)
         self.best_reward = 0.0
-        self.trace_decay = float(discount) * float(trace)
+        self.trace_decay = self.discount * float(trace)
         self.trace = np.zeros_like(self.theta)
         self._scaled_trace = np.zeros_like(self.theta)  # scratch: the step's move of theta
         self._updates = 0

@@ -16,16 +16,16 @@ testbed, and recording is not part of the agent. See :mod:`testbed.logs.recorder
 for the topics and the time base.
 """
 
-from .reader import Episode, Snapshot, StepRecord, iter_steps, load_snapshot, read, read_metadata
+from . import reader
+from .reader import (  # noqa: F401 (re-exported: reader.__all__ names them)
+    Episode,
+    Snapshot,
+    StepRecord,
+    iter_steps,
+    load_snapshot,
+    read,
+    read_metadata,
+)
 from .recorder import Recorder
 
-__all__ = [
-    "Recorder",
-    "Episode",
-    "StepRecord",
-    "Snapshot",
-    "read",
-    "iter_steps",
-    "read_metadata",
-    "load_snapshot",
-]
+__all__ = ["Recorder", *reader.__all__]
