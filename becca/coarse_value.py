@@ -137,6 +137,9 @@ class CoarseValue:
         self.potential_rate = float(potential_rate)
         self.fit_reward = bool(fit_reward) or self.potential != 0.0
         self.reward_weights = np.zeros(self.theta.shape[1])  # w of r_hat = w . phi
+        self._scaled_code = np.zeros(self.theta.shape[1])  # scratch: the step's move of w
+        self._r_hat_memo: list[tuple] = []  # see predicted_reward
+        self._fit_memo: tuple | None = None  # see fit_figures
         # Running mean of the reward, its variance and the prediction's squared error.
         self.reward_moments = np.zeros(3)
         self.learns_persistence = persistence == "learned" and self.fit_reward
@@ -176,15 +179,29 @@ class CoarseValue:
         if not self.fit_reward:
             return
         error = reward - self.predicted_reward(phi)
-        self.reward_weights += self.potential_rate * error * phi / float(phi @ phi)
-        moments = self.reward_moments
-        moments[0] += REWARD_FIT_RATE * (reward - moments[0])
-        moments[1] += REWARD_FIT_RATE * ((reward - moments[0]) ** 2 - moments[1])
-        moments[2] += REWARD_FIT_RATE * (error**2 - moments[2])
+        step = np.multiply(phi, self.potential_rate * error, out=self._scaled_code)
+        step /= float(phi @ phi)
+        self.reward_weights += step
+        self._r_hat_memo = []
+        self._fit_memo = None
+        mean, variance, square_error = self.reward_moments.tolist()
+        mean += REWARD_FIT_RATE * (reward - mean)
+        variance += REWARD_FIT_RATE * ((reward - mean) ** 2 - variance)
+        square_error += REWARD_FIT_RATE * (error**2 - square_error)
+        self.reward_moments[:] = (mean, variance, square_error)
 
     def predicted_reward(self, phi: np.ndarray) -> float:
-        """r_hat at the code ``phi``: the reward the regression predicts for the next step."""
-        return float(self.reward_weights @ phi)
+        """r_hat at the code ``phi``: the reward the regression predicts for the next step.
+
+        A step asks for r_hat at its two codes (this step's and the last) up to seven times, so
+        the last two answers are kept, by the identity of the code array and of the weights,
+        until the weights are updated (codes are never changed in place once made)."""
+        for code, weights, r_hat in self._r_hat_memo:
+            if code is phi and weights is self.reward_weights:
+                return r_hat
+        r_hat = float(self.reward_weights @ phi)
+        self._r_hat_memo = [*self._r_hat_memo[-1:], (phi, self.reward_weights, r_hat)]
+        return r_hat
 
     def learn_persistence(self, phi: np.ndarray, next_phi: np.ndarray) -> None:
         """Count a step from the code ``phi`` to ``next_phi`` in the moments of r_hat's
@@ -192,16 +209,28 @@ class CoarseValue:
         if not self.learns_persistence:
             return
         now, then = self.predicted_reward(phi), self.predicted_reward(next_phi)
-        moments = self.persistence_moments
-        moments[0] += REWARD_FIT_RATE * (now - moments[0])
-        moments[1] += REWARD_FIT_RATE * ((now - moments[0]) ** 2 - moments[1])
-        moments[2] += REWARD_FIT_RATE * ((now - moments[0]) * (then - moments[0]) - moments[2])
+        mean, variance, covariance = self.persistence_moments.tolist()
+        mean += REWARD_FIT_RATE * (now - mean)
+        variance += REWARD_FIT_RATE * ((now - mean) ** 2 - variance)
+        covariance += REWARD_FIT_RATE * ((now - mean) * (then - mean) - covariance)
+        self.persistence_moments[:] = (mean, variance, covariance)
+        self._fit_memo = None
+
+    def fit_figures(self) -> tuple[float, float]:
+        """(R^2, the lasting horizon): :meth:`reward_fit` and :meth:`lasting_horizon`, which a
+        step reads several times between its updates of the moments, so they are kept until
+        the next update (or until the moments' arrays are replaced, as a load does)."""
+        memo = self._fit_memo
+        if memo is None or memo[0] is not self.reward_moments or memo[1] is not self.persistence_moments:
+            figures = (self._reward_fit(), self._lasting_horizon())
+            memo = self._fit_memo = (self.reward_moments, self.persistence_moments, figures)
+        return memo[2]
 
     def persistence(self) -> float:
         """rho: how much of r_hat's departure from its mean is left a step later, the lag-1
         regression of r_hat along the steps taken, clipped to [0, 1]; 1 while r_hat has not
         varied, and always with ``persistence="kept"``."""
-        variance, covariance = self.persistence_moments[1], self.persistence_moments[2]
+        _, variance, covariance = self.persistence_moments.tolist()
         if not self.learns_persistence or variance <= 1e-12:
             return 1.0
         return min(max(covariance / variance, 0.0), 1.0)
@@ -209,13 +238,19 @@ class CoarseValue:
     def lasting_horizon(self) -> float:
         """1 / (1 - discount x rho), steps: the discounted time a change of r_hat lasts;
         exactly ``horizon``, 1 / (1 - discount), when it lasts for ever."""
+        return self.fit_figures()[1]
+
+    def _lasting_horizon(self) -> float:
         rho = self.persistence()
         return self.horizon if rho == 1.0 else 1.0 / (1.0 - self.discount * rho)
 
     def reward_fit(self) -> float:
         """R^2 of the reward prediction: 1 - (its mean squared error) / (the reward's
         variance), clipped to [0, 1]; 0 while the reward has not varied."""
-        variance, square_error = self.reward_moments[1], self.reward_moments[2]
+        return self.fit_figures()[0]
+
+    def _reward_fit(self) -> float:
+        _, variance, square_error = self.reward_moments.tolist()
         if variance <= 1e-12:
             return 0.0
         return min(max(1.0 - square_error / variance, 0.0), 1.0)
@@ -227,11 +262,12 @@ class CoarseValue:
         if self.potential == 0.0:
             return 0.0
         r_hat = self.predicted_reward(phi)
+        fit, lasting = self.fit_figures()
         if not self.learns_persistence:  # the product in the order of file versions 1-11
-            return self.potential * self.reward_fit() * self.horizon * r_hat
+            return self.potential * fit * self.horizon * r_hat
         mean = self.persistence_moments[0]
-        worth = mean * self.horizon + (r_hat - mean) * self.lasting_horizon()
-        return self.potential * self.reward_fit() * worth
+        worth = mean * self.horizon + (r_hat - mean) * lasting
+        return self.potential * fit * worth
 
     def unit_code(self, phi: np.ndarray) -> np.ndarray:
         """The code the pseudo-counts are taken in: phi without its constant element (with

@@ -636,9 +636,10 @@ class ReinforcementLearner:
         its one-time reward). The predicting pairs' action ``slot`` and count x reward effect
         ``weighted_effect`` come from :meth:`_values_of`, with ``total`` their counts per slot."""
         effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
-        effect = np.divide(effect_sum, total, out=np.zeros(total.size), where=total > 0)
-        trust = self.config.effect_lookahead * self.coarse.reward_fit()
-        self._lookahead[:] = trust * (effect * self.coarse.lasting_horizon() + self.one_time_reward)
+        effect = effect_sum / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
+        fit, lasting = self.coarse.fit_figures()
+        trust = self.config.effect_lookahead * fit
+        self._lookahead[:] = trust * (effect * lasting + self.one_time_reward)
         return self._lookahead
 
     def bootstrap_value(self, estimates: np.ndarray, action: int, target: str) -> float:
