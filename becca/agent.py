@@ -25,7 +25,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 12
+FORMAT_VERSION = 13
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
@@ -33,6 +33,7 @@ _ADDED_IN = {  # version -> the fields every file before it lacks
     10: {"value_target": "best", "coarse_target": "best"},
     11: {"effect_lookahead": 0.0},
     12: {"reward_persistence": "kept"},
+    13: {"reward_fit_floor": 0.0},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -64,6 +65,7 @@ _CONFIG_BEFORE = {
         10: {},
         11: {},
         12: {},
+        13: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is

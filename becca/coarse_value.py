@@ -98,6 +98,7 @@ class CoarseValue:
             ``"learned"`` (as long as r_hat has been seen to last; :meth:`persistence`).
         fit_reward: fit the reward regression r_hat even with the potential off (for the
             learner's lookahead, :attr:`becca.Config.effect_lookahead`).
+        fit_floor: the R^2 below which r_hat is not trusted, in [0, 1) (:meth:`trust`).
     """
 
     def __init__(
@@ -112,6 +113,7 @@ class CoarseValue:
         potential_rate: float = 0.05,
         fit_reward: bool = False,
         persistence: str = "kept",
+        fit_floor: float = 0.0,
     ) -> None:
         if count_code not in ("code", "conjunctions"):
             raise ValueError(f"count_code is {count_code!r}, expected 'code' or 'conjunctions'")
@@ -134,6 +136,7 @@ class CoarseValue:
         self._updates = 0
         self.visits = np.zeros_like(self.theta)  # per slot, the sum of its steps' unit codes
         self.potential = float(potential)
+        self.fit_floor = float(fit_floor)
         self.potential_rate = float(potential_rate)
         self.fit_reward = bool(fit_reward) or self.potential != 0.0
         self.reward_weights = np.zeros(self.theta.shape[1])  # w of r_hat = w . phi
@@ -217,12 +220,14 @@ class CoarseValue:
         self._fit_memo = None
 
     def fit_figures(self) -> tuple[float, float]:
-        """(R^2, the lasting horizon): :meth:`reward_fit` and :meth:`lasting_horizon`, which a
+        """(the trust, the lasting horizon): :meth:`trust` and :meth:`lasting_horizon`, which a
         step reads several times between its updates of the moments, so they are kept until
         the next update (or until the moments' arrays are replaced, as a load does)."""
         memo = self._fit_memo
         if memo is None or memo[0] is not self.reward_moments or memo[1] is not self.persistence_moments:
-            figures = (self._reward_fit(), self._lasting_horizon())
+            fit = self._reward_fit()
+            trust = max(0.0, (fit - self.fit_floor) / (1.0 - self.fit_floor))
+            figures = (trust, self._lasting_horizon())
             memo = self._fit_memo = (self.reward_moments, self.persistence_moments, figures)
         return memo[2]
 
@@ -247,6 +252,11 @@ class CoarseValue:
     def reward_fit(self) -> float:
         """R^2 of the reward prediction: 1 - (its mean squared error) / (the reward's
         variance), clipped to [0, 1]; 0 while the reward has not varied."""
+        return self._reward_fit()
+
+    def trust(self) -> float:
+        """How far the potential and the lookahead trust r_hat, in [0, 1]: the part of R^2 above
+        ``fit_floor``, (R^2 - floor) / (1 - floor), 0 below it; R^2 itself with no floor."""
         return self.fit_figures()[0]
 
     def _reward_fit(self) -> float:
@@ -256,18 +266,19 @@ class CoarseValue:
         return min(max(1.0 - square_error / variance, 0.0), 1.0)
 
     def potential_of(self, phi: np.ndarray) -> float:
-        """Phi at the code ``phi``, value units: potential x R^2 x the worth of the reward
-        r_hat predicts, r_hat / (1 - discount) if it lasts for ever, with mean mu and
-        persistence rho mu / (1 - discount) + (r_hat - mu) / (1 - discount x rho)."""
+        """Phi at the code ``phi``, value units: potential x trust (:meth:`trust`, R^2 with no
+        floor) x the worth of the reward r_hat predicts, r_hat / (1 - discount) if it lasts
+        for ever, with mean mu and persistence rho mu / (1 - discount) + (r_hat - mu) / (1 -
+        discount x rho)."""
         if self.potential == 0.0:
             return 0.0
         r_hat = self.predicted_reward(phi)
-        fit, lasting = self.fit_figures()
+        trust, lasting = self.fit_figures()
         if not self.learns_persistence:  # the product in the order of file versions 1-11
-            return self.potential * fit * self.horizon * r_hat
+            return self.potential * trust * self.horizon * r_hat
         mean = self.persistence_moments[0]
         worth = mean * self.horizon + (r_hat - mean) * lasting
-        return self.potential * fit * worth
+        return self.potential * trust * worth
 
     def unit_code(self, phi: np.ndarray) -> np.ndarray:
         """The code the pseudo-counts are taken in: phi without its constant element (with

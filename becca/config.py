@@ -281,7 +281,7 @@ class Config:
     against 222) and above all dmc:reacher-easy (0.024, below random, against 0.281), so the
     default is the whole code."""
 
-    reward_potential: float = 0.0
+    reward_potential: float = 0.5
     """How much of the coarse-coded value (``coarse_weight`` > 0) is a shared potential, in
     [0, 1]: every action's coarse value is theta[a] . phi plus Phi(context), with Phi =
     reward_potential x R^2 x r_hat / (1 - discount). r_hat is the reward predicted to follow
@@ -304,6 +304,16 @@ class Config:
     reward_potential_rate: float = 0.05
     """Normalized step size of the reward regression of ``reward_potential``, in (0, 1]."""
 
+    reward_fit_floor: float = 0.3
+    """The R^2 of r_hat below which the potential (``reward_potential``) and the lookahead
+    (``effect_lookahead``) do not trust it, in [0, 1). Both are weighted by the part of R^2
+    above the floor, (R^2 - floor) / (1 - floor), 0 below it; 0 weights them by R^2 itself
+    (file versions 1-12). Where r_hat explains little of the reward, steering by it moves
+    the choice by what it gets wrong: on CartPole, where R^2 runs from 0.05 to 0.27, the two
+    options cost a quarter of the episode even at R^2 squared, and on reach, where it is 0.9
+    to 0.98, they are what learns the world (docs/experiments.md, "the options trusted
+    only where r_hat explains the reward")."""
+
     reward_persistence: Literal["kept", "learned"] = "learned"
     """How long the reward r_hat predicts is taken to last, in the potential
     (``reward_potential``) and the lookahead (``effect_lookahead``); with both off it does
@@ -320,7 +330,7 @@ class Config:
     (six seeds; both below the options-off default's 0.415 there, and over twelve seeds the
     learned persistence 0.169 against the default's 0.291)."""
 
-    effect_lookahead: float = 0.0
+    effect_lookahead: float = 1.0
     """Weight of the pairs' lookahead in each choice, in [0, 1]; 0 (the default) turns it off
     (file versions 1-10). The paper's planner rates a pair by the reward of its effect; this
     rates it by the change of reward its effect brought. Each pair also keeps its effect on
@@ -461,6 +471,8 @@ class Config:
             working_memory_input="attended",
             idle_action=False,
             context="working_memory",
+            reward_potential=0.0,
+            effect_lookahead=0.0,
         )
 
     @classmethod
@@ -511,6 +523,7 @@ class Config:
         _check_range("optimism_power", self.optimism_power, 0.0, 4.0, low_open=True)
         _check_range("reward_potential", self.reward_potential, 0.0, 1.0)
         _check_range("effect_lookahead", self.effect_lookahead, 0.0, 1.0)
+        _check_range("reward_fit_floor", self.reward_fit_floor, 0.0, 1.0, high_open=True)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),
@@ -532,13 +545,6 @@ class Config:
                 raise ValueError(
                     f"Config.{name} must be True or False, got {getattr(self, name)!r}"
                 )
-        if self.effect_lookahead > 0 and not self.has_coarse_value():
-            raise ValueError(
-                f"Config.effect_lookahead is {self.effect_lookahead!r}, which needs the coarse "
-                "value: coarse_weight > 0, planner 'value', context 'relevant' and prediction "
-                f"'threshold' (got {self.coarse_weight!r}, {self.planner!r}, {self.context!r}, "
-                f"{self.prediction!r})"
-            )
 
 
 @functools.cache

@@ -328,6 +328,7 @@ class ReinforcementLearner:
                 c.reward_potential_rate,
                 fit_reward=c.effect_lookahead > 0,
                 persistence=c.reward_persistence,
+                fit_floor=c.reward_fit_floor,
             )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
@@ -630,16 +631,17 @@ class ReinforcementLearner:
     def _lookahead_of(
         self, slot: np.ndarray, weighted_effect: np.ndarray, total: np.ndarray
     ) -> np.ndarray:
-        """Each action's lookahead, into ``_lookahead``: effect_lookahead x R^2 x (its predicting
+        """Each action's lookahead, into ``_lookahead``: effect_lookahead x the trust in r_hat
+        (R^2 above ``Config.reward_fit_floor``, :meth:`becca.coarse_value.CoarseValue.trust`) x (its predicting
         pairs' count-weighted mean reward effect times how long it lasts (1 / (1 - discount x rho),
         :meth:`becca.coarse_value.CoarseValue.lasting_horizon`), 0 where none predicts, plus
         its one-time reward). The predicting pairs' action ``slot`` and count x reward effect
         ``weighted_effect`` come from :meth:`_values_of`, with ``total`` their counts per slot."""
         effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
         effect = effect_sum / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
-        fit, lasting = self.coarse.fit_figures()
-        trust = self.config.effect_lookahead * fit
-        self._lookahead[:] = trust * (effect * lasting + self.one_time_reward)
+        trust, lasting = self.coarse.fit_figures()
+        weight = self.config.effect_lookahead * trust
+        self._lookahead[:] = weight * (effect * lasting + self.one_time_reward)
         return self._lookahead
 
     def bootstrap_value(self, estimates: np.ndarray, action: int, target: str) -> float:

@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13\]",
     ):
         Agent.load(path)
 
@@ -519,4 +519,19 @@ def test_a_version_11_file_loads_with_the_reward_kept_for_ever(tmp_path):
     loaded = Agent.load(path)
     assert loaded.config.reward_persistence == "kept"
     assert not loaded.learner.coarse.persistence_moments.any()
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_12_file_loads_with_the_options_weighted_by_r2_itself(tmp_path):
+    """Version 12 files predate ``reward_fit_floor``: their potential and lookahead were
+    weighted by R^2 itself, with no floor."""
+    agent, stream, rewards = _half_run(
+        Config(reward_potential=0.5, effect_lookahead=1.0, reward_fit_floor=0.0), 16, 16
+    )
+    path = tmp_path / "v12.npz"
+    agent.save(path)
+    _as_older_file(path, agent, 12, fields=("reward_fit_floor",))
+    loaded = Agent.load(path)
+    assert loaded.config.reward_fit_floor == 0.0
+    assert loaded.learner.coarse.fit_floor == 0.0
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])

@@ -338,8 +338,8 @@ def test_a_reward_potential_agent_round_trips_through_a_file(tmp_path):
     np.testing.assert_array_equal(_one_state(agent, 200, 2), _one_state(loaded, 200, 2))
 
 
-def test_off_by_default_the_reward_potential_learns_nothing():
-    agent = Agent(3, 3, seed=2)
+def test_with_both_options_off_the_reward_potential_learns_nothing():
+    agent = Agent(3, 3, config=Config(reward_potential=0.0, effect_lookahead=0.0), seed=2)
     rng = np.random.default_rng(2)
     for x in rng.random((300, 3)):
         agent.step(x, float(x[0]))
@@ -352,3 +352,66 @@ def test_off_by_default_the_reward_potential_learns_nothing():
 def test_a_reward_potential_out_of_range_is_refused(field, bad):
     with pytest.raises(ValueError, match=rf"Config.{field} must be a number in"):
         Config(**{field: bad})
+
+
+def _fitted(floor, noise, seed=7):
+    """A coarse value whose r_hat is fitted to x plus Gaussian noise of std ``noise``."""
+    value = CoarseValue(10, 3, rate=0.1, discount=0.9, potential=1.0, potential_rate=0.2,
+                        fit_floor=floor)  # fmt: skip
+    ones = np.ones(10)
+    rng = np.random.default_rng(seed)
+    for x in rng.random(6000):
+        value.learn_reward(value.code(population(x), ones), x + rng.normal(0.0, noise))
+    return value, ones
+
+
+def test_below_the_fit_floor_r_hat_is_not_trusted_and_the_potential_is_0():
+    """x plus noise of twice its spread: r_hat explains about a fifth of the reward. With no
+    floor the potential is weighted by that R^2; with a floor of 0.5 it is not trusted at
+    all, and the potential is 0 at every context."""
+    loose, ones = _fitted(0.0, 0.6)
+    strict, _ = _fitted(0.5, 0.6)
+    assert 0.1 < loose.reward_fit() < 0.35
+    assert strict.reward_fit() == loose.reward_fit()  # the floor changes no fit
+    assert loose.trust() == loose.reward_fit() and strict.trust() == 0.0
+    for x in (0.1, 0.9):
+        phi = loose.code(population(x), ones)
+        assert loose.potential_of(phi) != 0.0 and strict.potential_of(phi) == 0.0
+
+
+def test_above_the_fit_floor_the_trust_is_the_part_of_r2_above_it():
+    value, ones = _fitted(0.3, 0.02)
+    fit = value.reward_fit()
+    assert fit > 0.95
+    assert value.trust() == pytest.approx((fit - 0.3) / 0.7)
+    phi = value.code(population(0.8), ones)
+    r_hat = value.predicted_reward(phi)
+    mean = value.persistence_moments[0]  # 0: persistence "kept", the worth is r_hat x horizon
+    assert mean == 0.0
+    assert value.potential_of(phi) == pytest.approx(value.trust() * r_hat / (1 - 0.9))
+
+
+def test_a_floor_over_every_r2_turns_both_options_off():
+    """The potential and the lookahead are weighted by the trust in r_hat: under a floor that
+    the fit never reaches, an agent with both options chooses what an agent without them does
+    (and with no floor it does not)."""
+    rng = np.random.default_rng(8)
+    stream = rng.random((1500, 3))
+    rewards = (np.roll(stream[:, 0], 1) > 0.5).astype(float)  # the last input 0 says it
+    runs = {}
+    for floor, potential, lookahead in ((0.95, 0.5, 1.0), (0.0, 0.0, 0.0), (0.0, 0.5, 1.0)):
+        config = Config(reward_potential=potential, effect_lookahead=lookahead,
+                        reward_fit_floor=floor)  # fmt: skip
+        agent = Agent(3, 3, config=config, seed=4)
+        actions = [agent.step(x, float(r)) for x, r in zip(stream, rewards)]
+        runs[floor, potential] = agent, np.asarray(actions)
+    floored, _ = runs[0.95, 0.5]
+    assert 0.3 < floored.learner.coarse.reward_fit() < 0.95
+    np.testing.assert_array_equal(runs[0.95, 0.5][1], runs[0.0, 0.0][1])
+    assert (runs[0.0, 0.5][1] != runs[0.0, 0.0][1]).any()
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.0, 1.5])
+def test_a_fit_floor_out_of_range_is_refused(bad):
+    with pytest.raises(ValueError, match=r"Config.reward_fit_floor must be a number in"):
+        Config(reward_fit_floor=bad)

@@ -53,17 +53,29 @@ def test_climbing_pairs_raise_the_predicted_reward_and_moving_costs_once():
     )
 
 
-def test_off_by_default_nothing_is_learned_for_it():
-    learner = _ladder(Config(), 1500).learner
+def test_with_both_options_off_nothing_is_learned_for_it():
+    learner = _ladder(Config(reward_potential=0.0, effect_lookahead=0.0), 1500).learner
     assert not learner.reward_effect[: learner.n_pairs].any()
     assert not learner.one_time_reward.any() and not learner._lookahead.any()
     assert not learner.coarse.reward_weights.any()  # no reward regression without a use
     assert not learner.coarse.persistence_moments.any()
 
 
-def test_the_lookahead_needs_the_coarse_value():
-    with pytest.raises(ValueError, match="effect_lookahead is 1.0, which needs the coarse value"):
-        Config(effect_lookahead=1.0, coarse_weight=0.0)
+def test_without_the_coarse_value_the_lookahead_does_nothing():
+    """The lookahead steers the coarse value's choice: with no coarse value (coarse_weight 0)
+    an agent chooses what it does with the lookahead off, and learns no reward effect."""
+    runs = []
+    for lookahead in (1.0, 0.0):
+        config = Config(effect_lookahead=lookahead, coarse_weight=0.0)
+        agent = Agent(POSITIONS, 2, config=config, seed=1)
+        runs.append((agent, _climb(agent, 800)[0]))
+    (on, on_actions), (_, off_actions) = runs
+    assert on.learner.coarse is None
+    assert not on.learner.reward_effect[: on.learner.n_pairs].any()
+    np.testing.assert_array_equal(on_actions, off_actions)
+
+
+def test_a_lookahead_out_of_range_is_refused():
     with pytest.raises(ValueError, match="Config.effect_lookahead must be a number in"):
         Config(effect_lookahead=1.5)
 
