@@ -36,12 +36,13 @@ fades the optimism only close to where it was had.
 With a reward potential (``potential`` > 0, :attr:`becca.Config.reward_potential`) every
 slot's value also holds a part all slots share, the potential of the context,
 
-    q(a) = theta[a] . phi(x) + Phi(x),   Phi(x) = potential x R^2 x r_hat(x) / (1 - discount)
+    q(a) = theta[a] . phi(x) + Phi(x),   Phi(x) = potential x trust x r_hat(x) / (1 - discount)
 
 with r_hat(x) = w . phi(x) the reward predicted to follow the context (normalized LMS on the
 reward of the step taken from each code, at ``potential_rate``) and R^2 the fraction of the
-reward's variance that prediction explains (running moments, 0 to 1): the worth of holding
-the reward the context leads to, trusted as far as it is predictable from what is observed.
+reward's variance that prediction explains (running moments, 0 to 1), and the trust the part
+of R^2 above ``fit_floor`` (:meth:`CoarseValue.trust`): the worth of holding the reward the
+context leads to, trusted as far as it is predictable from what is observed.
 The reward is fitted to the context it follows, not to the one it arrives with, because a
 world may pay for a transition: CartPole's -1 for a fall arrives with the next episode's
 first observation, and fitted to that it would make the balanced start look bad. The

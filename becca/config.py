@@ -284,22 +284,23 @@ class Config:
     reward_potential: float = 0.5
     """How much of the coarse-coded value (``coarse_weight`` > 0) is a shared potential, in
     [0, 1]: every action's coarse value is theta[a] . phi plus Phi(context), with Phi =
-    reward_potential x R^2 x r_hat / (1 - discount). r_hat is the reward predicted to follow
-    the present context, from its coarse code phi (a linear regression, learned at
-    ``reward_potential_rate`` on the reward of the step taken from each context), R^2 the
-    fraction of the reward's variance it explains (0 to 1, running), and r_hat / (1 -
-    discount) the value of keeping that reward. The part every action shares (the context's
-    worth) is then learned once, from the reward, instead of once per action by temporal
-    differences, and the action weights learn only how actions differ from it. Where the
-    reward is not predictable from what is observed R^2 is near 0 and so is Phi. With
-    ``reward_persistence="learned"`` (the default) r_hat / (1 - discount) becomes the worth
-    of r_hat for as long as it has been seen to last. 0 (the default) turns it off (file
-    versions 1-6). Measured in docs/experiments.md ("a reward
-    potential for the coarse value", and "the predicted reward is that of the step a context
-    leads to" for the present fit): 1 takes reach from 0.21 to 0.31 at 50,000 steps (medians
-    over six seeds) and costs CartPole (166 steps per episode against 268, six seeds) and,
-    measured with the earlier fit to the reward arriving with a context, dmc:reacher-easy
-    and distracted:tracking, where a reward seen now does not last; so the default is off."""
+    reward_potential x trust x r_hat / (1 - discount). r_hat is the reward predicted to
+    follow the present context, from its coarse code phi (a linear regression, learned at
+    ``reward_potential_rate`` on the reward of the step taken from each context), the trust
+    the part of its R^2 (the fraction of the reward's variance it explains, running) above
+    ``reward_fit_floor``, and r_hat / (1 - discount) the value of keeping that reward (with
+    ``reward_persistence="learned"``, the default, for as long as it has been seen to last).
+    The part every action shares (the context's worth) is then learned once, from the
+    reward, instead of once per action by temporal differences, and the action weights
+    learn only how actions differ from it. Where the reward is not predictable from what is
+    observed the trust is 0 and so is Phi. 0 turns it off (file versions 1-6, and the
+    default before file version 13). The default, 0.5 with ``effect_lookahead=1`` and
+    ``reward_fit_floor=0.3`` (session 21, docs/experiments.md, "the options trusted only
+    where r_hat explains the reward"; the tables of docs/benchmarks.md): reach 0.36 at
+    50,000 steps against 0.21 with both options off (normalized medians over six seeds),
+    CartPole 221 steps per episode over twelve seeds against 268. At 1 it costs
+    dmc:reacher-easy a third of its reward (0.169 against 0.291 over twelve seeds, session
+    20)."""
 
     reward_potential_rate: float = 0.05
     """Normalized step size of the reward regression of ``reward_potential``, in (0, 1]."""
@@ -309,10 +310,14 @@ class Config:
     (``effect_lookahead``) do not trust it, in [0, 1). Both are weighted by the part of R^2
     above the floor, (R^2 - floor) / (1 - floor), 0 below it; 0 weights them by R^2 itself
     (file versions 1-12). Where r_hat explains little of the reward, steering by it moves
-    the choice by what it gets wrong: on CartPole, where R^2 runs from 0.05 to 0.27, the two
-    options cost a quarter of the episode even at R^2 squared, and on reach, where it is 0.9
-    to 0.98, they are what learns the world (docs/experiments.md, "the options trusted
-    only where r_hat explains the reward")."""
+    the choice by what it gets wrong: on CartPole R^2 runs from 0.05 to 0.27 and the two
+    options cost a quarter of the episode weighted by R^2 itself (or by its square), while
+    on reach, where it is 0.86 to 0.98, they are what learns the world. Measured with
+    ``reward_potential=0.5`` and ``effect_lookahead=1`` (docs/experiments.md, "the options
+    trusted only where r_hat explains the reward"): CartPole 197 steps per episode (0),
+    221 (0.3, twelve seeds) and 285 (0.5, six seeds); reach 0.37, 0.36 and 0.32 (normalized
+    medians, six seeds); dmc:reacher-easy a last-half 0.300, 0.286 and 0.239 (twelve
+    seeds). 0.3 keeps reach and dmc:reacher-easy and gives CartPole a margin."""
 
     reward_persistence: Literal["kept", "learned"] = "learned"
     """How long the reward r_hat predicts is taken to last, in the potential
@@ -331,28 +336,25 @@ class Config:
     learned persistence 0.169 against the default's 0.291)."""
 
     effect_lookahead: float = 1.0
-    """Weight of the pairs' lookahead in each choice, in [0, 1]; 0 (the default) turns it off
-    (file versions 1-10). The paper's planner rates a pair by the reward of its effect; this
-    rates it by the change of reward its effect brought. Each pair also keeps its effect on
-    the reward: the mean change of the predicted reward r_hat (the regression of
-    ``reward_potential``, fitted whenever this is on) over the transitions counted in it. Each
-    action keeps its one-time reward: the mean of the reward it brings beyond what r_hat
-    predicted before it (an energy cost, say). The choice adds effect_lookahead x R^2 x (the
+    """Weight of the pairs' lookahead in each choice, in [0, 1]; 0 turns it off (file versions
+    1-10, and the default before file version 13). The paper's planner rates a pair by the
+    reward of its effect; this rates it by the change of reward its effect brought. Each pair
+    also keeps its effect on the reward: the mean change of the predicted reward r_hat (the
+    regression of ``reward_potential``, fitted whenever this is on) over the transitions
+    counted in it. Each action keeps its one-time reward: the mean of the reward it brings
+    beyond what r_hat predicted before it (an energy cost, say). The choice adds
+    effect_lookahead x trust (the part of r_hat's R^2 above ``reward_fit_floor``) x (the
     predicting pairs' count-weighted mean effect x how long it lasts + the action's one-time
     reward): a move that has raised the predicted reward is worth that gain for as long as
     it lasts (1 / (1 - discount) steps, or as ``reward_persistence`` learns). Like the
-    optimism it steers the choice and is left out of what is learned. Needs the coarse value
-    (``coarse_weight`` > 0). Measured in docs/experiments.md ("reach: the score comes from
-    holding still", "the predicted reward is that of the step a context leads to" and "how
-    long a predicted reward lasts"), with ``reward_potential=1``: reach 0.42 at 50,000 steps
-    (normalized median over six seeds; 0.45 with ``reward_persistence="kept"``, 0.31 for the
-    potential alone with ``"kept"``, 0.21 for the default) and a last-half reward of 0.462 at
-    100,000 steps (0.483 with ``"kept"``; PPO 0.412). It costs arm_camera (0.78 against 0.87,
-    three seeds) and dmc:reacher-easy (a last-half 0.169 against 0.291 at 100,000 steps over
-    twelve seeds, below PPO's 0.217; session 20); CartPole, at 221 steps per episode against
-    the default's 268 (six seeds), keeps its target of 195 (183 with ``"kept"``). So the
-    default is off; ``reward_potential=0.5`` with this at 1 is the candidate for the next
-    default (docs/experiments.md, "half the potential with the whole lookahead")."""
+    optimism it steers the choice and is left out of what is learned. Without the coarse
+    value (``coarse_weight`` 0, or a planner, context or prediction that has none) it does
+    nothing. Measured in docs/experiments.md ("reach: the score comes from holding still",
+    "the predicted reward is that of the step a context leads to", "how long a predicted
+    reward lasts", "half the potential with the whole lookahead" and "the options trusted
+    only where r_hat explains the reward"): with ``reward_potential=0.5`` and the floor
+    (the default) reach reaches a last-half reward of 0.484 at 100,000 steps (0.316 with both
+    options off; PPO 0.412), arm_camera 0.82 at 50,000 steps (0.87 with both off)."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity

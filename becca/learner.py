@@ -36,7 +36,7 @@ mean; ``Config.paper()`` compares whole working memories, as the paper does. Wit
 ``Config.coarse_weight`` > 0 (the default) each action's value also draws on a coarse-coded
 value (:mod:`becca.coarse_value`), which generalizes across contexts, and exploration is an
 optimism bonus that fades with the action's experience near the present context. With
-``Config.effect_lookahead`` > 0 (off by default) each pair also keeps the change of predicted
+``Config.effect_lookahead`` > 0 (the default) each pair also keeps the change of predicted
 reward its transitions brought (:meth:`learn_reward_effect`), and the choice adds it for as
 long as a predicted reward has been seen to last (:meth:`_lookahead_of`,
 ``Config.reward_persistence``): the paper's step 5.1, the reward of a pair's effect, taken as
