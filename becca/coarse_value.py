@@ -144,6 +144,7 @@ class CoarseValue:
         self._scaled_code = np.zeros(self.theta.shape[1])  # scratch: the step's move of w
         self._r_hat_memo: list[tuple] = []  # see predicted_reward
         self._fit_memo: tuple | None = None  # see fit_figures
+        self._norm_memo: tuple = (None, 0.0)  # see _squared_norm
         # Running mean of the reward, its variance and the prediction's squared error.
         self.reward_moments = np.zeros(3)
         self.learns_persistence = persistence == "learned" and self.fit_reward
@@ -184,7 +185,7 @@ class CoarseValue:
             return
         error = reward - self.predicted_reward(phi)
         step = np.multiply(phi, self.potential_rate * error, out=self._scaled_code)
-        step /= float(phi @ phi)
+        step /= self._squared_norm(phi)
         self.reward_weights += step
         self._r_hat_memo = []
         self._fit_memo = None
@@ -206,6 +207,13 @@ class CoarseValue:
         r_hat = float(self.reward_weights @ phi)
         self._r_hat_memo = [*self._r_hat_memo[-1:], (phi, self.reward_weights, r_hat)]
         return r_hat
+
+    def _squared_norm(self, phi: np.ndarray) -> float:
+        """phi . phi, kept for the last code asked about (the reward fit and the update of a
+        step both divide by it)."""
+        if self._norm_memo[0] is not phi:
+            self._norm_memo = (phi, float(phi @ phi))
+        return self._norm_memo[1]
 
     def learn_persistence(self, phi: np.ndarray, next_phi: np.ndarray) -> None:
         """Count a step from the code ``phi`` to ``next_phi`` in the moments of r_hat's
@@ -273,8 +281,10 @@ class CoarseValue:
         discount x rho)."""
         if self.potential == 0.0:
             return 0.0
-        r_hat = self.predicted_reward(phi)
         trust, lasting = self.fit_figures()
+        if trust == 0.0:
+            return 0.0
+        r_hat = self.predicted_reward(phi)
         if not self.learns_persistence:  # the product in the order of file versions 1-11
             return self.potential * trust * self.horizon * r_hat
         mean = self.persistence_moments[0]
@@ -308,7 +318,7 @@ class CoarseValue:
         codes still in the traces (``trace``: what each earlier step's code and slot still
         share of an error, the normalized codes decayed by discount x lambda a step)."""
         error = target - float(self.theta[slot] @ phi) - self.potential_of(phi)
-        step = phi / float(phi @ phi)
+        step = phi / self._squared_norm(phi)
         if self.trace_decay == 0.0:
             self.theta[slot] += self.rate * error * step
             return

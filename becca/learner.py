@@ -551,7 +551,7 @@ class ReinforcementLearner:
         if self.coarse is not None:
             self._coarse_values(total, weighted, values)
             if self.config.effect_lookahead > 0:
-                values += self._lookahead_of(slot, weight * self.reward_effect[predicting], total)
+                values += self._lookahead_of(slot, weight, predicting, total)
             return values
         known = total > 0
         values[known] = weighted[known] / total[known]
@@ -629,19 +629,24 @@ class ReinforcementLearner:
         self.one_time_reward[slot] += ONE_TIME_RATE * (reward - before - self.one_time_reward[slot])
 
     def _lookahead_of(
-        self, slot: np.ndarray, weighted_effect: np.ndarray, total: np.ndarray
+        self, slot: np.ndarray, weight: np.ndarray, predicting: np.ndarray, total: np.ndarray
     ) -> np.ndarray:
         """Each action's lookahead, into ``_lookahead``: effect_lookahead x the trust in r_hat
-        (R^2 above ``Config.reward_fit_floor``, :meth:`becca.coarse_value.CoarseValue.trust`) x (its predicting
-        pairs' count-weighted mean reward effect times how long it lasts (1 / (1 - discount x rho),
-        :meth:`becca.coarse_value.CoarseValue.lasting_horizon`), 0 where none predicts, plus
-        its one-time reward). The predicting pairs' action ``slot`` and count x reward effect
-        ``weighted_effect`` come from :meth:`_values_of`, with ``total`` their counts per slot."""
+        (R^2 above ``Config.reward_fit_floor``, :meth:`becca.coarse_value.CoarseValue.trust`) x
+        (its predicting pairs' count-weighted mean reward effect times how long it lasts (1 /
+        (1 - discount x rho), :meth:`becca.coarse_value.CoarseValue.lasting_horizon`), 0 where
+        none predicts, plus its one-time reward); all zeros while r_hat is not trusted. The
+        ``predicting`` pairs, their action ``slot`` and count ``weight`` come from
+        :meth:`_values_of`, with ``total`` their counts per slot."""
+        trust, lasting = self.coarse.fit_figures()
+        weight_of_all = self.config.effect_lookahead * trust
+        if weight_of_all == 0.0:
+            self._lookahead.fill(0.0)
+            return self._lookahead
+        weighted_effect = weight * self.reward_effect[predicting]
         effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
         effect = effect_sum / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
-        trust, lasting = self.coarse.fit_figures()
-        weight = self.config.effect_lookahead * trust
-        self._lookahead[:] = weight * (effect * lasting + self.one_time_reward)
+        self._lookahead[:] = weight_of_all * (effect * lasting + self.one_time_reward)
         return self._lookahead
 
     def bootstrap_value(self, estimates: np.ndarray, action: int, target: str) -> float:
