@@ -233,7 +233,11 @@ class CoarseValue:
         step reads several times between its updates of the moments, so they are kept until
         the next update (or until the moments' arrays are replaced, as a load does)."""
         memo = self._fit_memo
-        if memo is None or memo[0] is not self.reward_moments or memo[1] is not self.persistence_moments:
+        if (
+            memo is None
+            or memo[0] is not self.reward_moments
+            or memo[1] is not self.persistence_moments
+        ):
             fit = self._reward_fit()
             trust = max(0.0, (fit - self.fit_floor) / (1.0 - self.fit_floor))
             figures = (trust, self._lasting_horizon())
