@@ -238,9 +238,7 @@ class CoarseValue:
             or memo[0] is not self.reward_moments
             or memo[1] is not self.persistence_moments
         ):
-            fit = self._reward_fit()
-            trust = max(0.0, (fit - self.fit_floor) / (1.0 - self.fit_floor))
-            figures = (trust, self._lasting_horizon())
+            figures = (self.trust(), self.lasting_horizon())
             memo = self._fit_memo = (self.reward_moments, self.persistence_moments, figures)
         return memo[2]
 
@@ -256,27 +254,21 @@ class CoarseValue:
     def lasting_horizon(self) -> float:
         """1 / (1 - discount x rho), steps: the discounted time a change of r_hat lasts;
         exactly ``horizon``, 1 / (1 - discount), when it lasts for ever."""
-        return self.fit_figures()[1]
-
-    def _lasting_horizon(self) -> float:
         rho = self.persistence()
         return self.horizon if rho == 1.0 else 1.0 / (1.0 - self.discount * rho)
 
     def reward_fit(self) -> float:
         """R^2 of the reward prediction: 1 - (its mean squared error) / (the reward's
         variance), clipped to [0, 1]; 0 while the reward has not varied."""
-        return self._reward_fit()
-
-    def trust(self) -> float:
-        """How far the potential and the lookahead trust r_hat, in [0, 1]: the part of R^2 above
-        ``fit_floor``, (R^2 - floor) / (1 - floor), 0 below it; R^2 itself with no floor."""
-        return self.fit_figures()[0]
-
-    def _reward_fit(self) -> float:
         _, variance, square_error = self.reward_moments.tolist()
         if variance <= 1e-12:
             return 0.0
         return min(max(1.0 - square_error / variance, 0.0), 1.0)
+
+    def trust(self) -> float:
+        """How far the potential and the lookahead trust r_hat, in [0, 1]: the part of R^2 above
+        ``fit_floor``, (R^2 - floor) / (1 - floor), 0 below it; R^2 itself with no floor."""
+        return max(0.0, (self.reward_fit() - self.fit_floor) / (1.0 - self.fit_floor))
 
     def potential_of(self, phi: np.ndarray) -> float:
         """Phi at the code ``phi``, value units: potential x trust (:meth:`trust`, R^2 with no
