@@ -124,8 +124,8 @@ class CoarseValue:
         self.count_code = count_code
         self.rate = float(rate)
         crossed = min(self.n_inputs, MAX_CONJUNCTION_INPUTS)
-        # Where the pairwise products i < j sit in the flattened outer product, row by row.
-        self._upper = np.ravel_multi_index(np.triu_indices(crossed, 1), (crossed, crossed))
+        # The two factors of each pairwise product i < j, row by row of the upper triangle.
+        self._first, self._second = np.triu_indices(crossed, 1)
         self.theta = np.zeros((int(n_slots), self.size(self.n_inputs)))
         self._crossed = crossed
         self.discount = float(discount)
@@ -170,7 +170,7 @@ class CoarseValue:
         wx = phi[: self.n_inputs]
         np.multiply(x[:n], weights[:n], out=wx[:n])
         head = wx[: self._crossed]
-        np.multiply(head[:, None], head).take(self._upper, out=phi[self.n_inputs : -1])
+        np.multiply(head.take(self._first), head.take(self._second), out=phi[self.n_inputs : -1])
         phi[-1] = 1.0
         return phi
 

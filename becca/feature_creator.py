@@ -76,6 +76,7 @@ class FeatureCreator:
         self.modified_activity = np.zeros(0)  # after winner-take-all; fed back as input
         self._by_group_nf = -1  # how many features _by_group's order is for
         self._grouped_key: tuple[int, int] | None = None  # (inputs, groups) of the grouped inputs
+        self._projected_key: tuple[int, int] | None = None  # (features, inputs) of _projected
         self.input = np.zeros(self.n_sensed)  # the last input vector
 
     @property
@@ -240,7 +241,10 @@ class FeatureCreator:
         group's part of ``x`` (``group_norm``): the cosine, as features are unit vectors. Both
         (n_features,); the common part of steps 10 and 13, taken once a step."""
         nf = self.n_features
-        projection = (self.features[:nf, : x.size] @ x.astype(np.float32)).astype(np.float64)
+        if self._projected_key != (nf, x.size):  # a contiguous copy: half the matrix product's time
+            self._projected = np.ascontiguousarray(self.features[:nf, : x.size])
+            self._projected_key = (nf, x.size)
+        projection = (self._projected @ x.astype(np.float32)).astype(np.float64)
         return projection, projection / np.maximum(group_norm[self.feature_group[:nf]], 1e-12)
 
     def create_features(
@@ -256,7 +260,8 @@ class FeatureCreator:
         if not self.groups or self.n_features >= self.config.max_features:
             return []
         n, nf = x.size, self.n_features
-        best = np.full(self.n_groups, -np.inf)
+        best = np.empty(self.n_groups)
+        best.fill(-np.inf)  # np.full's overhead is a microsecond
         if nf:
             order, starts, _, segment_group = self._by_group(nf)
             best[segment_group] = np.maximum.reduceat(cosine[order], starts)
@@ -264,6 +269,8 @@ class FeatureCreator:
             1.0 - best > self.config.novelty_threshold
         )
         made = []
+        if not novel.any():
+            return made
         for g in novel.nonzero()[0]:  # new features are rare events, one per novel group
             if self.n_features >= self.config.max_features:
                 break
@@ -390,7 +397,7 @@ class FeatureCreator:
         self.footprint[:] = 0
         self.footprint[:nf] = arrays["footprint"]
         self.n_features = nf
-        self._by_group_nf, self._grouped_key = -1, None
+        self._by_group_nf, self._grouped_key, self._projected_key = -1, None, None
         self.modified_activity = np.array(arrays["modified_activity"], dtype=np.float64)
         self.activity = np.array(arrays["activity"], dtype=np.float64)
         self.input = np.array(arrays["input"], dtype=np.float64)

@@ -506,7 +506,8 @@ class ReinforcementLearner:
         :meth:`_coarse_values`. Returns (n_actions + 1,) by index + 1.
         """
         n = self.n_pairs
-        values = np.full(self.n_actions + 1, self.config.unknown_value)
+        values = np.empty(self.n_actions + 1)
+        values.fill(self.config.unknown_value)  # np.full's overhead is a microsecond
         if n == 0:
             if self.coarse is not None:
                 self._near[:] = 0.0

@@ -95,6 +95,7 @@ class Relevance:
         self._moments = np.zeros((self.n_inputs, 5))  # one row per input: [:n] is contiguous
         self.change_all, self.change_square, self.mean, self.square, self.lag = self._moments.T
         self._sample = np.zeros_like(self._moments)  # scratch: this step's values of the moments
+        self._views: tuple = (-1,)  # see update
         # Controllability: the change of each input after each action.
         self.change_mean = np.zeros(shape)
         self.reward_moments = np.zeros(4)  # mean r, r^2, r(t) r(t-1), and the last reward
@@ -126,8 +127,11 @@ class Relevance:
         self.count[slot] = count
         self.total = min(self.total + 1.0, 1.0 / self.rate)
         rate, rate_all = 1.0 / count, 1.0 / self.total
-        sample = self._sample[:n]  # this step's values of the moments, one row per input
-        change, change_square, level, square, lag = sample.T
+        if self._views[0] != n:  # views of this step's scratch rows, made again as inputs grow
+            sample, level = self._sample[:n], self._level_sample[:n]
+            self._views = (n, sample, tuple(sample.T), level, tuple(level.T))
+        _, sample, sample_rows, level_sample, level_rows = self._views
+        change, change_square, level, square, lag = sample_rows
         np.abs(np.subtract(current, previous, out=change), out=change)
         np.multiply(change, change, out=change_square)
         level[:] = current
@@ -144,8 +148,8 @@ class Relevance:
                 current - previous, reward_change - self.reward_change_mean[slot], rate_all
             )
         else:  # the level test's moments, per action
-            sample = self._level_sample[:n]
-            before, before_square, before_reward = sample.T
+            sample = level_sample
+            before, before_square, before_reward = level_rows
             before[:] = previous
             np.multiply(previous, previous, out=before_square)
             np.multiply(previous, reward, out=before_reward)
