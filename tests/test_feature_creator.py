@@ -200,3 +200,25 @@ def test_paper_preset_grows_a_group_by_an_input_whose_mean_correlation_is_above_
         members[threshold2] = fc.nucleate_group().tolist()
     assert Config.paper().growth_threshold == 0.1
     assert members == {0.1: [0, 1, 2], 0.2: [0, 1]}
+
+
+def test_projection_reads_the_features_of_this_step_after_a_new_feature_and_a_load():
+    """The projection keeps a contiguous copy of the feature matrix; it must follow a feature
+    made this step and features replaced by a load of the same shape."""
+    fc = FeatureCreator(4, FAST)
+    for x in correlated_stream(np.random.default_rng(3), 300):
+        fc.step(x)
+    x = fc.form_input(np.array([1.0, 1.0, 1.0, 0.0]))
+    group_norm = fc.group_input_norms(x)
+    projection, _ = fc.feature_projection(x, group_norm)
+    np.testing.assert_allclose(projection, fc.feature_vectors()[:, : x.size] @ x, rtol=1e-6)
+    made = fc.step(np.array([1.0, 0.0, 0.0, 0.0]))  # a new feature, projected the same step
+    assert fc.n_features == 2 and made[1] > 0
+    state = fc.state_arrays()
+    state["features"] = state["features"][::-1].copy()  # the same shape, other rows
+    state["feature_group"] = state["feature_group"][::-1].copy()
+    x = fc.form_input(np.array([1.0, 0.0, 0.0, 0.0]))
+    fc.feature_projection(x, fc.group_input_norms(x))  # the copy is made for this shape
+    fc.load_arrays(state)
+    projection, _ = fc.feature_projection(x, fc.group_input_norms(x))
+    np.testing.assert_allclose(projection, state["features"][:, : x.size] @ x, rtol=1e-6)

@@ -351,3 +351,20 @@ def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_cont
         loaded._context_similarity(loaded.working_memory[: loaded.width]),
         rl._context_similarity(rl.working_memory[: rl.width]),
     )
+
+
+def test_the_moments_follow_inputs_that_grow_between_steps():
+    """Vectors may grow up to n_inputs (the learner's features are made as it goes): the
+    moments over all steps are the running means of what each input was seen to be."""
+    rng = np.random.default_rng(7)
+    relevance = _relevance(6)
+    stream = rng.random((10, 6))
+    for t in range(1, 10):
+        n = 4 if t < 5 else 6
+        relevance.update(stream[t - 1, :n], stream[t, :n], int(rng.integers(3)), 0.0)
+    np.testing.assert_allclose(relevance.mean[:4], stream[1:, :4].mean(axis=0))
+    mean5 = 0.0
+    for t in range(5, 10):  # input 5 exists from step 5 on; the rate is 1 / (steps so far)
+        mean5 += (stream[t, 5] - mean5) / t
+    np.testing.assert_allclose(relevance.mean[5], mean5)
+    np.testing.assert_allclose(relevance.square[:4], (stream[1:, :4] ** 2).mean(axis=0))
