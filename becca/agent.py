@@ -25,7 +25,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 13
+FORMAT_VERSION = 14
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
@@ -34,6 +34,7 @@ _ADDED_IN = {  # version -> the fields every file before it lacks
     11: {"effect_lookahead": 0.0},
     12: {"reward_persistence": "kept"},
     13: {"reward_fit_floor": 0.0},
+    14: {"lookahead_similarity": None},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -66,6 +67,7 @@ _CONFIG_BEFORE = {
         11: {},
         12: {},
         13: {},
+        14: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is

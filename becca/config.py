@@ -356,6 +356,16 @@ class Config:
     (the default) reach reaches a last-half reward of 0.484 at 100,000 steps (0.316 with both
     options off; PPO 0.412), arm_camera 0.82 at 50,000 steps (0.87 with both off)."""
 
+    lookahead_similarity: float | None = None
+    """The similarity to the context at which a pair's reward effect counts in the lookahead
+    (``effect_lookahead``), in (0, 1]; None (the default, and every file before version 14)
+    is ``similarity_threshold``, so the lookahead reads the pairs that predict. Lower pools
+    the effects of pairs whose contexts are only near this one: more transitions behind each
+    action's estimate, from contexts whose best move may differ. Measured in
+    docs/experiments.md ("the lookahead pooled over nearer pairs"): on reach at 50,000 steps,
+    six seeds, a last-half reward of 0.502 at 0.75 against 0.409 at the default's 0.9 (0.437
+    at 0.85, 0.468 at 0.8, 0.401 at 0.7)."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -526,6 +536,8 @@ class Config:
         _check_range("reward_potential", self.reward_potential, 0.0, 1.0)
         _check_range("effect_lookahead", self.effect_lookahead, 0.0, 1.0)
         _check_range("reward_fit_floor", self.reward_fit_floor, 0.0, 1.0, high_open=True)
+        if self.lookahead_similarity is not None:
+            _check_range("lookahead_similarity", self.lookahead_similarity, 0.0, 1.0, low_open=True)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),

@@ -638,12 +638,24 @@ class ReinforcementLearner:
         (1 - discount x rho), :meth:`becca.coarse_value.CoarseValue.lasting_horizon`), 0 where
         none predicts, plus its one-time reward); all zeros while r_hat is not trusted. The
         ``predicting`` pairs, their action ``slot`` and count ``weight`` come from
-        :meth:`_values_of`, with ``total`` their counts per slot."""
+        :meth:`_values_of`, with ``total`` their counts per slot; with
+        ``Config.lookahead_similarity`` set apart from ``similarity_threshold``, the pairs
+        read are those at least that similar to the context instead."""
         trust, lasting = self.coarse.fit_figures()
         weight_of_all = self.config.effect_lookahead * trust
         if weight_of_all == 0.0:
             self._lookahead.fill(0.0)
             return self._lookahead
+        pooled = self.config.lookahead_similarity
+        if (
+            pooled is not None
+            and pooled != self.config.similarity_threshold
+            and self._context_to_pairs is not None
+        ):
+            predicting = (self._context_to_pairs >= pooled).nonzero()[0]
+            slot = self.cause_action[predicting] + 1
+            weight = self.count[predicting]
+            total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
         weighted_effect = weight * self.reward_effect[predicting]
         effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
         effect = effect_sum / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1

@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14\]",
     ):
         Agent.load(path)
 
@@ -534,4 +534,16 @@ def test_a_version_12_file_loads_with_the_options_weighted_by_r2_itself(tmp_path
     loaded = Agent.load(path)
     assert loaded.config.reward_fit_floor == 0.0
     assert loaded.learner.coarse.fit_floor == 0.0
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_13_file_loads_with_the_lookahead_on_the_predicting_pairs(tmp_path):
+    """Version 13 files predate ``lookahead_similarity``: their lookahead read the pairs that
+    predict, which None keeps."""
+    agent, stream, rewards = _half_run(Config(), 17, 17)
+    path = tmp_path / "v13.npz"
+    agent.save(path)
+    _as_older_file(path, agent, 13, fields=("lookahead_similarity",))
+    loaded = Agent.load(path)
+    assert loaded.config.lookahead_similarity is None
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])

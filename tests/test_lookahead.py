@@ -146,3 +146,44 @@ def test_a_predicted_reward_lasts_as_long_as_it_has_been_seen_to():
     assert held.learner.coarse.persistence() == 1.0
     assert held.learner.coarse.lasting_horizon() == pytest.approx(1 / (1 - 0.9))
     assert not held.learner.coarse.persistence_moments.any()
+
+
+def test_a_lower_lookahead_similarity_pools_the_effects_of_nearer_pairs():
+    """With ``lookahead_similarity`` below ``similarity_threshold`` each action's effect is the
+    count-weighted mean reward effect of the pairs at least that similar to the context, a
+    wider set than the pairs that predict. The rungs are seen through overlapping bins, so
+    that a neighbouring rung's pairs are near but do not predict."""
+    config = Config(effect_lookahead=1.0, exploration=1.0, lookahead_similarity=0.4)
+    agent = Agent(POSITIONS, 2, config=config, seed=0)
+    centres = np.arange(POSITIONS)
+    rung, reward = 3, 0.0
+    for _ in range(3000):
+        seen = np.clip(1.0 - np.abs(rung - centres) / 2.0, 0.0, 1.0)
+        action = agent.step(seen, reward)
+        if action.any():
+            rung = int(np.clip(rung + (1 if action[0] else -1), 0, POSITIONS - 1))
+        reward = rung / (POSITIONS - 1)
+    learner = agent.learner
+    similarity = learner._context_to_pairs  # this step's, as its lookahead read it
+    trust, lasting = learner.coarse.fit_figures()
+    assert trust > 0.5
+
+    def lookahead_over(pairs):
+        slot = learner.cause_action[pairs] + 1
+        count = np.bincount(slot, weights=learner.count[pairs], minlength=3)
+        effect = np.bincount(
+            slot, weights=learner.count[pairs] * learner.reward_effect[pairs], minlength=3
+        ) / np.maximum(count, 1.0)
+        return trust * (effect * lasting + learner.one_time_reward)
+
+    pooled = np.flatnonzero(similarity >= 0.4)
+    predicting = np.flatnonzero(similarity >= config.similarity_threshold)
+    assert pooled.size > predicting.size
+    np.testing.assert_allclose(learner._lookahead, lookahead_over(pooled))
+    assert not np.allclose(lookahead_over(pooled), lookahead_over(predicting))
+
+
+def test_a_lookahead_similarity_out_of_range_is_refused():
+    for bad in (0.0, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="Config.lookahead_similarity must be a number in"):
+            Config(lookahead_similarity=bad)
