@@ -639,19 +639,15 @@ class ReinforcementLearner:
         none predicts, plus its one-time reward); all zeros while r_hat is not trusted. The
         ``predicting`` pairs, their action ``slot`` and count ``weight`` come from
         :meth:`_values_of`, with ``total`` their counts per slot; with
-        ``Config.lookahead_similarity`` set apart from ``similarity_threshold``, the pairs
-        read are those at least that similar to the context instead."""
+        ``Config.lookahead_similarity`` set, the pairs read are those at least that similar to
+        the context instead (the predicting pairs again at ``similarity_threshold``)."""
         trust, lasting = self.coarse.fit_figures()
         weight_of_all = self.config.effect_lookahead * trust
         if weight_of_all == 0.0:
             self._lookahead.fill(0.0)
             return self._lookahead
         pooled = self.config.lookahead_similarity
-        if (
-            pooled is not None
-            and pooled != self.config.similarity_threshold
-            and self._context_to_pairs is not None
-        ):
+        if pooled is not None and self._context_to_pairs is not None:
             predicting = (self._context_to_pairs >= pooled).nonzero()[0]
             slot = self.cause_action[predicting] + 1
             weight = self.count[predicting]

@@ -128,8 +128,8 @@ class Relevance:
         self.total = min(self.total + 1.0, 1.0 / self.rate)
         rate, rate_all = 1.0 / count, 1.0 / self.total
         if self._views[0] != n:  # views of this step's scratch rows, made again as inputs grow
-            sample, level = self._sample[:n], self._level_sample[:n]
-            self._views = (n, sample, tuple(sample.T), level, tuple(level.T))
+            sample, level_sample = self._sample[:n], self._level_sample[:n]
+            self._views = (n, sample, tuple(sample.T), level_sample, tuple(level_sample.T))
         _, sample, sample_rows, level_sample, level_rows = self._views
         change, change_square, level, square, lag = sample_rows
         np.abs(np.subtract(current, previous, out=change), out=change)
@@ -148,13 +148,12 @@ class Relevance:
                 current - previous, reward_change - self.reward_change_mean[slot], rate_all
             )
         else:  # the level test's moments, per action
-            sample = level_sample
             before, before_square, before_reward = level_rows
             before[:] = previous
             np.multiply(previous, previous, out=before_square)
             np.multiply(previous, reward, out=before_reward)
             moments = self._level_moments[slot, :n]
-            moments += rate * (sample - moments)
+            moments += rate * (level_sample - moments)
             mean, square = self._reward_level[:, slot].tolist()
             self._reward_level[:, slot] = (
                 mean + rate * (reward - mean),
