@@ -365,8 +365,9 @@ class Config:
     docs/experiments.md ("the lookahead pooled over nearer pairs"): on reach at 50,000 steps,
     six seeds, a last-half reward of 0.502 at 0.75 against 0.409 at the default's 0.9 (0.437
     at 0.85, 0.468 at 0.8, 0.401 at 0.7); but at 0.75 CartPole keeps its pole up for a median
-    of 169 steps an episode against 203 (three seeds) and arm_camera's median falls from 0.82
-    to 0.79, so it is off by default."""
+    of 169 steps an episode against 203 (three seeds), arm_camera's median falls from 0.82
+    to 0.79 and distracted:tracking's last-half reward from 0.920 to 0.825, so it is off by
+    default."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
