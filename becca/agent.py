@@ -20,12 +20,13 @@ import numpy as np
 from .checks import check_scalar, check_vector
 from .coarse_value import CoarseValue
 from .config import Config
+from .conjunctions import BUCKETS
 from .feature_creator import FeatureCreator
 from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 14
+FORMAT_VERSION = 15
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
@@ -35,6 +36,7 @@ _ADDED_IN = {  # version -> the fields every file before it lacks
     12: {"reward_persistence": "kept"},
     13: {"reward_fit_floor": 0.0},
     14: {"lookahead_similarity": None},
+    15: {"conjunction_effect": 0.0},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -68,6 +70,7 @@ _CONFIG_BEFORE = {
         12: {},
         13: {},
         14: {},
+        15: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
@@ -451,6 +454,9 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.coarse.reward_weights": ("f", ("D",), None),  # the reward potential's (version 7 on)
     "rl.coarse.reward_moments": ("f", (3,), None),
     "rl.coarse.persistence_moments": ("f", (3,), None),  # of r_hat (version 12 on)
+    # The lookahead's conjunction model (file version 15 on): B = buckets and E = action slots
+    # when Config.conjunction_effect > 0 (with the coarse value), both 0 otherwise.
+    "rl.conjunctions.theta": ("f", ("B", "E"), None),
     # previous action, has previous, attended, last pair, width
     "rl.scalars": (
         "i",
@@ -475,7 +481,7 @@ _SINCE = {
     if name.startswith(
         ("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f", "rl.coarse.")
     )
-} | {"rl.reward_effect": 11, "rl.one_time_reward": 11}
+} | {"rl.reward_effect": 11, "rl.one_time_reward": 11, "rl.conjunctions.theta": 15}
 """The file version each array first appears in (arrays not named here are in every version)."""
 
 
@@ -486,6 +492,9 @@ def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
     learner = (n_observations if config.learner_inputs == "observation+features" else 0) + (
         config.max_features
     )
+    has_coarse = uses_coarse_value(config, n_observations)
+    coarse = CoarseValue.size(n_observations) if has_coarse else 0
+    conjunctions = BUCKETS if has_coarse and config.conjunction_effect > 0 else 0
     return (
         4
         * (
@@ -495,10 +504,9 @@ def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
             + learner * 256  # the learner's causes, first allocation
         )
         + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
-        + 8
-        * (4 * (n_actions + 1) + 2)
-        * (CoarseValue.size(n_observations) if uses_coarse_value(config, n_observations) else 0)
-    )  # the coarse-coded value's weights, traces, scratch, visits, code and unit code
+        + 8 * (4 * (n_actions + 1) + 2) * coarse  # the coarse value: weights, traces, visits, codes
+        + 8 * (n_actions + 1) * conjunctions  # the conjunction model's weights
+    )
 
 
 def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:
@@ -655,6 +663,8 @@ class _Archive:
         z["a+1"] = n_actions + 1
         coarse = uses_coarse_value(config, q)
         z.update(C=n_actions + 1 if coarse else 0, D=CoarseValue.size(q) if coarse else 0)
+        conjunctions = coarse and config.conjunction_effect > 0
+        z.update(E=n_actions + 1 if conjunctions else 0, B=BUCKETS if conjunctions else 0)
         headers = {name: self.header(name) for name in table}
         for size, (name, bounds) in _FREE_SIZES.items():
             shape = headers[name][0]

@@ -369,6 +369,16 @@ class Config:
     to 0.79 and distracted:tracking's last-half reward from 0.920 to 0.825, so it is off by
     default."""
 
+    conjunction_effect: float = 0.0
+    """Weight, in [0, 4], of a second estimate in the lookahead (``effect_lookahead``): each
+    action's change of r_hat predicted by a linear model over sparse conjunctions of the
+    context's most active inputs (:mod:`becca.conjunctions`: the inputs, their pairs and
+    triples, hashed), added to the pairs' effect before it is weighted by how long it lasts.
+    Where the best move depends on several inputs at once the pairs' contexts sample that
+    conjunction thinly, and the model generalizes over it. 0 (the default, and every file
+    before version 15) leaves the model out. Measured in docs/experiments.md ("the lookahead
+    learned over sparse conjunctions")."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -539,6 +549,7 @@ class Config:
         _check_range("reward_potential", self.reward_potential, 0.0, 1.0)
         _check_range("effect_lookahead", self.effect_lookahead, 0.0, 1.0)
         _check_range("reward_fit_floor", self.reward_fit_floor, 0.0, 1.0, high_open=True)
+        _check_range("conjunction_effect", self.conjunction_effect, 0.0, 4.0)
         if self.lookahead_similarity is not None:
             _check_range("lookahead_similarity", self.lookahead_similarity, 0.0, 1.0, low_open=True)
         for name, least in (

@@ -51,6 +51,7 @@ from __future__ import annotations
 import numpy as np
 
 from .coarse_value import CoarseValue
+from .conjunctions import ConjunctionEffect
 from .config import Config
 from .relevance import Relevance
 
@@ -134,6 +135,10 @@ class ReinforcementLearner:
         # step's similarity reads them without gathering; copied again when the weights change.
         self._copy_weighted_rows()
         self.coarse: CoarseValue | None = None  # made by set_primitive when coarse_weight > 0
+        # The lookahead's conjunction model (Config.conjunction_effect > 0, with the coarse value)
+        # and the code of the context it last predicted at, which the next step learns on.
+        self.conjunctions: ConjunctionEffect | None = None
+        self._conjunction_code: tuple[np.ndarray, np.ndarray] | None = None
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
@@ -330,6 +335,8 @@ class ReinforcementLearner:
                 persistence=c.reward_persistence,
                 fit_floor=c.reward_fit_floor,
             )
+            if c.conjunction_effect > 0:
+                self.conjunctions = ConjunctionEffect(self.n_primitive, self.n_actions + 1)
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
         """Step 3.0 (``context="relevant"``): test each input's relevance on the transition just
@@ -619,15 +626,21 @@ class ReinforcementLearner:
         the pair it was counted in moves its reward effect toward the change of the predicted
         reward r_hat over it (at rate 1 / count, at least ``EFFECT_RATE``), and the action its
         one-time reward toward the reward beyond what r_hat predicted for it (at
-        ``ONE_TIME_RATE``)."""
+        ``ONE_TIME_RATE``); with ``Config.conjunction_effect``, the conjunction model learns
+        the same change at the previous context's code."""
         before = self.coarse.predicted_reward(self._previous_phi)
+        change = self.coarse.predicted_reward(self._phi) - before
         if self.last_pair is not None:
             pair = self.last_pair
-            change = self.coarse.predicted_reward(self._phi) - before
             rate = max(1.0 / self.count[pair], EFFECT_RATE)
             self.reward_effect[pair] += rate * (change - self.reward_effect[pair])
         slot = self.previous_action + 1
         self.one_time_reward[slot] += ONE_TIME_RATE * (reward - before - self.one_time_reward[slot])
+        if self.conjunctions is not None:
+            code = self._conjunction_code
+            if code is None:  # a loaded state: the code is that of the saved previous context
+                code = self.conjunctions.code(self._previous_phi)
+            self.conjunctions.learn(code, slot, change)
 
     def _lookahead_of(
         self, slot: np.ndarray, weight: np.ndarray, predicting: np.ndarray, total: np.ndarray
@@ -640,7 +653,11 @@ class ReinforcementLearner:
         ``predicting`` pairs, their action ``slot`` and count ``weight`` come from
         :meth:`_values_of`, with ``total`` their counts per slot; with
         ``Config.lookahead_similarity`` set, the pairs read are those at least that similar to
-        the context instead (the predicting pairs again at ``similarity_threshold``)."""
+        the context instead (the predicting pairs again at ``similarity_threshold``). With
+        ``Config.conjunction_effect`` the effect is the pairs' plus that weight x the
+        conjunction model's prediction (:mod:`becca.conjunctions`)."""
+        if self.conjunctions is not None:
+            self._conjunction_code = self.conjunctions.code(self._phi)
         trust, lasting = self.coarse.fit_figures()
         weight_of_all = self.config.effect_lookahead * trust
         if weight_of_all == 0.0:
@@ -655,6 +672,10 @@ class ReinforcementLearner:
         weighted_effect = weight * self.reward_effect[predicting]
         effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
         effect = effect_sum / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
+        if self.conjunctions is not None:
+            effect += self.config.conjunction_effect * self.conjunctions.predict(
+                self._conjunction_code
+            )
         self._lookahead[:] = weight_of_all * (effect * lasting + self.one_time_reward)
         return self._lookahead
 
@@ -761,6 +782,9 @@ class ReinforcementLearner:
         )
         arrays["coarse.scalars"] = np.array([best, float(self._previous_phi is not None)])
         arrays["one_time_reward"] = self.one_time_reward
+        arrays["conjunctions.theta"] = (
+            self.conjunctions.theta if self.conjunctions is not None else np.zeros((0, 0))
+        )
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
@@ -814,6 +838,9 @@ class ReinforcementLearner:
             self._previous_phi = (
                 np.array(arrays["coarse.previous_phi"], dtype=np.float64) if has_phi else None
             )
+        if self.conjunctions is not None and "conjunctions.theta" in arrays:  # version 15 on
+            self.conjunctions.theta = np.array(arrays["conjunctions.theta"], dtype=np.float64)
+        self._conjunction_code = None
         previous_action, has_previous, attended, last_pair, self.width = (
             int(v) for v in arrays["scalars"]
         )

@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15\]",
     ):
         Agent.load(path)
 
@@ -547,3 +547,30 @@ def test_a_version_13_file_loads_with_the_lookahead_on_the_predicting_pairs(tmp_
     loaded = Agent.load(path)
     assert loaded.config.lookahead_similarity is None
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
+    """Version 14 files predate ``conjunction_effect`` and its model's weights: they load with
+    the weight 0, no model, and continue as they would have."""
+    agent, stream, rewards = _half_run(Config(), 18, 18)
+    path = tmp_path / "v14.npz"
+    agent.save(path)
+    _as_older_file(
+        path, agent, 14, fields=("conjunction_effect",), arrays=("rl.conjunctions.theta",)
+    )
+    loaded = Agent.load(path)
+    assert loaded.config.conjunction_effect == 0.0
+    assert loaded.learner.conjunctions is None
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_file_with_a_conjunction_model_of_the_wrong_shape_is_refused(tmp_path):
+    agent, _, _ = _half_run(Config(conjunction_effect=1.0), 19, 19)
+    path = tmp_path / "conjunctions.npz"
+    agent.save(path)
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    arrays["rl.conjunctions.theta"] = arrays["rl.conjunctions.theta"][:100]
+    np.savez_compressed(path, **arrays)
+    with pytest.raises(ValueError, match="rl.conjunctions.theta"):
+        Agent.load(path)

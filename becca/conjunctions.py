@@ -1,0 +1,98 @@
+"""What each action does to the predicted reward, learned over sparse conjunctions of the context.
+
+The pairs' lookahead (:meth:`becca.learner.ReinforcementLearner._lookahead_of`) rates an
+action by the change of the predicted reward r_hat that its pairs' transitions brought. A pair
+holds what followed one context, so where the best move depends on several inputs at once (an
+arm: which way a joint should turn depends on both joint angles and on the direction to the
+target) the pairs near a context sample that conjunction too thinly. This model learns the
+same change for every action slot as a linear function of a sparse code of the context,
+
+    change(a) = psi(x) . theta[:, a]
+
+where psi(x) holds the ``ACTIVE`` most active inputs of x (those above ``ACTIVE_FLOOR``),
+the products of each two of them and of each three: the conjunctions of up to three
+population-code bins, the cells of a three-dimensional tiling. Each conjunction is hashed to
+one of ``BUCKETS`` weights per slot (CMAC's hashing; Sutton and Barto, section 9.5.4), so
+the model's size does not grow with the number of inputs. It learns by normalized LMS at
+``RATE`` on the change of r_hat over each transition, the same target as a pair's reward
+effect. x is the coarse code's weighted inputs (relevance x input, in [0, 1]).
+
+Not in the paper; later BECCA releases learn sparse conjunction features of the same kind
+("ziptie"). Measured in docs/experiments.md ("the lookahead learned over sparse conjunctions").
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+# The most active inputs a code is made of, and the activity below which an input is left out.
+ACTIVE = 12
+ACTIVE_FLOOR = 0.05
+# Hashed weights per action slot (2^15): a few collisions among the tens of thousands of
+# conjunctions a world of 35 inputs visits.
+BUCKETS = 1 << 15
+RATE = 0.1
+# The hash: a conjunction's exact key (its inputs' indices in base n) modulo a prime, times a
+# multiplier modulo the same prime (Knuth's multiplicative hash), then modulo BUCKETS. Every
+# product stays below 2^40, so no overflow for any number of inputs.
+_PRIME = 1_000_003
+_MULTIPLIER = 2654435761 % _PRIME
+# For k active inputs, the positions of each two and each three of them.
+_PAIRS = [np.triu_indices(k, 1) for k in range(ACTIVE + 1)]
+_TRIPLES = [
+    np.array(list(itertools.combinations(range(k), 3)), dtype=np.int64).reshape(-1, 3).T
+    for k in range(ACTIVE + 1)
+]
+
+
+class ConjunctionEffect:
+    """A per-slot linear model of the change of r_hat over the sparse conjunction code psi(x).
+
+    Args:
+        n_inputs: the length of the input vectors coded.
+        n_slots: action slots (the learner's actions and one for idling).
+    """
+
+    def __init__(self, n_inputs: int, n_slots: int) -> None:
+        self.n_inputs = int(n_inputs)
+        # One row per bucket, so that a code's weights for every slot are gathered as rows.
+        self.theta = np.zeros((BUCKETS, int(n_slots)))
+
+    def code(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """psi(x) as (bucket indices, values): the active inputs, their pairs, their triples."""
+        n = self.n_inputs
+        x = x[:n]
+        active = np.argpartition(-x, ACTIVE - 1)[:ACTIVE] if n > ACTIVE else np.arange(n)
+        active = np.sort(active[x[active] > ACTIVE_FLOOR])
+        k = active.size
+        level = x[active]
+        first, second = _PAIRS[k]
+        i, j, m = _TRIPLES[k]
+        keys = np.concatenate(
+            [
+                active,
+                n + active[first] * n + active[second],
+                n + n * n + (active[i] * n + active[j]) * n + active[m],
+            ]
+        )
+        values = np.concatenate(
+            [level, level[first] * level[second], level[i] * level[j] * level[m]]
+        )
+        return (keys % _PRIME) * _MULTIPLIER % _PRIME % BUCKETS, values
+
+    def predict(self, code: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """Each slot's predicted change of r_hat at ``code``, (n_slots,)."""
+        index, values = code
+        return values @ self.theta.take(index, axis=0)
+
+    def learn(self, code: tuple[np.ndarray, np.ndarray], slot: int, change: float) -> None:
+        """Move ``slot``'s prediction at ``code`` toward ``change`` (normalized LMS at RATE)."""
+        index, values = code
+        norm2 = float(values @ values)
+        if norm2 == 0.0:
+            return
+        column = self.theta[:, slot]
+        error = change - column.take(index) @ values
+        np.add.at(column, index, (RATE * error / norm2) * values)
