@@ -93,6 +93,5 @@ class ConjunctionEffect:
         norm2 = float(values @ values)
         if norm2 == 0.0:
             return
-        column = self.theta[:, slot]
-        error = change - column.take(index) @ values
-        np.add.at(column, index, (RATE * error / norm2) * values)
+        error = change - self.theta[index, slot] @ values
+        np.add.at(self.theta[:, slot], index, (RATE * error / norm2) * values)
