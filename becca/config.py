@@ -364,7 +364,8 @@ class Config:
     action's estimate, from contexts whose best move may differ. Measured in
     docs/experiments.md ("the lookahead pooled over nearer pairs"): on reach at 50,000 steps,
     six seeds, a last-half reward of 0.502 at 0.75 against 0.409 at the default's 0.9 (0.437
-    at 0.85, 0.468 at 0.8, 0.401 at 0.7); but at 0.75 CartPole keeps its pole up for a median
+    at 0.85, 0.468 at 0.8, 0.401 at 0.7), but over twelve seeds 0.447 against 0.407
+    (normalized medians 0.43 and 0.36; on seeds 6-11 it is level with the default); but at 0.75 CartPole keeps its pole up for a median
     of 169 steps an episode against 203 (three seeds), arm_camera's median falls from 0.82
     to 0.79 and distracted:tracking's last-half reward from 0.920 to 0.825, so it is off by
     default."""
@@ -377,7 +378,12 @@ class Config:
     Where the best move depends on several inputs at once the pairs' contexts sample that
     conjunction thinly, and the model generalizes over it. 0 (the default, and every file
     before version 15) leaves the model out. Measured in docs/experiments.md ("the lookahead
-    learned over sparse conjunctions")."""
+    learned over sparse conjunctions"): on reach at 50,000 steps, twelve seeds, 2 with
+    ``lookahead_similarity=0.75`` gives a normalized median of 0.56 (last-half mean 0.553)
+    against the default's 0.36 (0.407), and 2 alone 0.48 (0.487); with both, CartPole's
+    median over three seeds is 216 steps an episode (the default 203), arm_camera's
+    normalized median 0.80 (0.82) and dmc:reacher-easy's mean 0.193 (0.360). It costs about
+    75 us a step on reach, so it is off by default."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
