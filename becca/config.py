@@ -383,7 +383,8 @@ class Config:
     against the default's 0.36 (0.407), and 2 alone 0.48 (0.487); with both, CartPole's
     median over three seeds is 216 steps an episode (the default 203), arm_camera's
     normalized median 0.80 (0.82) and dmc:reacher-easy's mean 0.193 (0.360). It costs about
-    75 us a step on reach, so it is off by default."""
+    75 us a step on reach and 86 us on the 58-input bench stream (367 us against 281), so it
+    is off by default."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
