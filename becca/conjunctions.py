@@ -30,13 +30,13 @@ import numpy as np
 # The most active inputs a code is made of, and the activity below which an input is left out.
 ACTIVE = 12
 ACTIVE_FLOOR = 0.05
-# Hashed weights per action slot (2^15): a few collisions among the tens of thousands of
-# conjunctions a world of 35 inputs visits.
+# Hashed weights per action slot (2^15): room for the 7,175 conjunctions of up to three of 35
+# inputs (reach's) with few collisions.
 BUCKETS = 1 << 15
 RATE = 0.1
-# The hash: a conjunction's exact key (its inputs' indices in base n) modulo a prime, times a
-# multiplier modulo the same prime (Knuth's multiplicative hash), then modulo BUCKETS. Every
-# product stays below 2^40, so no overflow for any number of inputs.
+# The hash: a conjunction's exact key (its inputs' indices in base n, below n^3 + n^2 + n, so
+# exact in int64 for up to two million inputs) modulo a prime, times a multiplier modulo the
+# same prime (Knuth's multiplicative hash; the product stays below 2^40), then modulo BUCKETS.
 _PRIME = 1_000_003
 _MULTIPLIER = 2654435761 % _PRIME
 # For k active inputs, the positions of each two and each three of them.
