@@ -364,11 +364,11 @@ class Config:
     action's estimate, from contexts whose best move may differ. Measured in
     docs/experiments.md ("the lookahead pooled over nearer pairs"): on reach at 50,000 steps,
     six seeds, a last-half reward of 0.502 at 0.75 against 0.409 at the default's 0.9 (0.437
-    at 0.85, 0.468 at 0.8, 0.401 at 0.7), but over twelve seeds 0.447 against 0.407
-    (normalized medians 0.43 and 0.36; on seeds 6-11 it is level with the default); but at 0.75 CartPole keeps its pole up for a median
-    of 169 steps an episode against 203 (three seeds), arm_camera's median falls from 0.82
-    to 0.79 and distracted:tracking's last-half reward from 0.920 to 0.825, so it is off by
-    default."""
+    at 0.85, 0.468 at 0.8, 0.401 at 0.7); over twelve seeds 0.447 against 0.407 (normalized
+    medians 0.43 and 0.36; on seeds 6-11 it is level with the default). At 0.75 CartPole
+    keeps its pole up for a median of 169 steps an episode against 203 (three seeds),
+    arm_camera's median falls from 0.82 to 0.79 and distracted:tracking's last-half reward
+    from 0.920 to 0.825, so it is off by default."""
 
     conjunction_effect: float = 0.0
     """Weight, in [0, 4], of a second estimate in the lookahead (``effect_lookahead``): each
