@@ -26,7 +26,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 15
+FORMAT_VERSION = 16
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
@@ -37,6 +37,7 @@ _ADDED_IN = {  # version -> the fields every file before it lacks
     13: {"reward_fit_floor": 0.0},
     14: {"lookahead_similarity": None},
     15: {"conjunction_effect": 0.0},
+    16: {"conjunction_hold": 0.0},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -71,6 +72,7 @@ _CONFIG_BEFORE = {
         13: {},
         14: {},
         15: {},
+        16: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is

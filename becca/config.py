@@ -386,6 +386,21 @@ class Config:
     75 us a step on reach and 86 us on the 58-input bench stream (367 us against 281), so it
     is off by default."""
 
+    conjunction_hold: float = 0.0
+    """What the conjunction model (``conjunction_effect``) learns an action to be worth, in
+    [0, 1): 0 (the default, and every file before version 16), the change of r_hat over one
+    step of it; above 0, the discounted change over holding it for as long as holding it pays,
+    G(x, a) = change + conjunction_hold x max(0, G(x', a)) (:mod:`becca.conjunctions`). One
+    step of a move can lower r_hat on the way to raising it more: an arm turning the long way
+    round to a target behind a joint's limit, which the one-step lookahead never starts.
+    Measured in docs/experiments.md ("what holding a move is worth"): on reach at 50,000
+    steps, twelve seeds, 0.9 with ``conjunction_effect=1`` and ``lookahead_similarity=0.75``
+    gives a normalized median of 0.64 (last-half mean 0.614) against 0.56 for the best
+    configuration without it (``conjunction_effect=2`` with the same pooling) and the
+    default's 0.36. That configuration costs the other worlds (three seeds): CartPole's median
+    is 175 steps an episode (target 195), arm_camera's last-half 0.770 (target 0.8) and
+    dmc:reacher-easy's mean 0.172 (the default 0.360), so it is off by default."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""
@@ -557,6 +572,7 @@ class Config:
         _check_range("effect_lookahead", self.effect_lookahead, 0.0, 1.0)
         _check_range("reward_fit_floor", self.reward_fit_floor, 0.0, 1.0, high_open=True)
         _check_range("conjunction_effect", self.conjunction_effect, 0.0, 4.0)
+        _check_range("conjunction_hold", self.conjunction_hold, 0.0, 1.0, high_open=True)
         if self.lookahead_similarity is not None:
             _check_range("lookahead_similarity", self.lookahead_similarity, 0.0, 1.0, low_open=True)
         for name, least in (

@@ -17,8 +17,19 @@ the model's size does not grow with the number of inputs. It learns by normalize
 ``RATE`` on the change of r_hat over each transition, the same target as a pair's reward
 effect. x is the coarse code's weighted inputs (relevance x input, in [0, 1]).
 
+With a hold discount ``hold`` > 0 (``Config.conjunction_hold``) the model learns instead what
+holding the action brings, for as long as holding it pays:
+
+    G(x, a) = change + hold x max(0, G(x', a))
+
+where x' is the context the transition led to. This is intra-option learning (Sutton, Precup
+and Singh, 1999) of the option "repeat a until repeating it stops paying", from every
+transition, whatever the agent did next: a move that first lowers r_hat and later raises it
+more (an arm turning the long way round to a target behind a joint's limit) is worth making.
+
 Not in the paper; later BECCA releases learn sparse conjunction features of the same kind
-("ziptie"). Measured in docs/experiments.md ("the lookahead learned over sparse conjunctions").
+("ziptie"). Measured in docs/experiments.md ("the lookahead learned over sparse conjunctions",
+"what holding a move is worth").
 """
 
 from __future__ import annotations
@@ -87,11 +98,24 @@ class ConjunctionEffect:
         index, values = code
         return values @ self.theta.take(index, axis=0)
 
-    def learn(self, code: tuple[np.ndarray, np.ndarray], slot: int, change: float) -> None:
-        """Move ``slot``'s prediction at ``code`` toward ``change`` (normalized LMS at RATE)."""
+    def learn(
+        self,
+        code: tuple[np.ndarray, np.ndarray],
+        slot: int,
+        change: float,
+        next_code: tuple[np.ndarray, np.ndarray] | None = None,
+        hold: float = 0.0,
+    ) -> None:
+        """Move ``slot``'s prediction at ``code`` toward ``change`` (normalized LMS at RATE), plus
+        ``hold`` x the positive part of its prediction at ``next_code`` (the context the change
+        led to) when ``hold`` > 0: the module docstring's G."""
         index, values = code
         norm2 = float(values @ values)
         if norm2 == 0.0:
             return
-        error = change - self.theta[index, slot] @ values
+        target = change
+        if hold > 0.0 and next_code is not None:
+            following = next_code[1] @ self.theta[next_code[0], slot]
+            target += hold * max(0.0, float(following))
+        error = target - self.theta[index, slot] @ values
         np.add.at(self.theta[:, slot], index, (RATE * error / norm2) * values)

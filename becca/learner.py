@@ -139,9 +139,10 @@ class ReinforcementLearner:
         self._copy_weighted_rows()
         self.coarse: CoarseValue | None = None  # made by set_primitive when coarse_weight > 0
         # The lookahead's conjunction model (Config.conjunction_effect > 0, with the coarse value)
-        # and the code of the context it last predicted at, which the next step learns on.
+        # and the codes of the present context and of the one before, which it learns on.
         self.conjunctions: ConjunctionEffect | None = None
-        self._conjunction_code: tuple[np.ndarray, np.ndarray] | None = None
+        self._conjunction_code: tuple[np.ndarray, np.ndarray] | None = None  # of the context
+        self._previous_code: tuple[np.ndarray, np.ndarray] | None = None  # of the one before
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
@@ -214,6 +215,9 @@ class ReinforcementLearner:
             if self.coarse is not None:
                 self.coarse.see_reward(reward)
                 self._phi = self.coarse.code(self.working_memory, self.context_weights)
+                if self.conjunctions is not None:
+                    self._previous_code = self._conjunction_code
+                    self._conjunction_code = self.conjunctions.code(self._phi)
                 if self._previous_phi is not None:
                     self.coarse.learn_reward(self._previous_phi, reward)
                     self.coarse.learn_persistence(self._previous_phi, self._phi)
@@ -630,7 +634,8 @@ class ReinforcementLearner:
         reward r_hat over it (at rate 1 / count, at least ``EFFECT_RATE``), and the action its
         one-time reward toward the reward beyond what r_hat predicted for it (at
         ``ONE_TIME_RATE``); with ``Config.conjunction_effect``, the conjunction model learns
-        the same change at the previous context's code."""
+        the same change at the previous context's code, with ``Config.conjunction_hold`` the
+        change of holding the action (:meth:`becca.conjunctions.ConjunctionEffect.learn`)."""
         before = self.coarse.predicted_reward(self._previous_phi)
         change = self.coarse.predicted_reward(self._phi) - before
         if self.last_pair is not None:
@@ -640,10 +645,12 @@ class ReinforcementLearner:
         slot = self.previous_action + 1
         self.one_time_reward[slot] += ONE_TIME_RATE * (reward - before - self.one_time_reward[slot])
         if self.conjunctions is not None:
-            code = self._conjunction_code
+            code = self._previous_code
             if code is None:  # a loaded state: the code is that of the saved previous context
                 code = self.conjunctions.code(self._previous_phi)
-            self.conjunctions.learn(code, slot, change)
+            self.conjunctions.learn(
+                code, slot, change, self._conjunction_code, self.config.conjunction_hold
+            )
 
     def _lookahead_of(
         self, slot: np.ndarray, weight: np.ndarray, predicting: np.ndarray, total: np.ndarray
@@ -659,8 +666,6 @@ class ReinforcementLearner:
         the context instead (the predicting pairs again at ``similarity_threshold``). With
         ``Config.conjunction_effect`` the effect is the pairs' plus that weight x the
         conjunction model's prediction (:mod:`becca.conjunctions`)."""
-        if self.conjunctions is not None:
-            self._conjunction_code = self.conjunctions.code(self._phi)
         trust, lasting = self.coarse.fit_figures()
         weight_of_all = self.config.effect_lookahead * trust
         if weight_of_all == 0.0:
@@ -843,7 +848,7 @@ class ReinforcementLearner:
             )
         if self.conjunctions is not None and "conjunctions.theta" in arrays:  # version 15 on
             self.conjunctions.theta = np.array(arrays["conjunctions.theta"], dtype=np.float64)
-        self._conjunction_code = None
+        self._conjunction_code = self._previous_code = None
         previous_action, has_previous, attended, last_pair, self.width = (
             int(v) for v in arrays["scalars"]
         )

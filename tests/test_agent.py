@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16\]",
     ):
         Agent.load(path)
 
@@ -561,6 +561,18 @@ def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
     loaded = Agent.load(path)
     assert loaded.config.conjunction_effect == 0.0
     assert loaded.learner.conjunctions is None
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_15_file_loads_with_the_one_step_change(tmp_path):
+    """Version 15 files predate ``conjunction_hold``: their model learned one step's change,
+    which 0 keeps."""
+    agent, stream, rewards = _half_run(Config(conjunction_effect=1.0), 20, 20)
+    path = tmp_path / "v15.npz"
+    agent.save(path)
+    _as_older_file(path, agent, 15, fields=("conjunction_hold",))
+    loaded = Agent.load(path)
+    assert loaded.config.conjunction_hold == 0.0
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 

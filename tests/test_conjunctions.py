@@ -1,4 +1,5 @@
-"""The lookahead's conjunction model (``Config.conjunction_effect``, :mod:`becca.conjunctions`)."""
+"""The lookahead's conjunction model (``Config.conjunction_effect``, ``conjunction_hold``,
+:mod:`becca.conjunctions`)."""
 
 import itertools
 
@@ -66,6 +67,55 @@ def test_a_change_that_needs_three_inputs_at_once_is_learned():
     assert np.abs(np.concatenate([on[:, 0], off[:, 0]])).max() < 0.05
 
 
+def _hold_along_a_corridor(hold):
+    """Six places in a row, each its one input on; slot 1 steps right, slot 2 left (walls at
+    both ends). Stepping right lowers r_hat by 0.1 out of places 0, 1 and 2 and raises it by 1
+    out of place 3: the one-step change says never to start, holding the step pays. The
+    transitions come in random order, from both slots, as an agent's would."""
+    rng = np.random.default_rng(1)
+    model = ConjunctionEffect(6, 3)
+    right = [-0.1, -0.1, -0.1, 1.0, 0.0, 0.0]
+    codes = [model.code(np.eye(6)[place]) for place in range(6)]
+    for _ in range(20_000):
+        place, slot = int(rng.integers(6)), int(rng.integers(1, 3))
+        after = min(place + 1, 5) if slot == 1 else max(place - 1, 0)
+        change = right[place] if slot == 1 else -right[after] if after != place else 0.0
+        model.learn(codes[place], slot, change, codes[after], hold)
+    return np.array([model.predict(code)[1] for code in codes])
+
+
+def test_holding_a_move_that_pays_later_is_worth_starting():
+    # G = change + hold x max(0, G after): from place 3, 1; from 2, -0.1 + 0.9 x 1 = 0.8; from
+    # 1, 0.62; from 0, 0.458. Without the hold each place's one-step change.
+    np.testing.assert_allclose(
+        _hold_along_a_corridor(0.9), [0.458, 0.62, 0.8, 1.0, 0.0, 0.0], atol=0.02
+    )
+    np.testing.assert_allclose(
+        _hold_along_a_corridor(0.0), [-0.1, -0.1, -0.1, 1.0, 0.0, 0.0], atol=0.02
+    )
+
+
+def test_the_learner_learns_the_held_change_on_its_own_transitions():
+    """On the ladder a climb raises r_hat at every rung: held, it is worth more than one step's
+    change at the bottom, where the most rungs are left to climb."""
+    climbs = []
+    for hold in (0.0, 0.9):
+        config = Config(effect_lookahead=1.0, exploration=1.0, conjunction_effect=1.0)
+        agent = Agent(POSITIONS, 2, config=config.replace(conjunction_hold=hold), seed=0)
+        _climb(agent, 3000)
+        learner = agent.learner
+        phi = learner.coarse.code(np.eye(POSITIONS)[1], learner.context_weights)
+        climbs.append(learner.conjunctions.predict(learner.conjunctions.code(phi))[1])
+    one_step, held = climbs
+    assert one_step > 0.05 and held > 2.0 * one_step
+
+
+def test_a_hold_out_of_range_is_refused():
+    for bad in (-0.1, 1.0, float("nan")):
+        with pytest.raises(ValueError, match="Config.conjunction_hold must be a number in"):
+            Config(conjunction_hold=bad)
+
+
 def _conjoined_ladder(steps, weight=2.0, seed=0):
     config = Config(effect_lookahead=1.0, exploration=1.0, conjunction_effect=weight)
     agent = Agent(POSITIONS, 2, config=config, seed=seed)
@@ -104,8 +154,9 @@ def test_without_the_weight_there_is_no_model():
     np.testing.assert_array_equal(_climb(plain, 400)[0], actions)
 
 
-def test_the_conjunction_model_survives_a_save(tmp_path):
-    config = Config(effect_lookahead=1.0, conjunction_effect=1.0)
+@pytest.mark.parametrize("hold", [0.0, 0.9])
+def test_the_conjunction_model_survives_a_save(tmp_path, hold):
+    config = Config(effect_lookahead=1.0, conjunction_effect=1.0, conjunction_hold=hold)
     agent = Agent(POSITIONS, 2, config=config, seed=3)
     _, rung, reward = _climb(agent, 1500)
     assert agent.learner.conjunctions.theta.any()
