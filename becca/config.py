@@ -382,9 +382,10 @@ class Config:
     ``lookahead_similarity=0.75`` gives a normalized median of 0.56 (last-half mean 0.553)
     against the default's 0.36 (0.407), and 2 alone 0.48 (0.487); with both, CartPole's
     median over three seeds is 216 steps an episode (the default 203), arm_camera's
-    normalized median 0.80 (0.82) and dmc:reacher-easy's mean 0.193 (0.360). It costs about
-    75 us a step on reach and 86 us on the 58-input bench stream (367 us against 281), so it
-    is off by default."""
+    normalized median 0.80 (0.82) and dmc:reacher-easy's mean 0.193 (0.360), so it is off by
+    default. It costs about 75 us a step on reach. The model codes and learns only while r_hat
+    is trusted (the lookahead reads it only then), so on the 58-input bench stream, where r_hat
+    is not, it costs nothing (276 us against the default's 276, session 24)."""
 
     conjunction_hold: float = 0.0
     """What the conjunction model (``conjunction_effect``) learns an action to be worth, in
@@ -395,7 +396,7 @@ class Config:
     round to a target behind a joint's limit, which the one-step lookahead never starts.
     Measured in docs/experiments.md ("what holding a move is worth"): on reach at 50,000
     steps, twelve seeds, 0.9 with ``conjunction_effect=1`` and ``lookahead_similarity=0.75``
-    gives a normalized median of 0.64 (last-half mean 0.614) against 0.56 for the best
+    gives a normalized median of 0.65 (last-half mean 0.613) against 0.56 for the best
     configuration without it (``conjunction_effect=2`` with the same pooling) and the
     default's 0.36. That configuration costs the other worlds (three seeds): CartPole's median
     is 175 steps an episode (target 195), arm_camera's last-half 0.770 (target 0.8) and

@@ -215,9 +215,6 @@ class ReinforcementLearner:
             if self.coarse is not None:
                 self.coarse.see_reward(reward)
                 self._phi = self.coarse.code(self.working_memory, self.context_weights)
-                if self.conjunctions is not None:
-                    self._previous_code = self._conjunction_code
-                    self._conjunction_code = self.conjunctions.code(self._phi)
                 if self._previous_phi is not None:
                     self.coarse.learn_reward(self._previous_phi, reward)
                     self.coarse.learn_persistence(self._previous_phi, self._phi)
@@ -635,7 +632,9 @@ class ReinforcementLearner:
         one-time reward toward the reward beyond what r_hat predicted for it (at
         ``ONE_TIME_RATE``); with ``Config.conjunction_effect``, the conjunction model learns
         the same change at the previous context's code, with ``Config.conjunction_hold`` the
-        change of holding the action (:meth:`becca.conjunctions.ConjunctionEffect.learn`)."""
+        change of holding the action (:meth:`becca.conjunctions.ConjunctionEffect.learn`),
+        while r_hat is trusted (the lookahead reads the model only then, and the changes of an
+        untrusted r_hat are noise)."""
         before = self.coarse.predicted_reward(self._previous_phi)
         change = self.coarse.predicted_reward(self._phi) - before
         if self.last_pair is not None:
@@ -645,12 +644,15 @@ class ReinforcementLearner:
         slot = self.previous_action + 1
         self.one_time_reward[slot] += ONE_TIME_RATE * (reward - before - self.one_time_reward[slot])
         if self.conjunctions is not None:
-            code = self._previous_code
-            if code is None:  # a loaded state: the code is that of the saved previous context
-                code = self.conjunctions.code(self._previous_phi)
-            self.conjunctions.learn(
-                code, slot, change, self._conjunction_code, self.config.conjunction_hold
-            )
+            self._previous_code, self._conjunction_code = self._conjunction_code, None
+            if self.coarse.fit_figures()[0] > 0.0:  # an untrusted r_hat's changes are not learned
+                self._conjunction_code = self.conjunctions.code(self._phi)
+                code = self._previous_code
+                if code is None:  # the previous context was not coded, or the state was loaded
+                    code = self.conjunctions.code(self._previous_phi)
+                self.conjunctions.learn(
+                    code, slot, change, self._conjunction_code, self.config.conjunction_hold
+                )
 
     def _lookahead_of(
         self, slot: np.ndarray, weight: np.ndarray, predicting: np.ndarray, total: np.ndarray
@@ -681,6 +683,8 @@ class ReinforcementLearner:
         effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
         effect = effect_sum / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
         if self.conjunctions is not None:
+            if self._conjunction_code is None:  # the first step, before any learning
+                self._conjunction_code = self.conjunctions.code(self._phi)
             effect += self.config.conjunction_effect * self.conjunctions.predict(
                 self._conjunction_code
             )

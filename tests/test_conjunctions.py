@@ -177,3 +177,20 @@ def test_a_conjunction_weight_out_of_range_is_refused():
     for bad in (-0.5, 4.5, float("nan")):
         with pytest.raises(ValueError, match="Config.conjunction_effect must be a number in"):
             Config(conjunction_effect=bad)
+
+
+def test_the_model_learns_nothing_while_the_predicted_reward_is_not_trusted():
+    """Where the reward is noise that no input predicts, r_hat's fit stays under
+    ``reward_fit_floor``: its changes are noise too, and the model is left untouched (nor is
+    its code made), while on the ladder, where r_hat is trusted, it learns (above)."""
+    rng = np.random.default_rng(4)
+    config = Config(effect_lookahead=1.0, exploration=1.0, conjunction_effect=1.0)
+    agent = Agent(10, 2, config=config, seed=4)
+    reward = 0.0
+    for _ in range(1500):
+        agent.step((rng.random(10) < 0.5).astype(float), reward)
+        reward = float(rng.uniform(-1.0, 1.0))
+    learner = agent.learner
+    assert learner.coarse.fit_figures()[0] == 0.0
+    assert not learner.conjunctions.theta.any()
+    assert learner._conjunction_code is None
