@@ -139,10 +139,9 @@ class ReinforcementLearner:
         self._copy_weighted_rows()
         self.coarse: CoarseValue | None = None  # made by set_primitive when coarse_weight > 0
         # The lookahead's conjunction model (Config.conjunction_effect > 0, with the coarse value)
-        # and the codes of the present context and of the one before, which it learns on.
+        # and the code of the present context (None until made: r_hat untrusted, or a load).
         self.conjunctions: ConjunctionEffect | None = None
-        self._conjunction_code: tuple[np.ndarray, np.ndarray] | None = None  # of the context
-        self._previous_code: tuple[np.ndarray, np.ndarray] | None = None  # of the one before
+        self._conjunction_code: tuple[np.ndarray, np.ndarray] | None = None
         self._phi = self._previous_phi = None
         self._near = np.zeros(self.n_actions + 1)
         self._bonus = np.zeros(self.n_actions + 1)  # the part of action_values that is optimism
@@ -644,10 +643,9 @@ class ReinforcementLearner:
         slot = self.previous_action + 1
         self.one_time_reward[slot] += ONE_TIME_RATE * (reward - before - self.one_time_reward[slot])
         if self.conjunctions is not None:
-            self._previous_code, self._conjunction_code = self._conjunction_code, None
+            code, self._conjunction_code = self._conjunction_code, None  # the previous context's
             if self.coarse.fit_figures()[0] > 0.0:  # an untrusted r_hat's changes are not learned
                 self._conjunction_code = self.conjunctions.code(self._phi)
-                code = self._previous_code
                 if code is None:  # the previous context was not coded, or the state was loaded
                     code = self.conjunctions.code(self._previous_phi)
                 self.conjunctions.learn(
@@ -852,7 +850,7 @@ class ReinforcementLearner:
             )
         if self.conjunctions is not None and "conjunctions.theta" in arrays:  # version 15 on
             self.conjunctions.theta = np.array(arrays["conjunctions.theta"], dtype=np.float64)
-        self._conjunction_code = self._previous_code = None
+        self._conjunction_code = None
         previous_action, has_previous, attended, last_pair, self.width = (
             int(v) for v in arrays["scalars"]
         )

@@ -51,9 +51,7 @@ def run(rule: str, seed: int, steps: int, horizon: float, hold: int) -> tuple[fl
             ],
             axis=-1,
         )
-        distance = np.linalg.norm(target - tip, axis=-1)
-        shaped = world.shaping * np.maximum(0.0, 1.0 - (distance - world.target_size) / world.reach)
-        return np.where(distance <= world.target_size, 1.0, shaped)
+        return world.reward_at(np.linalg.norm(target - tip, axis=-1))
 
     world.reset(seed=split_seed(seed)[0])
     rewards, inside = np.zeros(steps), np.zeros(steps, dtype=bool)

@@ -155,10 +155,13 @@ class Reach(ArmWorld):
         return float(np.hypot(*self.physics.finger_to_target()))
 
     def _reward(self) -> float:
-        distance = self.distance()
-        if distance <= self.target_size:
-            return 1.0
-        return self.shaping * max(0.0, 1.0 - (distance - self.target_size) / self.reach)
+        return float(self.reward_at(self.distance()))
+
+    def reward_at(self, distance):
+        """The reward before the energy cost at fingertip-to-target ``distance`` (metres, a
+        number or an array): 1 within ``target_size``, the distance shaping outside it."""
+        shaped = self.shaping * np.maximum(0.0, 1.0 - (distance - self.target_size) / self.reach)
+        return np.where(distance <= self.target_size, 1.0, shaped)
 
     def expert_action(self) -> np.ndarray:
         command = self.physics.command()
