@@ -26,7 +26,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 16
+FORMAT_VERSION = 17
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
@@ -38,6 +38,7 @@ _ADDED_IN = {  # version -> the fields every file before it lacks
     14: {"lookahead_similarity": None},
     15: {"conjunction_effect": 0.0},
     16: {"conjunction_hold": 0.0},
+    17: {"lookahead_pool_count": None},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -73,6 +74,7 @@ _CONFIG_BEFORE = {
         14: {},
         15: {},
         16: {},
+        17: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is

@@ -370,6 +370,15 @@ class Config:
     arm_camera's median falls from 0.82 to 0.79 and distracted:tracking's last-half reward
     from 0.920 to 0.825, so it is off by default."""
 
+    lookahead_pool_count: float | None = None
+    """With ``lookahead_similarity`` set, how many transitions the pooled pairs' mean reward
+    effect counts for beside the predicting pairs, in (0, 1e6]: each action's effect is then
+    (its predicting pairs' count-weighted sum of effects + lookahead_pool_count x the pooled
+    mean) / (their count + lookahead_pool_count), the pooled mean shrunk toward by as much
+    as the near evidence is thin (a hierarchical mean, or back-off). None (the default, and
+    every file before version 17) takes the pooled mean alone. Measured in docs/experiments.md
+    ("the pooled effect as a prior"); see also ``conjunction_hold``."""
+
     conjunction_effect: float = 0.0
     """Weight, in [0, 4], of a second estimate in the lookahead (``effect_lookahead``): each
     action's change of r_hat predicted by a linear model over sparse conjunctions of the
@@ -576,6 +585,8 @@ class Config:
         _check_range("conjunction_hold", self.conjunction_hold, 0.0, 1.0, high_open=True)
         if self.lookahead_similarity is not None:
             _check_range("lookahead_similarity", self.lookahead_similarity, 0.0, 1.0, low_open=True)
+        if self.lookahead_pool_count is not None:
+            _check_range("lookahead_pool_count", self.lookahead_pool_count, 0.0, 1e6, low_open=True)
         for name, least in (
             ("max_group_size", 2),
             ("max_groups", 0),

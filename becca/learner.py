@@ -661,31 +661,38 @@ class ReinforcementLearner:
         (1 - discount x rho), :meth:`becca.coarse_value.CoarseValue.lasting_horizon`), 0 where
         none predicts, plus its one-time reward); all zeros while r_hat is not trusted. The
         ``predicting`` pairs, their action ``slot`` and count ``weight`` come from
-        :meth:`_values_of`, with ``total`` their counts per slot; with
-        ``Config.lookahead_similarity`` set, the pairs read are those at least that similar to
-        the context instead (the predicting pairs again at ``similarity_threshold``). With
-        ``Config.conjunction_effect`` the effect is the pairs' plus that weight x the
+        :meth:`_values_of`, with ``total`` their counts per slot. With
+        ``Config.lookahead_similarity`` set, the effect is the mean over the pairs at least that
+        similar to the context instead (the pooled mean), or with ``Config.lookahead_pool_count``
+        the predicting pairs' mean with the pooled mean counted that many transitions as its
+        prior. With ``Config.conjunction_effect`` the effect is the pairs' plus that weight x the
         conjunction model's prediction (:mod:`becca.conjunctions`)."""
         trust, lasting = self.coarse.fit_figures()
         weight_of_all = self.config.effect_lookahead * trust
         if weight_of_all == 0.0:
             self._lookahead.fill(0.0)
             return self._lookahead
-        pooled = self.config.lookahead_similarity
-        if pooled is not None and self._context_to_pairs is not None:
-            predicting = (self._context_to_pairs >= pooled).nonzero()[0]
-            slot = self.cause_action[predicting] + 1
-            weight = self.count[predicting]
-            total = np.bincount(slot, weights=weight, minlength=self.n_actions + 1)
-        weighted_effect = weight * self.reward_effect[predicting]
-        effect_sum = np.bincount(slot, weights=weighted_effect, minlength=total.size)
-        effect = effect_sum / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
+        c = self.config
+        n = self.n_actions + 1
+        effect = np.bincount(slot, weights=weight * self.reward_effect[predicting], minlength=n)
+        if c.lookahead_similarity is not None and self._context_to_pairs is not None:
+            near = (self._context_to_pairs >= c.lookahead_similarity).nonzero()[0]
+            near_slot, near_weight = self.cause_action[near] + 1, self.count[near]
+            pooled = np.bincount(
+                near_slot, weights=near_weight * self.reward_effect[near], minlength=n
+            ) / np.maximum(np.bincount(near_slot, weights=near_weight, minlength=n), 1.0)
+            if c.lookahead_pool_count is None:
+                effect = pooled
+            else:  # the predicting pairs' sum and the pooled mean counted pool_count times
+                effect = (effect + c.lookahead_pool_count * pooled) / (
+                    total + c.lookahead_pool_count
+                )
+        else:
+            effect = effect / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
         if self.conjunctions is not None:
             if self._conjunction_code is None:  # the first step, before any learning
                 self._conjunction_code = self.conjunctions.code(self._phi)
-            effect += self.config.conjunction_effect * self.conjunctions.predict(
-                self._conjunction_code
-            )
+            effect += c.conjunction_effect * self.conjunctions.predict(self._conjunction_code)
         self._lookahead[:] = weight_of_all * (effect * lasting + self.one_time_reward)
         return self._lookahead
 

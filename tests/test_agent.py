@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17\]",
     ):
         Agent.load(path)
 
@@ -573,6 +573,18 @@ def test_a_version_15_file_loads_with_the_one_step_change(tmp_path):
     _as_older_file(path, agent, 15, fields=("conjunction_hold",))
     loaded = Agent.load(path)
     assert loaded.config.conjunction_hold == 0.0
+    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
+
+
+def test_a_version_16_file_loads_with_the_pooled_mean_alone(tmp_path):
+    """Version 16 files predate ``lookahead_pool_count``: a pooled lookahead took the pooled
+    pairs' mean alone, which None keeps."""
+    agent, stream, rewards = _half_run(Config(lookahead_similarity=0.75), 21, 21)
+    path = tmp_path / "v16.npz"
+    agent.save(path)
+    _as_older_file(path, agent, 16, fields=("lookahead_pool_count",))
+    loaded = Agent.load(path)
+    assert loaded.config.lookahead_pool_count is None
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 

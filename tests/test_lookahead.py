@@ -148,39 +148,94 @@ def test_a_predicted_reward_lasts_as_long_as_it_has_been_seen_to():
     assert not held.learner.coarse.persistence_moments.any()
 
 
-def test_a_lower_lookahead_similarity_pools_the_effects_of_nearer_pairs():
-    """With ``lookahead_similarity`` below ``similarity_threshold`` each action's effect is the
-    count-weighted mean reward effect of the pairs at least that similar to the context, a
-    wider set than the pairs that predict. The rungs are seen through overlapping bins, so
-    that a neighbouring rung's pairs are near but do not predict."""
-    config = Config(effect_lookahead=1.0, exploration=1.0, lookahead_similarity=0.4)
+def _overlapping_rungs(config, steps=3000):
+    """The ladder's learner after ``steps`` random steps with the rungs seen through
+    overlapping bins, so that a neighbouring rung's pairs are near but do not predict; the
+    reward is the rung's height."""
     agent = Agent(POSITIONS, 2, config=config, seed=0)
     centres = np.arange(POSITIONS)
     rung, reward = 3, 0.0
-    for _ in range(3000):
+    for _ in range(steps):
         seen = np.clip(1.0 - np.abs(rung - centres) / 2.0, 0.0, 1.0)
         action = agent.step(seen, reward)
         if action.any():
             rung = int(np.clip(rung + (1 if action[0] else -1), 0, POSITIONS - 1))
         reward = rung / (POSITIONS - 1)
-    learner = agent.learner
+    return agent.learner
+
+
+def _effect_over(learner, pairs):
+    """Per slot, the count-weighted sum of the ``pairs``' reward effects and their count."""
+    slot = learner.cause_action[pairs] + 1
+    count = np.bincount(slot, weights=learner.count[pairs], minlength=3)
+    effect_sum = np.bincount(
+        slot, weights=learner.count[pairs] * learner.reward_effect[pairs], minlength=3
+    )
+    return effect_sum, count
+
+
+def test_a_lower_lookahead_similarity_pools_the_effects_of_nearer_pairs():
+    """With ``lookahead_similarity`` below ``similarity_threshold`` each action's effect is the
+    count-weighted mean reward effect of the pairs at least that similar to the context, a
+    wider set than the pairs that predict."""
+    config = Config(effect_lookahead=1.0, exploration=1.0, lookahead_similarity=0.4)
+    learner = _overlapping_rungs(config)
     similarity = learner._context_to_pairs  # this step's, as its lookahead read it
     trust, lasting = learner.coarse.fit_figures()
     assert trust > 0.5
 
     def lookahead_over(pairs):
-        slot = learner.cause_action[pairs] + 1
-        count = np.bincount(slot, weights=learner.count[pairs], minlength=3)
-        effect = np.bincount(
-            slot, weights=learner.count[pairs] * learner.reward_effect[pairs], minlength=3
-        ) / np.maximum(count, 1.0)
-        return trust * (effect * lasting + learner.one_time_reward)
+        effect_sum, count = _effect_over(learner, pairs)
+        return trust * (effect_sum / np.maximum(count, 1.0) * lasting + learner.one_time_reward)
 
     pooled = np.flatnonzero(similarity >= 0.4)
     predicting = np.flatnonzero(similarity >= config.similarity_threshold)
     assert pooled.size > predicting.size
     np.testing.assert_allclose(learner._lookahead, lookahead_over(pooled))
     assert not np.allclose(lookahead_over(pooled), lookahead_over(predicting))
+
+
+@pytest.mark.parametrize("pool_count", [0.5, 3.0, 1000.0])
+def test_a_pool_count_shrinks_the_predicting_pairs_mean_toward_the_pooled_one(pool_count):
+    """With ``lookahead_pool_count`` k each action's effect is (its predicting pairs'
+    count-weighted sum + k x the pooled mean) / (their count + k): the predicting pairs'
+    mean where their count is large against k, the pooled mean where it is small."""
+    config = Config(
+        effect_lookahead=1.0,
+        exploration=1.0,
+        lookahead_similarity=0.4,
+        lookahead_pool_count=pool_count,
+    )
+    learner = _overlapping_rungs(config)
+    similarity = learner._context_to_pairs
+    trust, lasting = learner.coarse.fit_figures()
+    assert trust > 0.5
+    pooled_sum, pooled_count = _effect_over(learner, np.flatnonzero(similarity >= 0.4))
+    near_sum, near_count = _effect_over(
+        learner, np.flatnonzero(similarity >= config.similarity_threshold)
+    )
+    pooled_mean = pooled_sum / np.maximum(pooled_count, 1.0)
+    effect = (near_sum + pool_count * pooled_mean) / (near_count + pool_count)
+    np.testing.assert_allclose(
+        learner._lookahead, trust * (effect * lasting + learner.one_time_reward)
+    )
+    moves = near_count[1:]  # the slots of climbing and descending, which the walk tried
+    assert (moves > 0).all()
+    near_mean = near_sum[1:] / moves
+    between = np.abs(effect[1:] - near_mean) + np.abs(effect[1:] - pooled_mean[1:])
+    np.testing.assert_allclose(between, np.abs(near_mean - pooled_mean[1:]))  # between the two
+    if pool_count > 10 * moves.max():
+        np.testing.assert_allclose(
+            effect[1:], pooled_mean[1:], atol=0.1 * np.abs(pooled_mean[1:]).max()
+        )
+    if pool_count < 0.1 * moves.min():
+        np.testing.assert_allclose(effect[1:], near_mean, atol=0.1 * np.abs(near_mean).max())
+
+
+def test_a_lookahead_pool_count_out_of_range_is_refused():
+    for bad in (0.0, -1.0, 2e6, float("nan"), True):
+        with pytest.raises(ValueError, match="Config.lookahead_pool_count must be a number in"):
+            Config(lookahead_similarity=0.75, lookahead_pool_count=bad)
 
 
 def test_a_lookahead_similarity_out_of_range_is_refused():
