@@ -372,12 +372,17 @@ class Config:
 
     lookahead_pool_count: float | None = None
     """With ``lookahead_similarity`` set, how many transitions the pooled pairs' mean reward
-    effect counts for beside the predicting pairs, in (0, 1e6]: each action's effect is then
-    (its predicting pairs' count-weighted sum of effects + lookahead_pool_count x the pooled
-    mean) / (their count + lookahead_pool_count), the pooled mean shrunk toward by as much
-    as the near evidence is thin (a hierarchical mean, or back-off). None (the default, and
-    every file before version 17) takes the pooled mean alone. Measured in docs/experiments.md
-    ("the pooled effect as a prior"); see also ``conjunction_hold``."""
+    effect counts for as the prior of each action's effect, in (0, 1e6]: the effect is then
+    (the predicting pairs' count-weighted sum of effects + lookahead_pool_count x the pooled
+    mean) / (their count + lookahead_pool_count), so the predicting pairs' mean where they
+    hold many transitions and the pooled mean where they hold few or none (a hierarchical
+    mean). None (the default, and every file before version 17) takes the pooled mean alone.
+    Measured in docs/experiments.md ("the pooled effect as a prior"): on reach at 50,000
+    steps, twelve seeds, 3 with ``conjunction_effect=1``, ``conjunction_hold=0.9`` and
+    ``lookahead_similarity=0.75`` gives a normalized median of 0.62 (the pooled mean alone
+    0.65), with CartPole at a median of 200 steps an episode over twelve seeds (the default
+    239) and arm_camera at 0.786 (the default 0.810); that configuration's conjunction model
+    costs arm_camera and a contextual bandit, so it is off by default."""
 
     conjunction_effect: float = 0.0
     """Weight, in [0, 4], of a second estimate in the lookahead (``effect_lookahead``): each
