@@ -673,28 +673,29 @@ class ReinforcementLearner:
             self._lookahead.fill(0.0)
             return self._lookahead
         c = self.config
-        n = self.n_actions + 1
-        effect = np.bincount(slot, weights=weight * self.reward_effect[predicting], minlength=n)
-        if c.lookahead_similarity is not None and self._context_to_pairs is not None:
+        if c.lookahead_similarity is None or self._context_to_pairs is None:
+            effect = self._effect_sum(slot, weight, predicting) / np.maximum(total, 1.0)
+        else:
             near = (self._context_to_pairs >= c.lookahead_similarity).nonzero()[0]
             near_slot, near_weight = self.cause_action[near] + 1, self.count[near]
-            pooled = np.bincount(
-                near_slot, weights=near_weight * self.reward_effect[near], minlength=n
-            ) / np.maximum(np.bincount(near_slot, weights=near_weight, minlength=n), 1.0)
-            if c.lookahead_pool_count is None:
-                effect = pooled
-            else:  # the predicting pairs' sum and the pooled mean counted pool_count times
-                effect = (effect + c.lookahead_pool_count * pooled) / (
-                    total + c.lookahead_pool_count
-                )
-        else:
-            effect = effect / np.maximum(total, 1.0)  # a slot's total is 0 or a count >= 1
+            near_total = np.bincount(near_slot, weights=near_weight, minlength=total.size)
+            effect = self._effect_sum(near_slot, near_weight, near) / np.maximum(near_total, 1.0)
+            prior = c.lookahead_pool_count
+            if prior is not None:  # the predicting pairs' mean, the pooled one as its prior
+                effect_sum = self._effect_sum(slot, weight, predicting)
+                effect = (effect_sum + prior * effect) / (total + prior)
         if self.conjunctions is not None:
             if self._conjunction_code is None:  # the first step, before any learning
                 self._conjunction_code = self.conjunctions.code(self._phi)
             effect += c.conjunction_effect * self.conjunctions.predict(self._conjunction_code)
         self._lookahead[:] = weight_of_all * (effect * lasting + self.one_time_reward)
         return self._lookahead
+
+    def _effect_sum(self, slot: np.ndarray, weight: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        """Per action slot, the ``weight``-weighted sum of the ``pairs``' reward effects (a
+        slot's total weight is 0 or a count >= 1, so its mean is this / max(total, 1))."""
+        effect = weight * self.reward_effect[pairs]
+        return np.bincount(slot, weights=effect, minlength=self.n_actions + 1)
 
     def bootstrap_value(self, estimates: np.ndarray, action: int, target: str) -> float:
         """What the present context is worth to a temporal-difference target of the last step:

@@ -537,18 +537,6 @@ def test_a_version_12_file_loads_with_the_options_weighted_by_r2_itself(tmp_path
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
-def test_a_version_13_file_loads_with_the_lookahead_on_the_predicting_pairs(tmp_path):
-    """Version 13 files predate ``lookahead_similarity``: their lookahead read the pairs that
-    predict, which None keeps."""
-    agent, stream, rewards = _half_run(Config(), 17, 17)
-    path = tmp_path / "v13.npz"
-    agent.save(path)
-    _as_older_file(path, agent, 13, fields=("lookahead_similarity",))
-    loaded = Agent.load(path)
-    assert loaded.config.lookahead_similarity is None
-    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
-
-
 def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
     """Version 14 files predate ``conjunction_effect`` and its model's weights: they load with
     the weight 0, no model, and continue as they would have."""
@@ -564,27 +552,29 @@ def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
-def test_a_version_15_file_loads_with_the_one_step_change(tmp_path):
-    """Version 15 files predate ``conjunction_hold``: their model learned one step's change,
-    which 0 keeps."""
-    agent, stream, rewards = _half_run(Config(conjunction_effect=1.0), 20, 20)
-    path = tmp_path / "v15.npz"
+@pytest.mark.parametrize(
+    "version, config, seed, field, saved_with",
+    [
+        # Version 13 files predate ``lookahead_similarity``: their lookahead read the pairs
+        # that predict, which None keeps.
+        (13, Config(), 17, "lookahead_similarity", None),
+        # Version 15 files predate ``conjunction_hold``: their model learned one step's
+        # change, which 0 keeps.
+        (15, Config(conjunction_effect=1.0), 20, "conjunction_hold", 0.0),
+        # Version 16 files predate ``lookahead_pool_count``: a pooled lookahead took the
+        # pooled pairs' mean alone, which None keeps.
+        (16, Config(lookahead_similarity=0.75), 21, "lookahead_pool_count", None),
+    ],
+)
+def test_an_older_file_loads_with_the_value_of_a_field_it_predates(
+    tmp_path, version, config, seed, field, saved_with
+):
+    agent, stream, rewards = _half_run(config, seed, seed)
+    path = tmp_path / f"v{version}.npz"
     agent.save(path)
-    _as_older_file(path, agent, 15, fields=("conjunction_hold",))
+    _as_older_file(path, agent, version, fields=(field,))
     loaded = Agent.load(path)
-    assert loaded.config.conjunction_hold == 0.0
-    _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
-
-
-def test_a_version_16_file_loads_with_the_pooled_mean_alone(tmp_path):
-    """Version 16 files predate ``lookahead_pool_count``: a pooled lookahead took the pooled
-    pairs' mean alone, which None keeps."""
-    agent, stream, rewards = _half_run(Config(lookahead_similarity=0.75), 21, 21)
-    path = tmp_path / "v16.npz"
-    agent.save(path)
-    _as_older_file(path, agent, 16, fields=("lookahead_pool_count",))
-    loaded = Agent.load(path)
-    assert loaded.config.lookahead_pool_count is None
+    assert getattr(loaded.config, field) == saved_with
     _assert_continue_alike(agent, loaded, stream[600:], rewards[600:])
 
 
