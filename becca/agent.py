@@ -26,7 +26,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 17
+FORMAT_VERSION = 18
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
@@ -39,6 +39,7 @@ _ADDED_IN = {  # version -> the fields every file before it lacks
     15: {"conjunction_effect": 0.0},
     16: {"conjunction_hold": 0.0},
     17: {"lookahead_pool_count": None},
+    18: {"conjunction_baseline": False},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -75,6 +76,7 @@ _CONFIG_BEFORE = {
         15: {},
         16: {},
         17: {},
+        18: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
@@ -459,7 +461,8 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.coarse.reward_moments": ("f", (3,), None),
     "rl.coarse.persistence_moments": ("f", (3,), None),  # of r_hat (version 12 on)
     # The lookahead's conjunction model (file version 15 on): B = buckets and E = action slots
-    # when Config.conjunction_effect > 0 (with the coarse value), both 0 otherwise.
+    # (and one more, the baseline, with Config.conjunction_baseline) when
+    # Config.conjunction_effect > 0 (with the coarse value), both 0 otherwise.
     "rl.conjunctions.theta": ("f", ("B", "E"), None),
     # previous action, has previous, attended, last pair, width
     "rl.scalars": (
@@ -509,7 +512,7 @@ def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
         )
         + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
         + 8 * (4 * (n_actions + 1) + 2) * coarse  # the coarse value: weights, traces, visits, codes
-        + 8 * (n_actions + 1) * conjunctions  # the conjunction model's weights
+        + 8 * (n_actions + 1 + config.conjunction_baseline) * conjunctions  # the model's weights
     )
 
 
@@ -668,7 +671,8 @@ class _Archive:
         coarse = uses_coarse_value(config, q)
         z.update(C=n_actions + 1 if coarse else 0, D=CoarseValue.size(q) if coarse else 0)
         conjunctions = coarse and config.conjunction_effect > 0
-        z.update(E=n_actions + 1 if conjunctions else 0, B=BUCKETS if conjunctions else 0)
+        slots = n_actions + 1 + config.conjunction_baseline
+        z.update(E=slots if conjunctions else 0, B=BUCKETS if conjunctions else 0)
         headers = {name: self.header(name) for name in table}
         for size, (name, bounds) in _FREE_SIZES.items():
             shape = headers[name][0]

@@ -416,6 +416,16 @@ class Config:
     is 175 steps an episode (target 195), arm_camera's last-half 0.770 (target 0.8) and
     dmc:reacher-easy's mean 0.172 (the default 0.360), so it is off by default."""
 
+    conjunction_baseline: bool = False
+    """Whether the conjunction model (``conjunction_effect``) learns, beside each action's
+    change of r_hat, a baseline change shared by every action, each action's model learning
+    only its excess over the baseline (:mod:`becca.conjunctions`; an advantage beside a
+    state's value). Without it what follows a context whatever the action is credited to the
+    action taken there: where an agent keeps taking a wrong action in a context of low r_hat,
+    r_hat's rise as the next context comes is learned as that action's. False (the default,
+    and every file before version 18) keeps one model per action. Measured in
+    docs/experiments.md ("a baseline shared by every action")."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""

@@ -27,6 +27,20 @@ and Singh, 1999) of the option "repeat a until repeating it stops paying", from 
 transition, whatever the agent did next: a move that first lowers r_hat and later raises it
 more (an arm turning the long way round to a target behind a joint's limit) is worth making.
 
+With a baseline (``Config.conjunction_baseline``) each prediction is the sum of two linear
+models over the same code, one shared by every action and one per action slot:
+
+    change(a) = psi(x) . (beta + theta[:, a])
+
+beta learns what follows the context whatever the action (toward each transition's target,
+from every slot) and theta[:, a] what the action adds to it (toward the target's excess over
+beta's prediction), as an advantage is learned beside a state's value (Baird's advantage
+learning; the dueling networks of Wang et al., 2016). Without it, part of what follows a
+context is credited to the action taken there: in a contextual bandit the agent keeps taking
+a wrong action where r_hat is low, r_hat rises as the next context comes whatever was done,
+and that rise is learned as the wrong action's, while the actions not taken keep their stale
+estimates. With the baseline the rise is learned by beta, which every action shares.
+
 Not in the paper; later BECCA releases learn sparse conjunction features of the same kind
 ("ziptie"). Measured in docs/experiments.md ("the lookahead learned over sparse conjunctions",
 "what holding a move is worth").
@@ -64,12 +78,16 @@ class ConjunctionEffect:
     Args:
         n_inputs: the length of the input vectors coded.
         n_slots: action slots (the learner's actions and one for idling).
+        baseline: learn beta, the change shared by every slot, beside each slot's own.
     """
 
-    def __init__(self, n_inputs: int, n_slots: int) -> None:
+    def __init__(self, n_inputs: int, n_slots: int, baseline: bool = False) -> None:
         self.n_inputs = int(n_inputs)
-        # One row per bucket, so that a code's weights for every slot are gathered as rows.
-        self.theta = np.zeros((BUCKETS, int(n_slots)))
+        self.n_slots = int(n_slots)
+        # One row per bucket, so that a code's weights for every slot are gathered as rows;
+        # with the baseline its column beta is last.
+        self.theta = np.zeros((BUCKETS, self.n_slots + int(baseline)))
+        self.baseline = bool(baseline)
 
     def code(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """psi(x) as (bucket indices, values): the active inputs, their pairs, their triples."""
@@ -94,9 +112,13 @@ class ConjunctionEffect:
         return (keys % _PRIME) * _MULTIPLIER % _PRIME % BUCKETS, values
 
     def predict(self, code: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-        """Each slot's predicted change of r_hat at ``code``, (n_slots,)."""
+        """Each slot's predicted change of r_hat at ``code``, (n_slots,); with the baseline,
+        beta's prediction plus the slot's."""
         index, values = code
-        return values @ self.theta.take(index, axis=0)
+        predicted = values @ self.theta.take(index, axis=0)
+        if self.baseline:
+            return predicted[:-1] + predicted[-1]
+        return predicted
 
     def learn(
         self,
@@ -108,7 +130,8 @@ class ConjunctionEffect:
     ) -> None:
         """Move ``slot``'s prediction at ``code`` toward ``change`` (normalized LMS at RATE), plus
         ``hold`` x the positive part of its prediction at ``next_code`` (the context the change
-        led to) when ``hold`` > 0: the module docstring's G."""
+        led to) when ``hold`` > 0: the module docstring's G. With the baseline, beta moves toward
+        the target and the slot's model toward the target's excess over beta's prediction."""
         index, values = code
         norm2 = float(values @ values)
         if norm2 == 0.0:
@@ -116,6 +139,12 @@ class ConjunctionEffect:
         target = change
         if hold > 0.0 and next_code is not None:
             following = next_code[1] @ self.theta[next_code[0], slot]
+            if self.baseline:
+                following += next_code[1] @ self.theta[next_code[0], -1]
             target += hold * max(0.0, float(following))
+        if self.baseline:
+            shared = self.theta[index, -1] @ values
+            np.add.at(self.theta[:, -1], index, (RATE * (target - shared) / norm2) * values)
+            target -= shared
         error = target - self.theta[index, slot] @ values
         np.add.at(self.theta[:, slot], index, (RATE * error / norm2) * values)

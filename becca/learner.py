@@ -339,7 +339,9 @@ class ReinforcementLearner:
                 fit_floor=c.reward_fit_floor,
             )
             if c.conjunction_effect > 0:
-                self.conjunctions = ConjunctionEffect(self.n_primitive, self.n_actions + 1)
+                self.conjunctions = ConjunctionEffect(
+                    self.n_primitive, self.n_actions + 1, baseline=c.conjunction_baseline
+                )
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
         """Step 3.0 (``context="relevant"``): test each input's relevance on the transition just

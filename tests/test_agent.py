@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18\]",
     ):
         Agent.load(path)
 
@@ -564,6 +564,15 @@ def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
         # Version 16 files predate ``lookahead_pool_count``: a pooled lookahead took the
         # pooled pairs' mean alone, which None keeps.
         (16, Config(lookahead_similarity=0.75), 21, "lookahead_pool_count", None),
+        # Version 17 files predate ``conjunction_baseline``: their model had no baseline, which
+        # False keeps.
+        (
+            17,
+            Config(conjunction_effect=1.0, conjunction_hold=0.9),
+            22,
+            "conjunction_baseline",
+            False,
+        ),
     ],
 )
 def test_an_older_file_loads_with_the_value_of_a_field_it_predates(

@@ -1,5 +1,5 @@
 """The lookahead's conjunction model (``Config.conjunction_effect``, ``conjunction_hold``,
-:mod:`becca.conjunctions`)."""
+``conjunction_baseline``, :mod:`becca.conjunctions`)."""
 
 import itertools
 
@@ -67,21 +67,58 @@ def test_a_change_that_needs_three_inputs_at_once_is_learned():
     assert np.abs(np.concatenate([on[:, 0], off[:, 0]])).max() < 0.05
 
 
-def _hold_along_a_corridor(hold):
+def _stuck_in_a_bandit(baseline):
+    """Three contexts, each its one input on, drawn at random at every step whatever the slot;
+    r_hat is 0 in context 0 and 1 in the others, so a step's change of r_hat is r_hat(next) -
+    r_hat(here) whatever the action: 2/3 out of context 0 on average. In context 0 slot 1 is
+    always taken (a wrong action an agent is stuck on), elsewhere any slot. Each slot's
+    prediction in context 0, averaged over the last 3,000 of 6,000 steps."""
+    rng = np.random.default_rng(0)
+    model = ConjunctionEffect(3, 3, baseline=baseline)
+    codes = [model.code(np.eye(3)[context]) for context in range(3)]
+    r_hat = np.array([0.0, 1.0, 1.0])
+    context, seen = 0, []
+    for step in range(6000):
+        slot = 1 if context == 0 else int(rng.integers(3))
+        after = int(rng.integers(3))
+        model.learn(codes[context], slot, r_hat[after] - r_hat[context])
+        context = after
+        if step >= 3000:
+            seen.append(model.predict(codes[0]))
+    return np.mean(seen, axis=0)
+
+
+def test_a_baseline_keeps_what_follows_a_context_from_the_action_taken_there():
+    """Without the baseline the rise of r_hat out of context 0 is learned as slot 1's, and the
+    slots never taken there keep 0: slot 1 looks the best move. With it the rise is the
+    baseline's, shared by every slot, and no slot stands out."""
+    alone = _stuck_in_a_bandit(False)
+    assert alone[1] == pytest.approx(2 / 3, abs=0.07) and alone[0] == alone[2] == 0.0
+    shared = _stuck_in_a_bandit(True)
+    np.testing.assert_allclose(shared, 2 / 3, atol=0.07)
+    assert np.ptp(shared) < 0.03
+
+
+def _hold_along_a_corridor(hold, baseline=False):
     """Six places in a row, each its one input on; slot 1 steps right, slot 2 left (walls at
     both ends). Stepping right lowers r_hat by 0.1 out of places 0, 1 and 2 and raises it by 1
     out of place 3: the one-step change says never to start, holding the step pays. The
-    transitions come in random order, from both slots, as an agent's would."""
+    transitions come in random order, from both slots, as an agent's would. Slot 1's prediction
+    at each place, averaged over the last 5,000 of 20,000 transitions (with the baseline it
+    moves with the other slot's transitions too)."""
     rng = np.random.default_rng(1)
-    model = ConjunctionEffect(6, 3)
+    model = ConjunctionEffect(6, 3, baseline=baseline)
     right = [-0.1, -0.1, -0.1, 1.0, 0.0, 0.0]
     codes = [model.code(np.eye(6)[place]) for place in range(6)]
-    for _ in range(20_000):
+    seen = []
+    for step in range(20_000):
         place, slot = int(rng.integers(6)), int(rng.integers(1, 3))
         after = min(place + 1, 5) if slot == 1 else max(place - 1, 0)
         change = right[place] if slot == 1 else -right[after] if after != place else 0.0
         model.learn(codes[place], slot, change, codes[after], hold)
-    return np.array([model.predict(code)[1] for code in codes])
+        if step >= 15_000:
+            seen.append([model.predict(code)[1] for code in codes])
+    return np.mean(seen, axis=0)
 
 
 def test_holding_a_move_that_pays_later_is_worth_starting():
@@ -92,6 +129,11 @@ def test_holding_a_move_that_pays_later_is_worth_starting():
     )
     np.testing.assert_allclose(
         _hold_along_a_corridor(0.0), [-0.1, -0.1, -0.1, 1.0, 0.0, 0.0], atol=0.02
+    )
+    # The baseline and the slot's own model together learn the same G, a little above it: the
+    # baseline moves with the other slot's transitions, and max(0, .) lifts that noise.
+    np.testing.assert_allclose(
+        _hold_along_a_corridor(0.9, baseline=True), [0.458, 0.62, 0.8, 1.0, 0.0, 0.0], atol=0.035
     )
 
 
@@ -154,12 +196,14 @@ def test_without_the_weight_there_is_no_model():
     np.testing.assert_array_equal(_climb(plain, 400)[0], actions)
 
 
-@pytest.mark.parametrize("hold", [0.0, 0.9])
-def test_the_conjunction_model_survives_a_save(tmp_path, hold):
+@pytest.mark.parametrize("hold, baseline", [(0.0, False), (0.9, False), (0.9, True)])
+def test_the_conjunction_model_survives_a_save(tmp_path, hold, baseline):
     config = Config(effect_lookahead=1.0, conjunction_effect=1.0, conjunction_hold=hold)
-    agent = Agent(POSITIONS, 2, config=config, seed=3)
+    agent = Agent(POSITIONS, 2, config=config.replace(conjunction_baseline=baseline), seed=3)
     _, rung, reward = _climb(agent, 1500)
-    assert agent.learner.conjunctions.theta.any()
+    theta = agent.learner.conjunctions.theta
+    assert theta.any() and theta.shape[1] == 3 + baseline  # with it, the baseline's column
+    assert theta[:, -1].any()
     agent.save(tmp_path / "conjunctions.npz")
     loaded = Agent.load(tmp_path / "conjunctions.npz")
     np.testing.assert_array_equal(
