@@ -424,7 +424,13 @@ class Config:
     action taken there: where an agent keeps taking a wrong action in a context of low r_hat,
     r_hat's rise as the next context comes is learned as that action's. False (the default,
     and every file before version 18) keeps one model per action. Measured in
-    docs/experiments.md ("a baseline shared by every action")."""
+    docs/experiments.md ("a baseline shared by every action"): with ``conjunction_effect=1``,
+    ``conjunction_hold=0.9``, ``lookahead_similarity=0.75`` and ``lookahead_pool_count=3``
+    it takes a contextual bandit back to the default's 32 runs solved of 40 (29 without it)
+    and arm_camera's twelve-seed median to 0.804 (0.786 without it, the default 0.810), with
+    reach at a normalized median of 0.61 over twelve seeds (0.62 without it), CartPole at a
+    median of 232 steps an episode over twelve seeds and dmc:reacher-easy at a mean of 0.394
+    over six (the default 0.328). Off by default until every table is measured with it."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
