@@ -35,7 +35,7 @@ models over the same code, one shared by every action and one per action slot:
 beta learns what follows the context whatever the action (toward each transition's target,
 from every slot) and theta[:, a] what the action adds to it (toward the target's excess over
 beta's prediction), as an advantage is learned beside a state's value (Baird's advantage
-learning; the dueling networks of Wang et al., 2016). Without it, part of what follows a
+updating, 1994; the dueling networks of Wang et al., 2016). Without it, part of what follows a
 context is credited to the action taken there: in a contextual bandit the agent keeps taking
 a wrong action where r_hat is low, r_hat rises as the next context comes whatever was done,
 and that rise is learned as the wrong action's, while the actions not taken keep their stale
@@ -43,7 +43,7 @@ estimates. With the baseline the rise is learned by beta, which every action sha
 
 Not in the paper; later BECCA releases learn sparse conjunction features of the same kind
 ("ziptie"). Measured in docs/experiments.md ("the lookahead learned over sparse conjunctions",
-"what holding a move is worth").
+"what holding a move is worth", "a baseline shared by every action").
 """
 
 from __future__ import annotations
