@@ -26,7 +26,7 @@ from .files import atomic_write
 from .learner import IDLE, ReinforcementLearner, uses_coarse_value
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 18
+FORMAT_VERSION = 19
 # Config fields added since a file version, with the values that version's agents ran with:
 # a file saved before a field existed loads with the behaviour it was saved with.
 _ADDED_IN = {  # version -> the fields every file before it lacks
@@ -40,6 +40,7 @@ _ADDED_IN = {  # version -> the fields every file before it lacks
     16: {"conjunction_hold": 0.0},
     17: {"lookahead_pool_count": None},
     18: {"conjunction_baseline": False},
+    19: {"conjunction_coverage": False},
 }
 _CONFIG_BEFORE = {
     version: {
@@ -77,6 +78,7 @@ _CONFIG_BEFORE = {
         16: {},
         17: {},
         18: {},
+        19: {},
     }.items()
 }
 # Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is

@@ -432,6 +432,15 @@ class Config:
     median of 232 steps an episode over twelve seeds and dmc:reacher-easy at a mean of 0.394
     over six (the default 0.328). Off by default until every table is measured with it."""
 
+    conjunction_coverage: bool = False
+    """Whether the conjunction model's prediction (``conjunction_effect``) counts only as far as
+    its code holds the context: times the share of the active inputs' activity that the
+    ``becca.conjunctions.ACTIVE`` (12) inputs it codes carry, 1 wherever every active input is
+    coded (:meth:`becca.conjunctions.ConjunctionEffect.coverage`). Where a view is dense (on
+    arm_camera 53 of 64 weighted inputs are active) the 12 coded are a small and nearly
+    arbitrary part of it. False (the default, and every file before version 19) counts it
+    whole. Measured in docs/experiments.md ("a baseline shared by every action")."""
+
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
     to every pair with the same effect is below this (MATLAB model similarity 0.9)."""

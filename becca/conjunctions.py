@@ -41,6 +41,12 @@ a wrong action where r_hat is low, r_hat rises as the next context comes whateve
 and that rise is learned as the wrong action's, while the actions not taken keep their stale
 estimates. With the baseline the rise is learned by beta, which every action shares.
 
+Where more than ``ACTIVE`` inputs are active (a camera's view and its complements) the code
+holds only part of the context, and which part is nearly arbitrary where the inputs are level.
+With ``Config.conjunction_coverage`` the model's prediction counts in proportion to the part it
+holds: the share of the active inputs' activity that its coded inputs carry (:meth:`coverage`,
+1 wherever every active input is coded).
+
 Not in the paper; later BECCA releases learn sparse conjunction features of the same kind
 ("ziptie"). Measured in docs/experiments.md ("the lookahead learned over sparse conjunctions",
 "what holding a move is worth", "a baseline shared by every action").
@@ -110,6 +116,15 @@ class ConjunctionEffect:
             [level, level[first] * level[second], level[i] * level[j] * level[m]]
         )
         return (keys % _PRIME) * _MULTIPLIER % _PRIME % BUCKETS, values
+
+    def coverage(self, x: np.ndarray) -> float:
+        """The share, in (0, 1], of the activity of x's inputs above ``ACTIVE_FLOOR`` that the
+        ``ACTIVE`` most active of them carry: 1 where every active input is coded (or none is)."""
+        active = x[: self.n_inputs]
+        active = active[active > ACTIVE_FLOOR]
+        if active.size <= ACTIVE:
+            return 1.0
+        return float(np.partition(active, active.size - ACTIVE)[-ACTIVE:].sum() / active.sum())
 
     def predict(self, code: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         """Each slot's predicted change of r_hat at ``code``, (n_slots,); with the baseline,

@@ -668,7 +668,8 @@ class ReinforcementLearner:
         similar to the context instead (the pooled mean), or with ``Config.lookahead_pool_count``
         the predicting pairs' mean with the pooled mean counted that many transitions as its
         prior. With ``Config.conjunction_effect`` the effect is the pairs' plus that weight x the
-        conjunction model's prediction (:mod:`becca.conjunctions`)."""
+        conjunction model's prediction (:mod:`becca.conjunctions`), with
+        ``Config.conjunction_coverage`` also x the share of the context its code holds."""
         trust, lasting = self.coarse.fit_figures()
         weight_of_all = self.config.effect_lookahead * trust
         if weight_of_all == 0.0:
@@ -689,7 +690,10 @@ class ReinforcementLearner:
         if self.conjunctions is not None:
             if self._conjunction_code is None:  # the first step, before any learning
                 self._conjunction_code = self.conjunctions.code(self._phi)
-            effect += c.conjunction_effect * self.conjunctions.predict(self._conjunction_code)
+            weight = c.conjunction_effect
+            if c.conjunction_coverage:  # counted as far as the code holds the context
+                weight *= self.conjunctions.coverage(self._phi)
+            effect += weight * self.conjunctions.predict(self._conjunction_code)
         self._lookahead[:] = weight_of_all * (effect * lasting + self.one_time_reward)
         return self._lookahead
 

@@ -161,7 +161,7 @@ def test_a_version_1_file_loads_with_the_behaviour_it_was_saved_with(tmp_path):
     _rewrite_meta(path, version=99)
     with pytest.raises(
         ValueError,
-        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18\]",
+        match=r"v1.npz: BECCA agent file version 99, this code reads versions \[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19\]",
     ):
         Agent.load(path)
 
@@ -573,6 +573,9 @@ def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
             "conjunction_baseline",
             False,
         ),
+        # Version 18 files predate ``conjunction_coverage``: their model's prediction counted
+        # whole, which False keeps.
+        (18, Config(conjunction_effect=1.0), 23, "conjunction_coverage", False),
     ],
 )
 def test_an_older_file_loads_with_the_value_of_a_field_it_predates(

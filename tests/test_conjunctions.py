@@ -238,3 +238,28 @@ def test_the_model_learns_nothing_while_the_predicted_reward_is_not_trusted():
     assert learner.coarse.fit_figures()[0] == 0.0
     assert not learner.conjunctions.theta.any()
     assert learner._conjunction_code is None
+
+
+def test_the_coverage_is_the_share_of_the_active_inputs_the_code_holds():
+    model = ConjunctionEffect(40, 3)
+    sparse = np.zeros(40)
+    sparse[:ACTIVE] = np.linspace(0.1, 1.0, ACTIVE)
+    assert model.coverage(sparse) == 1.0  # every active input is coded
+    assert model.coverage(np.zeros(40)) == 1.0
+    level = np.full(40, 0.5)
+    level[30:] = 0.01  # below the floor: not active
+    assert model.coverage(level) == pytest.approx(ACTIVE / 30)
+    mixed = np.concatenate([np.full(ACTIVE, 0.9), np.full(28, 0.3)])
+    assert model.coverage(mixed) == pytest.approx(ACTIVE * 0.9 / (ACTIVE * 0.9 + 28 * 0.3))
+    # Inputs past ``n_inputs`` (the learner's features) are not the code's.
+    assert model.coverage(np.concatenate([mixed, np.ones(5)])) == model.coverage(mixed)
+
+
+def test_the_coverage_leaves_a_sparse_context_whole():
+    """On the ladder no more than ``ACTIVE`` inputs are ever active, so counting the model as
+    far as its code holds the context changes no action."""
+    config = Config(effect_lookahead=1.0, exploration=1.0, conjunction_effect=2.0)
+    plain = Agent(POSITIONS, 2, config=config, seed=0)
+    covered = Agent(POSITIONS, 2, config=config.replace(conjunction_coverage=True), seed=0)
+    np.testing.assert_array_equal(_climb(plain, 1500)[0], _climb(covered, 1500)[0])
+    assert covered.learner.conjunctions.theta.any()  # the model was learned, and read
