@@ -427,10 +427,11 @@ class Config:
     docs/experiments.md ("a baseline shared by every action"): with ``conjunction_effect=1``,
     ``conjunction_hold=0.9``, ``lookahead_similarity=0.75`` and ``lookahead_pool_count=3``
     it takes a contextual bandit back to the default's 32 runs solved of 40 (29 without it)
-    and arm_camera's twelve-seed median to 0.804 (0.786 without it, the default 0.810), with
-    reach at a normalized median of 0.61 over twelve seeds (0.62 without it), CartPole at a
-    median of 232 steps an episode over twelve seeds and dmc:reacher-easy at a mean of 0.394
-    over six (the default 0.328). Off by default until every table is measured with it."""
+    and arm_camera's twelve-seed median to 0.804 (0.786 without it, the default 0.810; 0.825
+    with ``conjunction_coverage`` too), with reach at a normalized median of 0.61 over twelve
+    seeds (0.62 without it), CartPole at a median of 232 steps an episode over twelve seeds
+    and dmc:reacher-easy at a mean of 0.394 over six (the default 0.328). Off by default
+    until every table is measured with it."""
 
     conjunction_coverage: bool = False
     """Whether the conjunction model's prediction (``conjunction_effect``) counts only as far as
@@ -439,7 +440,11 @@ class Config:
     coded (:meth:`becca.conjunctions.ConjunctionEffect.coverage`). Where a view is dense (on
     arm_camera 53 of 64 weighted inputs are active) the 12 coded are a small and nearly
     arbitrary part of it. False (the default, and every file before version 19) counts it
-    whole. Measured in docs/experiments.md ("a baseline shared by every action")."""
+    whole. Measured in docs/experiments.md ("a baseline shared by every action"): with the
+    five options of ``conjunction_baseline``'s figures, arm_camera's median over twelve seeds
+    is 0.825 (0.833 on seeds 0-2) against 0.804 without it and the default's 0.810; reach,
+    CartPole and the contextual bandit, whose active inputs are all coded, are unchanged.
+    Off by default until every table is measured with it."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
