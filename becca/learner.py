@@ -690,10 +690,10 @@ class ReinforcementLearner:
         if self.conjunctions is not None:
             if self._conjunction_code is None:  # the first step, before any learning
                 self._conjunction_code = self.conjunctions.code(self._phi)
-            weight = c.conjunction_effect
+            model_weight = c.conjunction_effect  # not the pairs' count ``weight``
             if c.conjunction_coverage:  # counted as far as the code holds the context
-                weight *= self.conjunctions.coverage(self._phi)
-            effect += weight * self.conjunctions.predict(self._conjunction_code)
+                model_weight *= self.conjunctions.coverage(self._phi)
+            effect += model_weight * self.conjunctions.predict(self._conjunction_code)
         self._lookahead[:] = weight_of_all * (effect * lasting + self.one_time_reward)
         return self._lookahead
 
