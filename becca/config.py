@@ -356,95 +356,96 @@ class Config:
     (the default) reach reaches a last-half reward of 0.484 at 100,000 steps (0.316 with both
     options off; PPO 0.412), arm_camera 0.82 at 50,000 steps (0.87 with both off)."""
 
-    lookahead_similarity: float | None = None
+    lookahead_similarity: float | None = 0.75
     """The similarity to the context at which a pair's reward effect counts in the lookahead
-    (``effect_lookahead``), in (0, 1]; None (the default, and every file before version 14)
-    is ``similarity_threshold``, so the lookahead reads the pairs that predict. Lower pools
-    the effects of pairs whose contexts are only near this one: more transitions behind each
-    action's estimate, from contexts whose best move may differ. Measured in
-    docs/experiments.md ("the lookahead pooled over nearer pairs"): on reach at 50,000 steps,
-    six seeds, a last-half reward of 0.502 at 0.75 against 0.409 at the default's 0.9 (0.437
-    at 0.85, 0.468 at 0.8, 0.401 at 0.7); over twelve seeds 0.447 against 0.407 (normalized
-    medians 0.43 and 0.36; on seeds 6-11 it is level with the default). At 0.75 CartPole
-    keeps its pole up for a median of 169 steps an episode against 203 (three seeds),
-    arm_camera's median falls from 0.82 to 0.79 and distracted:tracking's last-half reward
-    from 0.920 to 0.825, so it is off by default."""
+    (``effect_lookahead``), in (0, 1]; 0.75 by default (session 27); None (every file before version
+    14, and the default until session 27) is ``similarity_threshold``, so the lookahead reads the
+    pairs that predict. Lower pools the effects of pairs whose contexts are only near this one: more
+    transitions behind each action's estimate, from contexts whose best move may differ. Measured in
+    docs/experiments.md ("the lookahead pooled over nearer pairs"): on reach at 50,000 steps, six
+    seeds, a last-half reward of 0.502 at 0.75 against 0.409 at the default's 0.9 (0.437 at 0.85,
+    0.468 at 0.8, 0.401 at 0.7); over twelve seeds 0.447 against 0.407 (normalized medians 0.43 and
+    0.36; on seeds 6-11 it is level with the default). At 0.75 CartPole keeps its pole up for a
+    median of 169 steps an episode against 203 (three seeds), arm_camera's median falls from 0.82 to
+    0.79 and distracted:tracking's last-half reward from 0.920 to 0.825. It is on by default with
+    the five options that follow, which keep those worlds (see ``conjunction_coverage``)."""
 
-    lookahead_pool_count: float | None = None
-    """With ``lookahead_similarity`` set, how many transitions the pooled pairs' mean reward
-    effect counts for as the prior of each action's effect, in (0, 1e6]: the effect is then
-    (the predicting pairs' count-weighted sum of effects + lookahead_pool_count x the pooled
-    mean) / (their count + lookahead_pool_count), so the predicting pairs' mean where they
-    hold many transitions and the pooled mean where they hold few or none (a hierarchical
-    mean). None (the default, and every file before version 17) takes the pooled mean alone.
-    Measured in docs/experiments.md ("the pooled effect as a prior"): on reach at 50,000
-    steps, twelve seeds, 3 with ``conjunction_effect=1``, ``conjunction_hold=0.9`` and
-    ``lookahead_similarity=0.75`` gives a normalized median of 0.62 (the pooled mean alone
-    0.65), with CartPole at a median of 200 steps an episode over twelve seeds (the default
-    239) and arm_camera at 0.786 (the default 0.810); that configuration's conjunction model
-    costs arm_camera and a contextual bandit, so it is off by default."""
+    lookahead_pool_count: float | None = 3.0
+    """With ``lookahead_similarity`` set, how many transitions the pooled pairs' mean reward effect
+    counts for as the prior of each action's effect, in (0, 1e6]: the effect is then (the predicting
+    pairs' count-weighted sum of effects + lookahead_pool_count x the pooled mean) / (their count +
+    lookahead_pool_count), so the predicting pairs' mean where they hold many transitions and the
+    pooled mean where they hold few or none (a hierarchical mean). 3 by default (session 27); None
+    (every file before version 17, and the default until session 27) takes the pooled mean alone.
+    Measured in docs/experiments.md ("the pooled effect as a prior"): on reach at 50,000 steps,
+    twelve seeds, 3 with ``conjunction_effect=1``, ``conjunction_hold=0.9`` and
+    ``lookahead_similarity=0.75`` gives a normalized median of 0.62 (the pooled mean alone 0.65),
+    with CartPole at a median of 200 steps an episode over twelve seeds (the default 239) and
+    arm_camera at 0.786 (the default 0.810); that configuration's conjunction model costs arm_camera
+    and a contextual bandit, which ``conjunction_baseline`` and ``conjunction_coverage`` restore."""
 
-    conjunction_effect: float = 0.0
+    conjunction_effect: float = 1.0
     """Weight, in [0, 4], of a second estimate in the lookahead (``effect_lookahead``): each
-    action's change of r_hat predicted by a linear model over sparse conjunctions of the
-    context's most active inputs (:mod:`becca.conjunctions`: the inputs, their pairs and
-    triples, hashed), added to the pairs' effect before it is weighted by how long it lasts.
-    Where the best move depends on several inputs at once the pairs' contexts sample that
-    conjunction thinly, and the model generalizes over it. 0 (the default, and every file
-    before version 15) leaves the model out. Measured in docs/experiments.md ("the lookahead
+    action's change of r_hat predicted by a linear model over sparse conjunctions of the context's
+    most active inputs (:mod:`becca.conjunctions`: the inputs, their pairs and triples, hashed),
+    added to the pairs' effect before it is weighted by how long it lasts. Where the best move
+    depends on several inputs at once the pairs' contexts sample that conjunction thinly, and the
+    model generalizes over it. 1 by default (session 27); 0 (every file before version 15, and the
+    default until session 27) leaves the model out. Measured in docs/experiments.md ("the lookahead
     learned over sparse conjunctions"): on reach at 50,000 steps, twelve seeds, 2 with
-    ``lookahead_similarity=0.75`` gives a normalized median of 0.56 (last-half mean 0.553)
-    against the default's 0.36 (0.407), and 2 alone 0.48 (0.487); with both, CartPole's
-    median over three seeds is 216 steps an episode (the default 203), arm_camera's
-    normalized median 0.80 (0.82) and dmc:reacher-easy's mean 0.193 (0.360), so it is off by
-    default. It costs about 75 us a step on reach. The model codes and learns only while r_hat
-    is trusted (the lookahead reads it only then), so on the 58-input bench stream, where r_hat
-    is not, it costs nothing (276 us against the default's 276, session 24)."""
+    ``lookahead_similarity=0.75`` gives a normalized median of 0.56 (last-half mean 0.553) against
+    the default's 0.36 (0.407), and 2 alone 0.48 (0.487); with both, CartPole's median over three
+    seeds is 216 steps an episode (the default 203), arm_camera's normalized median 0.80 (0.82) and
+    dmc:reacher-easy's mean 0.193 (0.360); the default's other options (``conjunction_hold``,
+    ``conjunction_baseline``, ``conjunction_coverage``) keep those worlds. It costs about 75 us a
+    step on reach. The model codes and learns only while r_hat is trusted (the lookahead reads it
+    only then), so on the 58-input bench stream, where r_hat is not, it costs nothing (276 us
+    against the default's 276, session 24)."""
 
-    conjunction_hold: float = 0.0
-    """What the conjunction model (``conjunction_effect``) learns an action to be worth, in
-    [0, 1): 0 (the default, and every file before version 16), the change of r_hat over one
-    step of it; above 0, the discounted change over holding it for as long as holding it pays,
-    G(x, a) = change + conjunction_hold x max(0, G(x', a)) (:mod:`becca.conjunctions`). One
-    step of a move can lower r_hat on the way to raising it more: an arm turning the long way
-    round to a target behind a joint's limit, which the one-step lookahead never starts.
-    Measured in docs/experiments.md ("what holding a move is worth"): on reach at 50,000
-    steps, twelve seeds, 0.9 with ``conjunction_effect=1`` and ``lookahead_similarity=0.75``
-    gives a normalized median of 0.65 (last-half mean 0.613) against 0.56 for the best
-    configuration without it (``conjunction_effect=2`` with the same pooling) and the
-    default's 0.36. That configuration costs the other worlds (three seeds): CartPole's median
+    conjunction_hold: float = 0.9
+    """What the conjunction model (``conjunction_effect``) learns an action to be worth, in [0, 1):
+    0 (every file before version 16, and the default until session 27), the change of r_hat over one
+    step of it; above 0 (0.9 by default), the discounted change over holding it for as long as
+    holding it pays, G(x, a) = change + conjunction_hold x max(0, G(x', a))
+    (:mod:`becca.conjunctions`). One step of a move can lower r_hat on the way to raising it more:
+    an arm turning the long way round to a target behind a joint's limit, which the one-step
+    lookahead never starts. Measured in docs/experiments.md ("what holding a move is worth"): on
+    reach at 50,000 steps, twelve seeds, 0.9 with ``conjunction_effect=1`` and
+    ``lookahead_similarity=0.75`` gives a normalized median of 0.65 (last-half mean 0.613) against
+    0.56 for the best configuration without it (``conjunction_effect=2`` with the same pooling) and
+    the default's 0.36. That configuration costs the other worlds (three seeds): CartPole's median
     is 175 steps an episode (target 195), arm_camera's last-half 0.770 (target 0.8) and
-    dmc:reacher-easy's mean 0.172 (the default 0.360), so it is off by default."""
+    dmc:reacher-easy's mean 0.172 (the default 0.360); ``conjunction_baseline`` and
+    ``conjunction_coverage`` restore them."""
 
-    conjunction_baseline: bool = False
-    """Whether the conjunction model (``conjunction_effect``) learns, beside each action's
-    change of r_hat, a baseline change shared by every action, each action's model learning
-    only its excess over the baseline (:mod:`becca.conjunctions`; an advantage beside a
-    state's value). Without it what follows a context whatever the action is credited to the
-    action taken there: where an agent keeps taking a wrong action in a context of low r_hat,
-    r_hat's rise as the next context comes is learned as that action's. False (the default,
-    and every file before version 18) keeps one model per action. Measured in
-    docs/experiments.md ("a baseline shared by every action"): with ``conjunction_effect=1``,
-    ``conjunction_hold=0.9``, ``lookahead_similarity=0.75`` and ``lookahead_pool_count=3``
-    it takes a contextual bandit back to the default's 32 runs solved of 40 (29 without it)
-    and arm_camera's twelve-seed median to 0.804 (0.786 without it, the default 0.810; 0.825
-    with ``conjunction_coverage`` too), with reach at a normalized median of 0.61 over twelve
-    seeds (0.62 without it), CartPole at a median of 232 steps an episode over twelve seeds
-    and dmc:reacher-easy at a mean of 0.394 over six (the default 0.328). Off by default
-    until every table is measured with it."""
+    conjunction_baseline: bool = True
+    """Whether the conjunction model (``conjunction_effect``) learns, beside each action's change of
+    r_hat, a baseline change shared by every action, each action's model learning only its excess
+    over the baseline (:mod:`becca.conjunctions`; an advantage beside a state's value). Without it
+    what follows a context whatever the action is credited to the action taken there: where an agent
+    keeps taking a wrong action in a context of low r_hat, r_hat's rise as the next context comes is
+    learned as that action's. True by default (session 27); False (every file before version 18)
+    keeps one model per action. Measured in docs/experiments.md ("a baseline shared by every
+    action"): with ``conjunction_effect=1``, ``conjunction_hold=0.9``, ``lookahead_similarity=0.75``
+    and ``lookahead_pool_count=3`` it takes a contextual bandit back to the default's 32 runs solved
+    of 40 (29 without it) and arm_camera's twelve-seed median to 0.804 (0.786 without it, the
+    default 0.810; 0.825 with ``conjunction_coverage`` too), with reach at a normalized median of
+    0.61 over twelve seeds (0.62 without it), CartPole at a median of 232 steps an episode over
+    twelve seeds and dmc:reacher-easy at a mean of 0.394 over six (the default then 0.328). Every
+    table with it as the default: docs/benchmarks.md."""
 
-    conjunction_coverage: bool = False
-    """Whether the conjunction model's prediction (``conjunction_effect``) counts only as far as
-    its code holds the context: times the share of the active inputs' activity that the
-    ``becca.conjunctions.ACTIVE`` (12) inputs it codes carry, 1 wherever every active input is
-    coded (:meth:`becca.conjunctions.ConjunctionEffect.coverage`). Where a view is dense (on
-    arm_camera 53 of 64 weighted inputs are active) the 12 coded are a small and nearly
-    arbitrary part of it. False (the default, and every file before version 19) counts it
-    whole. Measured in docs/experiments.md ("a baseline shared by every action"): with the
-    five options of ``conjunction_baseline``'s figures, arm_camera's median over twelve seeds
-    is 0.825 (0.833 on seeds 0-2) against 0.804 without it and the default's 0.810; reach,
-    CartPole and the contextual bandit, whose active inputs are all coded, are unchanged.
-    Off by default until every table is measured with it."""
+    conjunction_coverage: bool = True
+    """Whether the conjunction model's prediction (``conjunction_effect``) counts only as far as its
+    code holds the context: times the share of the active inputs' activity that the
+    ``becca.conjunctions.ACTIVE`` (12) inputs it codes carry, 1 wherever every active input is coded
+    (:meth:`becca.conjunctions.ConjunctionEffect.coverage`). Where a view is dense (on arm_camera 53
+    of 64 weighted inputs are active) the 12 coded are a small and nearly arbitrary part of it. True
+    by default (session 27); False (every file before version 19) counts it whole. Measured in
+    docs/experiments.md ("a baseline shared by every action"): with the five options of
+    ``conjunction_baseline``'s figures, arm_camera's median over twelve seeds is 0.825 (0.833 on
+    seeds 0-2) against 0.804 without it and the default's 0.810; reach, CartPole and the contextual
+    bandit, whose active inputs are all coded, are unchanged. Every table with it as the default:
+    docs/benchmarks.md."""
 
     similarity_threshold: float = 0.9
     """threshold4: a cause-effect transition becomes a new pair when its cause's similarity
@@ -565,6 +566,12 @@ class Config:
             context="working_memory",
             reward_potential=0.0,
             effect_lookahead=0.0,
+            lookahead_similarity=None,
+            lookahead_pool_count=None,
+            conjunction_effect=0.0,
+            conjunction_hold=0.0,
+            conjunction_baseline=False,
+            conjunction_coverage=False,
         )
 
     @classmethod

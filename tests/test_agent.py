@@ -540,7 +540,7 @@ def test_a_version_12_file_loads_with_the_options_weighted_by_r2_itself(tmp_path
 def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
     """Version 14 files predate ``conjunction_effect`` and its model's weights: they load with
     the weight 0, no model, and continue as they would have."""
-    agent, stream, rewards = _half_run(Config(), 18, 18)
+    agent, stream, rewards = _half_run(Config(conjunction_effect=0.0), 18, 18)
     path = tmp_path / "v14.npz"
     agent.save(path)
     _as_older_file(
@@ -581,7 +581,8 @@ def test_a_version_14_file_loads_without_the_conjunction_model(tmp_path):
 def test_an_older_file_loads_with_the_value_of_a_field_it_predates(
     tmp_path, version, config, seed, field, saved_with
 ):
-    agent, stream, rewards = _half_run(config, seed, seed)
+    # Such a file was written before the field, with the behaviour it now loads with.
+    agent, stream, rewards = _half_run(config.replace(**{field: saved_with}), seed, seed)
     path = tmp_path / f"v{version}.npz"
     agent.save(path)
     _as_older_file(path, agent, version, fields=(field,))

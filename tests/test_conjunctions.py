@@ -159,7 +159,16 @@ def test_a_hold_out_of_range_is_refused():
 
 
 def _conjoined_ladder(steps, weight=2.0, seed=0):
-    config = Config(effect_lookahead=1.0, exploration=1.0, conjunction_effect=weight)
+    """The model of one step's change per action beside the predicting pairs' effect."""
+    config = Config(
+        effect_lookahead=1.0,
+        exploration=1.0,
+        conjunction_effect=weight,
+        conjunction_hold=0.0,
+        conjunction_baseline=False,
+        lookahead_similarity=None,
+        lookahead_pool_count=None,
+    )
     agent = Agent(POSITIONS, 2, config=config, seed=seed)
     return agent, _climb(agent, steps)
 
@@ -259,7 +268,7 @@ def test_the_coverage_leaves_a_sparse_context_whole():
     """On the ladder no more than ``ACTIVE`` inputs are ever active, so counting the model as
     far as its code holds the context changes no action."""
     config = Config(effect_lookahead=1.0, exploration=1.0, conjunction_effect=2.0)
-    plain = Agent(POSITIONS, 2, config=config, seed=0)
+    plain = Agent(POSITIONS, 2, config=config.replace(conjunction_coverage=False), seed=0)
     covered = Agent(POSITIONS, 2, config=config.replace(conjunction_coverage=True), seed=0)
     np.testing.assert_array_equal(_climb(plain, 1500)[0], _climb(covered, 1500)[0])
     assert covered.learner.conjunctions.theta.any()  # the model was learned, and read

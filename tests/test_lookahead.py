@@ -178,8 +178,10 @@ def test_a_lower_lookahead_similarity_pools_the_effects_of_nearer_pairs():
     """With ``lookahead_similarity`` below ``similarity_threshold`` each action's effect is the
     count-weighted mean reward effect of the pairs at least that similar to the context, a
     wider set than the pairs that predict."""
-    config = Config(effect_lookahead=1.0, exploration=1.0, lookahead_similarity=0.4)
-    learner = _overlapping_rungs(config)
+    config = Config(
+        effect_lookahead=1.0, exploration=1.0, lookahead_similarity=0.4, lookahead_pool_count=None
+    )
+    learner = _overlapping_rungs(config.replace(conjunction_effect=0.0))  # the pairs' alone
     similarity = learner._context_to_pairs  # this step's, as its lookahead read it
     trust, lasting = learner.coarse.fit_figures()
     assert trust > 0.5
@@ -205,6 +207,7 @@ def test_a_pool_count_shrinks_the_predicting_pairs_mean_toward_the_pooled_one(po
         exploration=1.0,
         lookahead_similarity=0.4,
         lookahead_pool_count=pool_count,
+        conjunction_effect=0.0,  # the pairs' effect alone
     )
     learner = _overlapping_rungs(config)
     similarity = learner._context_to_pairs

@@ -322,8 +322,8 @@ def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_cont
         v = np.vstack([w[:, None] * (causes - m[:, None]), np.full(rl.n_pairs, bias)])
         return u @ v / (np.linalg.norm(u) * np.linalg.norm(v, axis=0))
 
-    # value_target "best": under it this stream's weights change (which inputs are relevant
-    # moves), and the check needs more than one set of them.
+    # The check needs more than one set of weights: halfway through, the random input that
+    # pays changes, and which inputs are relevant moves with it.
     config = Config(
         relevance_interval=50, max_pairs=300, similarity_threshold=0.999, value_target="best"
     )
@@ -332,9 +332,10 @@ def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_cont
     rng = np.random.default_rng(1)
     x, checked, weighted, reward = 0.2, 0, set(), 0.0
     for t in range(6000):  # a position the actions move, and random inputs, one of which pays
+        paying = 2 if t < 3000 else 3
         observation = np.concatenate([[x, 1.0 - x], rng.random(10)])
         action = agent.step(observation, reward)
-        reward = 0.5 - abs(x - 0.7) + 0.5 * observation[2]
+        reward = 0.5 - abs(x - 0.7) + 0.5 * observation[paying]
         x = float(np.clip(x + 0.07 * (action[0] - action[1]) + rng.normal(0, 0.02), 0, 1))
         if t % 97 == 0 and rl.n_pairs:
             np.testing.assert_allclose(
