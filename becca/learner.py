@@ -40,7 +40,7 @@ optimism bonus that fades with the action's experience near the present context.
 reward its transitions brought (:meth:`learn_reward_effect`), and the choice adds it for as
 long as a predicted reward has been seen to last (:meth:`_lookahead_of`,
 ``Config.reward_persistence``): the paper's step 5.1, the reward of a pair's effect, taken as
-a change. With ``Config.conjunction_effect`` > 0 (off by default) a second estimate of that
+a change. With ``Config.conjunction_effect`` > 0 (the default) a second estimate of that
 change joins the pairs': a linear model over sparse conjunctions of the context's most active
 inputs (:mod:`becca.conjunctions`), which generalizes where the best move depends on several
 inputs at once.
