@@ -179,9 +179,13 @@ def test_a_lower_lookahead_similarity_pools_the_effects_of_nearer_pairs():
     count-weighted mean reward effect of the pairs at least that similar to the context, a
     wider set than the pairs that predict."""
     config = Config(
-        effect_lookahead=1.0, exploration=1.0, lookahead_similarity=0.4, lookahead_pool_count=None
+        effect_lookahead=1.0,
+        exploration=1.0,
+        lookahead_similarity=0.4,
+        lookahead_pool_count=None,
+        conjunction_effect=0.0,  # the pairs' effect alone
     )
-    learner = _overlapping_rungs(config.replace(conjunction_effect=0.0))  # the pairs' alone
+    learner = _overlapping_rungs(config)
     similarity = learner._context_to_pairs  # this step's, as its lookahead read it
     trust, lasting = learner.coarse.fit_figures()
     assert trust > 0.5

@@ -324,9 +324,7 @@ def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_cont
 
     # The check needs more than one set of weights: halfway through, the random input that
     # pays changes, and which inputs are relevant moves with it.
-    config = Config(
-        relevance_interval=50, max_pairs=300, similarity_threshold=0.999, value_target="best"
-    )
+    config = Config(relevance_interval=50, max_pairs=300, similarity_threshold=0.999)
     agent = Agent(2 + 10, 2, seed=0, config=config)
     rl = agent.learner
     rng = np.random.default_rng(1)
