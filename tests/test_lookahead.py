@@ -174,17 +174,23 @@ def _effect_over(learner, pairs):
     return effect_sum, count
 
 
+def _pooled(pool_count):
+    """Random steps, the pairs' effect alone (no conjunction model) pooled at similarity 0.4,
+    with ``pool_count`` as ``Config.lookahead_pool_count``."""
+    return Config(
+        effect_lookahead=1.0,
+        exploration=1.0,
+        lookahead_similarity=0.4,
+        lookahead_pool_count=pool_count,
+        conjunction_effect=0.0,
+    )
+
+
 def test_a_lower_lookahead_similarity_pools_the_effects_of_nearer_pairs():
     """With ``lookahead_similarity`` below ``similarity_threshold`` each action's effect is the
     count-weighted mean reward effect of the pairs at least that similar to the context, a
     wider set than the pairs that predict."""
-    config = Config(
-        effect_lookahead=1.0,
-        exploration=1.0,
-        lookahead_similarity=0.4,
-        lookahead_pool_count=None,
-        conjunction_effect=0.0,  # the pairs' effect alone
-    )
+    config = _pooled(pool_count=None)
     learner = _overlapping_rungs(config)
     similarity = learner._context_to_pairs  # this step's, as its lookahead read it
     trust, lasting = learner.coarse.fit_figures()
@@ -206,13 +212,7 @@ def test_a_pool_count_shrinks_the_predicting_pairs_mean_toward_the_pooled_one(po
     """With ``lookahead_pool_count`` k each action's effect is (its predicting pairs'
     count-weighted sum + k x the pooled mean) / (their count + k): the predicting pairs'
     mean where their count is large against k, the pooled mean where it is small."""
-    config = Config(
-        effect_lookahead=1.0,
-        exploration=1.0,
-        lookahead_similarity=0.4,
-        lookahead_pool_count=pool_count,
-        conjunction_effect=0.0,  # the pairs' effect alone
-    )
+    config = _pooled(pool_count)
     learner = _overlapping_rungs(config)
     similarity = learner._context_to_pairs
     trust, lasting = learner.coarse.fit_figures()
