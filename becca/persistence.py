@@ -1,0 +1,530 @@
+"""Saving and loading agents: the agent file format, its checks and its older versions.
+
+An agent file is a zip of .npy members (numpy's ``.npz``; never pickle): ``meta`` (JSON text:
+format, version, sizes, seed, steps, config, the generator's state, the world it ran in),
+the state arrays of :data:`_ARRAYS`, and optionally ``world.*`` (the world's snapshot).
+:func:`save` writes one atomically (:func:`becca.files.atomic_write`). :func:`load` reads the
+zip directory and each member's .npy header first and checks them against the metadata, so a
+file cannot make the loader allocate more than the agent it describes needs (capped by
+:data:`LIMITS` and :data:`MAX_STATE_BYTES`), then checks every value (finite, indices in range).
+Files of older versions upgrade in one place: the config fields each version lacked
+(:data:`_ADDED_IN`) and the arrays each first carried (:data:`_SINCE`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import zipfile
+from pathlib import Path
+from typing import Any, Self, TypeVar
+
+import numpy as np
+
+from .coarse_value import CoarseValue
+from .config import Config
+from .conjunctions import BUCKETS
+from .files import atomic_write
+from .learner import uses_coarse_value
+
+A = TypeVar("A")  # becca.Agent (not imported here: the agent imports this module)
+
+FORMAT = "becca-agent"
+FORMAT_VERSION = 19
+# Config fields added since a file version, with the values that version's agents ran with:
+# a file saved before a field existed loads with the behaviour it was saved with.
+_ADDED_IN = {  # version -> the fields every file before it lacks
+    9: {"relevance_predictive": "level"},
+    10: {"value_target": "best", "coarse_target": "best"},
+    11: {"effect_lookahead": 0.0},
+    12: {"reward_persistence": "kept"},
+    13: {"reward_fit_floor": 0.0},
+    14: {"lookahead_similarity": None},
+    15: {"conjunction_effect": 0.0},
+    16: {"conjunction_hold": 0.0},
+    17: {"lookahead_pool_count": None},
+    18: {"conjunction_baseline": False},
+    19: {"conjunction_coverage": False},
+}
+_CONFIG_BEFORE = {
+    version: {
+        **fields,
+        **{k: v for since, added in _ADDED_IN.items() if version < since for k, v in added.items()},
+    }
+    for version, fields in {
+        1: {
+            "cause_action": "summed",
+            "attend_grouped_inputs": False,
+            "context": "working_memory",
+            "coarse_weight": 0.0,
+            "coarse_counts": False,
+            "reward_potential": 0.0,
+        },
+        2: {
+            "context": "working_memory",
+            "coarse_weight": 0.0,
+            "coarse_counts": False,
+            "reward_potential": 0.0,
+        },
+        3: {"coarse_weight": 0.0, "coarse_counts": False, "reward_potential": 0.0},
+        4: {"coarse_trace": 0.0, "coarse_counts": False, "reward_potential": 0.0},
+        5: {"coarse_counts": False, "reward_potential": 0.0},
+        6: {"reward_potential": 0.0},
+        7: {},
+        8: {},
+        9: {},
+        10: {},
+        11: {},
+        12: {},
+        13: {},
+        14: {},
+        15: {},
+        16: {},
+        17: {},
+        18: {},
+        19: {},
+    }.items()
+}
+# Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
+# its relevance_z (see _checked_meta).
+_ONE_RELEVANCE_BAR_BEFORE = 8
+
+
+def save(
+    agent: Any, path: str | os.PathLike, world_state: dict[str, np.ndarray] | None = None
+) -> None:
+    """Write ``agent`` to ``path`` atomically (see :meth:`becca.Agent.save`)."""
+    meta = {
+        "format": FORMAT,
+        "version": FORMAT_VERSION,
+        "n_observations": agent.n_observations,
+        "n_actions": agent.n_actions,
+        "seed": agent.seed,
+        "steps": agent.steps,
+        "config": agent.config.to_dict(),
+        "rng": agent.rng.bit_generator.state,
+        "world": agent.trained_in,
+    }
+    arrays: dict[str, np.ndarray] = {"meta": np.array(json.dumps(meta)), "action": agent.action}
+    arrays.update({f"fc.{k}": v for k, v in agent.feature_creator.state_arrays().items()})
+    arrays.update({f"rl.{k}": v for k, v in agent.learner.state_arrays().items()})
+    for key, value in (world_state or {}).items():
+        arrays[f"world.{key}"] = np.asarray(value)
+    with atomic_write(path, "agent file") as f:
+        np.savez_compressed(f, **arrays)
+
+
+def load(cls: type[A], path: str | os.PathLike) -> A:
+    """Read an agent file into a new ``cls`` (see :meth:`becca.Agent.load`)."""
+    path = Path(path)
+    with _Archive(path) as archive:
+        meta = archive.meta()
+        config, n_observations, n_actions = _checked_meta(path, meta)
+        arrays = archive.state(config, n_observations, n_actions, meta["steps"], meta["version"])
+        world_state = archive.world_state()
+    try:
+        agent = cls(n_observations, n_actions, config=config, seed=meta["seed"])
+        agent.rng.bit_generator.state = meta["rng"]
+        agent.steps = int(meta["steps"])
+        agent.action = np.array(arrays["action"], dtype=np.float64)
+        agent.feature_creator.load_arrays(
+            {k[3:]: v for k, v in arrays.items() if k.startswith("fc.")}
+        )
+        agent.learner.load_arrays({k[3:]: v for k, v in arrays.items() if k.startswith("rl.")})
+    except (KeyError, ValueError, TypeError) as error:
+        raise ValueError(
+            f"{path}: BECCA agent file is inconsistent or incomplete: {error}"
+        ) from None
+    agent.trained_in = meta.get("world")
+    agent.world_state = world_state
+    return agent
+
+
+# --- The file format ------------------------------------------------------------------------------
+#
+# An agent file is a zip of .npy members: ``meta`` (JSON text), the state arrays below, and
+# optionally ``world.*`` (the world's snapshot). Loading reads the zip directory and each
+# member's .npy header first and checks them against the metadata, so a file cannot make
+# the loader allocate more than the agent it describes needs, and that is capped too.
+
+LIMITS = {
+    "n_observations": 100_000,
+    "n_actions": 10_000,
+    "max_features": 10_000,
+    "max_pairs": 1_000_000,
+    "max_groups": 10_000,
+    "max_group_size": 100_000,
+    "nucleation_interval": 100_000,
+}
+"""The largest sizes an agent file may declare (its metadata and config)."""
+MAX_STATE_BYTES = 2**30
+"""The most memory (bytes) the arrays of a loaded agent may take at their caps' size."""
+_MAX_META_BYTES = 2**20
+_MAX_MEMBERS = 1_000
+_MAX_WORLD_BYTES = 2**26  # a world's snapshot: physics and generator state, small
+
+# The sizes an agent's arrays are made of. Fixed by the metadata: o observations, a actions,
+# s = o + a sensed, q primitive inputs of the learner (o or 0), L = q + max_features the
+# learner's width. Read from the file, each from one array's length and bounded by the config:
+_FREE_SIZES = {
+    "f": ("fc.features", lambda z, c: (0, c.max_features)),  # features made
+    "p": ("rl.count", lambda z, c: (0, c.max_pairs)),  # model pairs
+    "k": ("fc.pending", lambda z, c: (0, c.nucleation_interval)),  # pending correlation rows
+    "g": ("fc.group_sizes", lambda z, c: (0, c.max_groups)),  # groups
+    "i": ("fc.input", lambda z, c: (z["s"], z["s"] + z["f"])),  # the last input's length
+}
+# Then n = s + f feature-creator inputs and l = q + f learner features in use.
+#
+# Every state array: its kind ("f" float, "i" integer), its shape in those sizes, and the
+# range of its values (None: any finite value); a list gives one range per element.
+# A new state array joins with one line.
+_ARRAYS: dict[str, tuple[str, tuple, Any]] = {
+    "action": ("f", ("a",), lambda z: (0, 1)),
+    "fc.steps": ("i", (), lambda z: (z["steps"], z["steps"])),
+    "fc.coactivity": ("f", ("n", "n"), None),
+    "fc.scale": ("f", (), lambda z: (0, np.inf)),
+    "fc.mean": ("f", ("n",), None),
+    "fc.birth": ("i", ("n",), lambda z: (0, z["steps"])),
+    "fc.pending": ("f", ("k", "n"), None),
+    "fc.pending_weight": ("f", ("k",), None),
+    "fc.input_group": ("i", ("n",), lambda z: (-1, z["g"] - 1)),
+    "fc.group_sizes": ("i", ("g",), lambda z: (1, z["n"])),
+    "fc.features": ("f", ("f", "n"), None),
+    "fc.feature_group": ("i", ("f",), lambda z: (0, z["g"] - 1)),
+    "fc.footprint": ("f", ("f", "s"), None),
+    "fc.modified_activity": ("f", ("f",), None),
+    "fc.activity": ("f", ("f",), None),
+    "fc.input": ("f", ("i",), None),
+    "rl.cause_action": ("i", ("p",), lambda z: (-1, z["a"] - 1)),
+    "rl.cause_action_weight": ("f", ("p",), None),
+    "rl.effect": ("i", ("p",), lambda z: (0, z["l"] - 1)),
+    "rl.count": ("f", ("p",), lambda z: (0, np.inf)),
+    "rl.value": ("f", ("p",), None),
+    "rl.reward_effect": ("f", ("p",), None),  # the lookahead's (file version 11 on)
+    "rl.cause_working_memory": ("f", ("p", "L"), None),
+    "rl.working_memory": ("f", ("L",), None),
+    "rl.reward_map": ("f", ("L",), None),
+    "rl.previous_working_memory": ("f", ("L",), None),
+    "rl.action_values": ("f", ("a+1",), None),
+    "rl.one_time_reward": ("f", ("a+1",), None),  # the lookahead's (file version 11 on)
+    # Relevance-weighted contexts (file version 3 on; see _SINCE)
+    "rl.cause_norm": ("f", ("p",), lambda z: (0, np.inf)),
+    "rl.cause_centre": ("f", ("p",), None),
+    "rl.context_weights": ("f", ("L",), lambda z: (0, 1)),
+    "rl.previous_features": ("f", ("L",), None),
+    "rl.context_center": ("f", ("L",), None),
+    "rl.relevance.count": ("f", ("a+1",), lambda z: (0, np.inf)),
+    "rl.relevance.change_mean": ("f", ("a+1", "L"), None),
+    "rl.relevance.change_all": ("f", ("L",), None),
+    "rl.relevance.change_square": ("f", ("L",), None),
+    "rl.relevance.mean": ("f", ("L",), None),
+    "rl.relevance.square": ("f", ("L",), None),
+    "rl.relevance.lag": ("f", ("L",), None),
+    "rl.relevance.reward_moments": ("f", (4,), None),
+    "rl.relevance.input_mean": ("f", ("a+1", "L"), None),
+    "rl.relevance.input_square": ("f", ("a+1", "L"), None),
+    "rl.relevance.input_reward": ("f", ("a+1", "L"), None),
+    "rl.relevance.reward_mean": ("f", ("a+1",), None),
+    "rl.relevance.reward_square": ("f", ("a+1",), None),
+    "rl.relevance.change_moments": ("f", (5, "L"), None),  # file version 9 on
+    "rl.relevance.reward_change_moments": ("f", (4,), None),
+    "rl.relevance.reward_change_mean": ("f", ("a+1",), None),
+    "rl.relevance.weights": ("f", ("L",), lambda z: (0, 1)),
+    "rl.relevance.controllable": ("f", ("L",), lambda z: (0, np.inf)),
+    "rl.relevance.predictive": ("f", ("L",), lambda z: (0, np.inf)),
+    "rl.relevance.scalars": ("f", (2,), lambda z: (0, np.inf)),
+    # The coarse-coded value (file version 4 on): C = action slots and D = code length, both
+    # 0 when it is off.
+    "rl.coarse.theta": ("f", ("C", "D"), None),
+    "rl.coarse.previous_phi": ("f", ("D",), None),
+    "rl.coarse.scalars": ("f", (2,), lambda z: [(-1, 1), (0, 1)]),  # best reward, has phi
+    "rl.coarse.trace": ("f", ("C", "D"), None),  # eligibility traces (file version 5 on)
+    "rl.coarse.visits": ("f", ("C", "D"), None),  # pseudo-counts' unit codes (version 6 on)
+    "rl.coarse.reward_weights": ("f", ("D",), None),  # the reward potential's (version 7 on)
+    "rl.coarse.reward_moments": ("f", (3,), None),
+    "rl.coarse.persistence_moments": ("f", (3,), None),  # of r_hat (version 12 on)
+    # The lookahead's conjunction model (file version 15 on): B = buckets and E = action slots
+    # (and one more, the baseline, with Config.conjunction_baseline) when
+    # Config.conjunction_effect > 0 (with the coarse value), both 0 otherwise.
+    "rl.conjunctions.theta": ("f", ("B", "E"), None),
+    # previous action, has previous, attended, last pair, width
+    "rl.scalars": (
+        "i",
+        (5,),
+        lambda z: [(-1, z["a"] - 1), (0, 1), (-1, z["l"] - 1), (-1, z["p"] - 1), (0, z["L"])],
+    ),
+}
+
+
+_SINCE = {
+    name: {
+        "rl.coarse.trace": 5,
+        "rl.coarse.visits": 6,
+        "rl.coarse.reward_weights": 7,
+        "rl.coarse.reward_moments": 7,
+        "rl.coarse.persistence_moments": 12,
+        "rl.relevance.change_moments": 9,
+        "rl.relevance.reward_change_moments": 9,
+        "rl.relevance.reward_change_mean": 9,
+    }.get(name, 4 if name.startswith("rl.coarse.") else 3)
+    for name in _ARRAYS
+    if name.startswith(
+        ("rl.relevance.", "rl.cause_n", "rl.cause_c", "rl.context", "rl.previous_f", "rl.coarse.")
+    )
+} | {"rl.reward_effect": 11, "rl.one_time_reward": 11, "rl.conjunctions.theta": 15}
+"""The file version each array first appears in (arrays not named here are in every version)."""
+
+
+def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
+    """The memory (bytes) an agent's arrays take when made: they are allocated at their caps."""
+    sensed = n_observations + n_actions
+    inputs = sensed + config.max_features
+    learner = (n_observations if config.learner_inputs == "observation+features" else 0) + (
+        config.max_features
+    )
+    has_coarse = uses_coarse_value(config, n_observations)
+    coarse = CoarseValue.size(n_observations) if has_coarse else 0
+    conjunctions = BUCKETS if has_coarse and config.conjunction_effect > 0 else 0
+    return (
+        4
+        * (
+            inputs * inputs  # coactivity (float32)
+            + config.nucleation_interval * inputs  # pending
+            + config.max_features * (inputs + sensed)  # features, footprint
+            + learner * 256  # the learner's causes, first allocation
+        )
+        + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
+        + 8 * (4 * (n_actions + 1) + 2) * coarse  # the coarse value: weights, traces, visits, codes
+        + 8 * (n_actions + 1 + config.conjunction_baseline) * conjunctions  # the model's weights
+    )
+
+
+def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:
+    """The config and sizes of the metadata, each checked against :data:`LIMITS`."""
+
+    def bad(field: str, problem: str) -> ValueError:
+        return ValueError(f"{path}: agent file field {field!r} {problem}")
+
+    version = meta.get("version")
+    if version not in _CONFIG_BEFORE:
+        raise ValueError(
+            f"{path}: BECCA agent file version {version!r}, this code reads versions {sorted(_CONFIG_BEFORE)}"
+        )
+    sizes = {}
+    for field in ("n_observations", "n_actions", "steps"):
+        value = meta.get(field)
+        if isinstance(value, bool) or not isinstance(value, int) or value < (field != "steps"):
+            raise bad(
+                field,
+                f"is {value!r}, expected a {'non-negative' if field == 'steps' else 'positive'} integer",
+            )
+        if value > LIMITS.get(field, 2**62):
+            raise bad(field, f"is {value}, more than the format's limit {LIMITS[field]}")
+        sizes[field] = value
+    if not isinstance(meta.get("config"), dict):
+        raise bad("config", "is missing or not a table of settings")
+    for field, limit in LIMITS.items():
+        value = meta["config"].get(field)
+        if isinstance(value, int) and not isinstance(value, bool) and value > limit:
+            raise bad(f"config.{field}", f"is {value}, more than the format's limit {limit}")
+    values = {**_CONFIG_BEFORE[version], **meta["config"]}
+    if version < _ONE_RELEVANCE_BAR_BEFORE:
+        values["relevance_predictive_z"] = values.get("relevance_z", Config().relevance_z)
+    try:
+        config = Config.from_dict(values)
+    except (TypeError, ValueError) as error:
+        raise bad("config", f"is not a valid config: {error}") from None
+    need = _state_bytes(sizes["n_observations"], sizes["n_actions"], config)
+    if need > MAX_STATE_BYTES:
+        raise bad(
+            "config.max_features",
+            f"makes an agent of {need / 2**20:.0f} MiB with {sizes['n_observations']} observations, "
+            f"more than the format's limit of {MAX_STATE_BYTES / 2**20:.0f} MiB",
+        )
+    seed = meta.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise bad("seed", f"is {seed!r}, expected a non-negative integer or null")
+    world = meta.get("world")
+    if world is not None and not (isinstance(world, dict) and isinstance(world.get("name"), str)):
+        raise bad("world", f"is {world!r}, expected a table with the world's name and sizes")
+    return config, sizes["n_observations"], sizes["n_actions"]
+
+
+class _Archive:
+    """An agent file opened for checked reading: members are read only after their size is known."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        try:
+            self.zip = zipfile.ZipFile(path)
+        except FileNotFoundError:
+            raise
+        except (zipfile.BadZipFile, OSError, EOFError, ValueError) as error:
+            raise ValueError(
+                f"{path}: not a BECCA agent file (expected an .npz archive, a zip of arrays; "
+                f"{'truncated or corrupt' if zipfile.is_zipfile(path) else 'this is not one'}: {error})"
+            ) from None
+        infos = self.zip.infolist()
+        if len(infos) > _MAX_MEMBERS:
+            raise self.bad("archive", f"has {len(infos)} members, more than {_MAX_MEMBERS}")
+        self.members = {}
+        for info in infos:
+            if not info.filename.endswith(".npy"):
+                raise self.bad(info.filename, "is not an .npy array")
+            self.members[info.filename[:-4]] = info
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.zip.close()
+
+    def bad(self, field: str, problem: str) -> ValueError:
+        return ValueError(f"{self.path}: agent file field {field!r} {problem}")
+
+    def header(self, name: str) -> tuple[tuple[int, ...], np.dtype, bool]:
+        """The shape, dtype and order member ``name`` declares, read without reading its data."""
+        if name not in self.members:
+            raise self.bad(name, "is missing (truncated or not a BECCA agent file?)")
+        try:
+            with self.zip.open(self.members[name]) as f:
+                version = np.lib.format.read_magic(f)
+                read = (
+                    np.lib.format.read_array_header_1_0
+                    if version == (1, 0)
+                    else np.lib.format.read_array_header_2_0
+                )
+                shape, fortran, dtype = read(f)
+                offset = f.tell()
+        except (ValueError, OSError, EOFError, zipfile.BadZipFile, RuntimeError) as error:
+            raise self.bad(name, f"has no valid .npy header ({error})") from None
+        if dtype.hasobject:
+            raise self.bad(name, "holds Python objects (pickle), which this format never loads")
+        declared = self.members[name].file_size
+        if declared != offset + dtype.itemsize * math.prod(shape):
+            raise self.bad(
+                name,
+                f"declares {declared} bytes in the archive, its header {shape} {dtype} needs "
+                f"{offset + dtype.itemsize * math.prod(shape)}",
+            )
+        return shape, dtype, fortran
+
+    def array(self, name: str, limit: int) -> np.ndarray:
+        """Member ``name`` read whole, after checking its declared size is at most ``limit`` bytes."""
+        shape, dtype, fortran = self.header(name)
+        nbytes = dtype.itemsize * math.prod(shape)
+        if nbytes > limit:
+            raise self.bad(name, f"declares {nbytes} bytes, more than {limit} for it")
+        try:
+            with self.zip.open(self.members[name]) as f:
+                np.lib.format.read_magic(f)
+                f.read(self.members[name].file_size - nbytes - f.tell())
+                data = f.read(nbytes)
+        except (OSError, EOFError, zipfile.BadZipFile, ValueError) as error:
+            raise self.bad(name, f"cannot be read (truncated or corrupt: {error})") from None
+        if len(data) != nbytes:
+            raise self.bad(name, f"is truncated: {len(data)} of {nbytes} bytes")
+        return np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+
+    def meta(self) -> dict[str, Any]:
+        if "meta" not in self.members:
+            raise ValueError(f"{self.path}: not a BECCA agent file (no metadata)")
+        text = self.array("meta", _MAX_META_BYTES)
+        try:
+            meta = json.loads(str(text))
+        except (json.JSONDecodeError, TypeError, ValueError) as error:
+            raise ValueError(
+                f"{self.path}: not a BECCA agent file (no valid metadata: {error})"
+            ) from None
+        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+            found = meta.get("format") if isinstance(meta, dict) else None
+            raise ValueError(f"{self.path}: not a BECCA agent file (format {found!r})")
+        return meta
+
+    def state(
+        self, config: Config, n_observations: int, n_actions: int, steps: int, version: int
+    ) -> dict[str, np.ndarray]:
+        """The state arrays of a file of ``version``, each checked against :data:`_ARRAYS`
+        before and after reading."""
+        table = {name: spec for name, spec in _ARRAYS.items() if _SINCE.get(name, 1) <= version}
+        q = n_observations if config.learner_inputs == "observation+features" else 0
+        z = {"o": n_observations, "a": n_actions, "s": n_observations + n_actions, "q": q}
+        z.update(L=q + config.max_features, steps=steps)
+        z["a+1"] = n_actions + 1
+        coarse = uses_coarse_value(config, q)
+        z.update(C=n_actions + 1 if coarse else 0, D=CoarseValue.size(q) if coarse else 0)
+        conjunctions = coarse and config.conjunction_effect > 0
+        slots = n_actions + 1 + config.conjunction_baseline
+        z.update(E=slots if conjunctions else 0, B=BUCKETS if conjunctions else 0)
+        headers = {name: self.header(name) for name in table}
+        for size, (name, bounds) in _FREE_SIZES.items():
+            shape = headers[name][0]
+            value = shape[0] if shape else -1
+            low, high = bounds(z, config)
+            if not low <= value <= high:
+                raise self.bad(name, f"has length {value}, expected {low} to {high}")
+            z[size] = value
+            z.update(n=z["s"] + z.get("f", 0), l=q + z.get("f", 0))
+        expected = {
+            name: tuple(d if isinstance(d, int) else z[d] for d in dims)
+            for name, (_, dims, _) in table.items()
+        }
+        total = sum(headers[n][1].itemsize * math.prod(shape) for n, shape in expected.items())
+        if total > MAX_STATE_BYTES:
+            largest = max(expected, key=lambda n: math.prod(expected[n]))
+            raise self.bad(
+                largest,
+                f"makes the state {total / 2**20:.0f} MiB, more than the format's limit of "
+                f"{MAX_STATE_BYTES / 2**20:.0f} MiB",
+            )
+        arrays = {}
+        for name, (kind, _, values) in table.items():
+            shape, dtype, _ = headers[name]
+            if dtype.kind not in ({"f"} if kind == "f" else {"i", "u"}) or shape != expected[name]:
+                raise self.bad(
+                    name,
+                    f"is {dtype} of shape {shape}, expected "
+                    f"{'floats' if kind == 'f' else 'integers'} of shape {expected[name]}",
+                )
+            array = self.array(name, dtype.itemsize * math.prod(shape))
+            if kind == "f" and not np.isfinite(array).all():
+                i = int(np.flatnonzero(~np.isfinite(array.ravel()))[0])
+                raise self.bad(
+                    name, f"has a non-finite value ({array.ravel()[i]}) at flat index {i}"
+                )
+            if values is not None and array.size:
+                self.check_range(name, array.ravel(), values(z))
+            arrays[name] = array
+        grouped = arrays["fc.input_group"]
+        counts = np.bincount(grouped[grouped >= 0], minlength=z["g"])
+        if not np.array_equal(counts, arrays["fc.group_sizes"]):
+            raise self.bad(
+                "fc.group_sizes",
+                f"is {arrays['fc.group_sizes'].tolist()}, the inputs' groups count {counts.tolist()}",
+            )
+        return arrays
+
+    def check_range(self, name: str, flat: np.ndarray, ranges) -> None:
+        """``ValueError`` at the first value outside its range (one range for all, or one per element)."""
+        low, high = np.array(ranges if isinstance(ranges, list) else [ranges], dtype=float).T
+        bad = np.flatnonzero((flat < low) | (flat > high))
+        if bad.size:
+            i = int(bad[0])
+            lo, hi = (low[i], high[i]) if low.size > 1 else (low[0], high[0])
+            raise self.bad(name, f"has {flat[i]} at index {i}, expected {lo:g} to {hi:g}")
+
+    def world_state(self) -> dict[str, np.ndarray] | None:
+        """The saved world snapshot (``world.*`` members), or None; at most :data:`_MAX_WORLD_BYTES`."""
+        names = [name for name in self.members if name.startswith("world.")]
+        left, state = _MAX_WORLD_BYTES, {}
+        for name in names:
+            array = self.array(name, left)
+            if array.dtype.kind not in "biufU":
+                raise self.bad(name, f"is {array.dtype}, expected numbers or text")
+            left -= array.nbytes
+            state[name[len("world.") :]] = array
+        unknown = set(self.members) - set(_ARRAYS) - set(names) - {"meta"}
+        if unknown:
+            raise self.bad(min(unknown), "is not part of a BECCA agent file")
+        return state or None
