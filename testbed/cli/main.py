@@ -1,0 +1,72 @@
+"""The ``becca`` command line put together: the parser of every command, and ``main``, which
+turns a mistake into one line on stderr and exit status 2, and Ctrl-C into status 130."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from . import bench, check_world, export, new_world, replay, report, run, sweep, worlds
+from .common import EXIT_INTERRUPTED, EXIT_USAGE, UsageError
+from .stdout import PipeSafeStdout
+
+COMMANDS = (worlds, run, bench, sweep, new_world, check_world, replay, report, export)
+"""The command modules, in the order ``becca --help`` lists them."""
+
+
+def _version() -> str:
+    """The installed distribution's version (``becca-testbed``), else the agent package's."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("becca-testbed")
+    except metadata.PackageNotFoundError:
+        from becca import __version__
+
+        return __version__
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line instead of usage + message
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``becca`` and all its commands (each sets ``func``, the command to call)."""
+    parser = _Parser(
+        prog="becca",
+        description="BECCA and its testbed: run agents in worlds, benchmark, replay and report.",
+    )
+    parser.add_argument("--version", action="version", version=f"becca {_version()}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    commands.required = True
+    for module in COMMANDS:
+        module.add_parser(commands)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    stdout = sys.stdout = PipeSafeStdout(sys.stdout)
+    try:
+        return _main(argv)
+    finally:
+        sys.stdout = stdout.stream
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except UsageError as error:
+        print(f"becca: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except (ValueError, OSError) as error:
+        # Bad input the libraries caught (unknown world or option, a file that is not what it should be).
+        message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        print(f"becca: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("becca: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED

@@ -1,0 +1,114 @@
+"""``becca run``, last step: the work first (the plot, the saved agent), so that nothing is lost
+when stdout goes away while printing, then the summary, as text or one JSON object."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..common import EXIT_INTERRUPTED
+from .build import RunPlan
+from .execute import RunOutcome
+
+
+def plot_rewards(rewards, path: Path, title: str) -> None:
+    """Write a PNG of the reward's trailing moving average over a twentieth of the run (1 to 1000 steps)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from ...report import moving_average
+
+    window = int(np.clip(len(rewards) // 20, 1, 1000))
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(np.arange(window, len(rewards) + 1), moving_average(rewards, window), lw=1.5)
+    ax.set_xlabel("step")
+    ax.set_ylabel(f"reward, moving average\nover {window} steps")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+_STAT_NAMES = {"pairs": "model pairs"}
+
+
+def finish(plan: RunPlan, outcome: RunOutcome, args: argparse.Namespace) -> int:
+    """Write the plot and the saved agent, print the summary; the exit status (130 if interrupted)."""
+    from ...bench import agent_stats
+
+    result, world_state = outcome.result, outcome.world_state
+    plot, save, record = plan.plot, plan.save, plan.record
+    stats = agent_stats(plan.agent)
+    drawn = getattr(args, "seed_drawn", False)
+    # The work first, so that nothing is lost when stdout goes away while printing.
+    if plot is not None and result.steps:
+        plot_rewards(result.rewards, plot, f"{args.world}, {args.agent}, seed {args.seed}")
+    saved = save is not None and not result.torn  # a run stopped inside a step saves nothing
+    if saved:
+        plan.agent.save(save, world_state=world_state)
+    if args.json:
+        summary = {
+            "world": args.world,
+            "agent": args.agent,
+            "seed": args.seed,
+            "seed_drawn": drawn,
+            "steps": result.steps,
+            "steps_requested": result.steps_requested,
+            "interrupted": result.interrupted,
+            "mean_reward": result.mean_reward if result.steps else None,
+            "last_half_mean": result.last_half_mean if result.steps else None,
+            "ms_per_step": result.ms_per_step if result.steps else None,
+            "agent_stats": stats,
+            "episodes": result.extra.get("episodes"),
+            "plot": None if plot is None or not result.steps else str(plot),
+            "recording": None if record is None else str(record),
+            "saved_agent": str(save) if saved else None,
+            "world_state_saved": bool(saved and world_state),
+        }
+        print(json.dumps(summary))
+        return EXIT_INTERRUPTED if result.interrupted else 0
+    done = (
+        f"{result.steps}"
+        if not result.interrupted
+        else f"{result.steps} of {result.steps_requested} (interrupted"
+        + (f" by {result.stopped_by}" if result.stopped_by else "")
+        + ")"
+    )
+    seed_note = f" (drawn; --seed {args.seed} repeats this run)" if drawn else ""
+    print(f"{args.world}: agent {args.agent}, seed {args.seed}{seed_note}")
+    print(f"  steps           {done}")
+    print(f"  mean reward     {result.mean_reward:+.4f}")
+    print(f"  last-half mean  {result.last_half_mean:+.4f}")
+    if result.steps:
+        agent_ms = float(result.agent_seconds.mean() * 1e3)
+        world_ms = float(result.world_seconds.mean() * 1e3)
+        print(
+            f"  ms/step         {result.ms_per_step:.3f} median (mean: agent {agent_ms:.3f}, world {world_ms:.3f})"
+        )
+    if stats:
+        print(
+            "  agent           "
+            + ", ".join(f"{v} {_STAT_NAMES.get(k, k.replace('_', ' '))}" for k, v in stats.items())
+        )
+    if "episodes" in result.extra:
+        print(f"  episodes        {result.extra['episodes']}")
+    if plot is not None and result.steps:
+        print(f"  plot            {plot}")
+    if record is not None:
+        print(f"  recording       {record}")
+    if save is not None and result.torn:
+        print(f"  saved agent     not saved: stopped inside a step ({save} keeps what it had)")
+        return EXIT_INTERRUPTED
+    if save is not None:
+        print(f"  saved agent     {save}")
+        print(
+            "  world state     saved with it: --resume continues exactly"
+            if world_state
+            else f"  world state     not saved: world {args.world!r} restarts on --resume"
+        )
+    return EXIT_INTERRUPTED if result.interrupted else 0
