@@ -9,11 +9,12 @@
 The files open in Foxglove: every topic is protobuf with its schema embedded, and
 the camera and pixel-view topics are ``foxglove.RawImage``.
 
-This is the one import path for logs (``from testbed import logs``; ``logs.read(path)``).
-It used to be ``becca.logs``; that name is gone rather than kept as an
-alias, because the agent package (``becca``) imports numpy alone and never the
-testbed, and recording is not part of the agent. See :mod:`testbed.logs.recorder`
-for the topics and the time base.
+This is the one import path for logs (``from testbed import logs``; ``logs.read(path)``);
+the agent package (``becca``) imports numpy alone and never the testbed. Its modules, one job
+each: :mod:`~testbed.logs.schemas` (the protobuf schemas, the format's name and version, and
+the messages built on them), :mod:`~testbed.logs.recorder` (writing; its docstring lists the
+topics and the time base), :mod:`~testbed.logs.reader` (reading) and
+:mod:`~testbed.logs.episodes` (what reading gives: episodes, steps, snapshots).
 """
 
 from . import reader

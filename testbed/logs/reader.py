@@ -17,7 +17,6 @@ import json
 import struct
 import tempfile
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -29,8 +28,8 @@ from mcap.writer import MCAP0_MAGIC
 from mcap_protobuf.decoder import DecoderFactory
 from zstandard import ZstdError
 
-from .recorder import FORMAT, FORMAT_VERSION
-from .schemas import StateField
+from .episodes import Episode, Snapshot, StepRecord
+from .schemas import FORMAT, FORMAT_VERSION, StateField
 
 __all__ = [
     "Episode",
@@ -47,90 +46,6 @@ _IMAGE_TOPICS = ("/camera", "/view")
 _CHANNELS = {"mono8": 1, "rgb8": 3, "rgba8": 4}
 # What the mcap package raises on a cut-off or damaged stream.
 _STREAM_ERRORS = (McapError, struct.error, CRCValidationError, ZstdError, UnicodeDecodeError)
-
-
-@dataclass
-class StepRecord:
-    """One step of a log, as :func:`iter_steps` yields it.
-
-    ``time`` is the log time in seconds; ``agent`` holds ``attended_feature`` (-1 for
-    none), ``n_groups``, ``n_features``, ``n_pairs``, ``active_features`` and
-    ``activity``; ``frame`` is the camera image (H, W, C) uint8 and ``view`` the
-    pixel view (n, n) uint8, each None when not recorded at this step.
-    """
-
-    step: int
-    time: float
-    observation: np.ndarray
-    action: np.ndarray
-    reward: float
-    state: dict[str, Any]
-    agent: dict[str, Any]
-    frame: np.ndarray | None = None
-    view: np.ndarray | None = None
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """An agent snapshot attached to a log: taken after ``steps`` steps, ``size`` bytes."""
-
-    steps: int
-    name: str
-    size: int
-
-
-@dataclass
-class Episode:
-    """A whole recorded run.
-
-    Arrays have one row per recorded step (T rows): ``steps`` (T,) the step indices,
-    ``times`` (T,) log times in seconds, ``observations`` (T, n_observations),
-    ``actions`` (T, n_actions), ``rewards`` (T,). ``states`` maps each key of
-    ``world.state()`` to a (T, ...) array (a list when its shape varies).
-    ``agent`` maps ``attended_feature`` (-1 for none), ``n_groups``, ``n_features``,
-    ``n_pairs`` to (T,) int arrays and ``active_features``, ``activity`` to lists of
-    T arrays. ``frames`` (F, H, W, C) and ``views`` (V, n, n) are uint8 images with
-    their step indices in ``frame_steps`` and ``view_steps`` (None unless read with
-    ``images=True``). ``metadata`` is the start record, ``end`` the end record (None
-    when the run was killed), ``snapshots`` the attached agent snapshots.
-    """
-
-    path: Path
-    metadata: dict[str, Any]
-    end: dict[str, Any] | None
-    steps: np.ndarray
-    times: np.ndarray
-    observations: np.ndarray
-    actions: np.ndarray
-    rewards: np.ndarray
-    states: dict[str, Any]
-    agent: dict[str, Any]
-    snapshots: list[Snapshot] = field(default_factory=list)
-    frames: np.ndarray | None = None
-    frame_steps: np.ndarray | None = None
-    views: np.ndarray | None = None
-    view_steps: np.ndarray | None = None
-
-    def __len__(self) -> int:
-        return int(self.steps.shape[0])
-
-    @property
-    def complete(self) -> bool:
-        """True when the recorder finished the file (the run ended, normally or not, without being killed)."""
-        return self.end is not None
-
-    @property
-    def world(self) -> str:
-        return self.metadata["world"]
-
-    @property
-    def seed(self) -> int | None:
-        return self.metadata["seed"]
-
-    @property
-    def initial_observation(self) -> np.ndarray:
-        """The observation ``world.reset`` returned, before the first step."""
-        return np.asarray(self.metadata["initial_observation"], dtype=np.float64)
 
 
 class _Scanner:

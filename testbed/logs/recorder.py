@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import json
 import sys
 import tempfile
 import time
@@ -59,7 +58,17 @@ from mcap_protobuf.schema import register_schema
 
 from becca import Agent, __version__
 from becca.runner import Callback, RunResult, Step
+
 from . import schemas
+from .schemas import (
+    FORMAT,
+    FORMAT_VERSION,
+    image_message,
+    pose_message,
+    stamp,
+    to_json,
+    view_image,
+)
 
 __all__ = [
     "Recorder",
@@ -70,8 +79,6 @@ __all__ = [
     "MAX_CHUNK_BYTES",
 ]
 
-FORMAT = "becca-log"
-FORMAT_VERSION = 1
 STEP_RATE_HZ = 100.0
 """Log-time rate of worlds without a clock: step ``i`` is logged at ``(i + 1) / 100`` s."""
 STEPS_PER_CHUNK = 200
@@ -96,26 +103,6 @@ _VERSIONED = [
     "becca-testbed", "numpy", "mujoco", "dm-control", "gymnasium", "mcap", "mcap-protobuf-support",
     "foxglove-schemas-protobuf", "protobuf", "opencv-python-headless",
 ]  # fmt: skip
-_ENCODINGS = {1: "mono8", 3: "rgb8", 4: "rgba8"}  # channels -> Foxglove RawImage encoding
-
-
-def to_json(value: Any) -> str:
-    """``value`` as JSON, with numpy values, paths, dataclasses and sets converted; anything else as its repr."""
-
-    def default(obj: Any) -> Any:
-        if isinstance(obj, np.ndarray):
-            return obj.tolist()
-        if isinstance(obj, np.generic):
-            return obj.item()
-        if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-            return dataclasses.asdict(obj)
-        if isinstance(obj, (set, frozenset)):
-            return sorted(obj, key=repr)
-        if isinstance(obj, Path):
-            return str(obj)
-        return repr(obj)
-
-    return json.dumps(value, default=default)
 
 
 def package_versions() -> dict[str, str]:
@@ -129,65 +116,12 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def stamp(log_time: int) -> dict[str, int]:
-    """A google.protobuf.Timestamp initializer for ``log_time`` ns (a dict, so it fits every descriptor pool)."""
-    seconds, nanos = divmod(log_time, 1_000_000_000)
-    return {"seconds": seconds, "nanos": nanos}
-
-
 def element_names(names, size: int, what: str) -> list[str]:
     """``names`` as a list of ``size`` strings; ``ValueError`` naming ``what`` otherwise."""
     names = [str(name) for name in names]
     if len(names) != size:
         raise ValueError(f"{what} gave {len(names)} names for {size} elements")
     return names
-
-
-def pose_message(pose, time_stamp: dict[str, int]):
-    """A foxglove.FrameTransform of the frame ``camera`` in ``world`` from ``(position, rotation (w, x, y, z))``."""
-    position, rotation = (np.asarray(v, dtype=np.float64).ravel() for v in pose)
-    w, x, y, z = rotation
-    return schemas.FrameTransform(
-        timestamp=time_stamp,
-        parent_frame_id="world",
-        child_frame_id="camera",
-        translation={"x": position[0], "y": position[1], "z": position[2]},
-        rotation={"x": x, "y": y, "z": z, "w": w},
-    )
-
-
-def image_message(image: np.ndarray, frame_id: str, log_time: int, what: str):
-    """A foxglove.RawImage of a uint8 image (H, W), (H, W, 1), (H, W, 3) or (H, W, 4)."""
-    image = np.asarray(image)
-    if (
-        image.dtype != np.uint8
-        or image.ndim not in (2, 3)
-        or (image.ndim == 3 and image.shape[2] not in _ENCODINGS)
-    ):
-        raise ValueError(
-            f"{what}: expected a uint8 image of shape (H, W), (H, W, 3) or (H, W, 4), got {image.dtype} {image.shape}"
-        )
-    height, width = image.shape[:2]
-    channels = 1 if image.ndim == 2 else image.shape[2]
-    return schemas.RawImage(
-        timestamp=stamp(log_time),
-        frame_id=frame_id,
-        width=width,
-        height=height,
-        encoding=_ENCODINGS[channels],
-        step=width * channels,
-        data=image.tobytes(),
-    )
-
-
-def view_image(view: Any, world_name: str) -> np.ndarray:
-    """``world.pixel_view()`` (an (n, n) array in [0, 1]) as a mono8 image."""
-    view = np.asarray(view, dtype=np.float64)
-    if view.ndim != 2:
-        raise ValueError(
-            f"pixel_view() of world {world_name!r}: expected a 2-D array in [0, 1], got shape {view.shape}"
-        )
-    return (np.clip(view, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
 
 
 class Recorder(Callback):
