@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import select
 import signal
 import sys
 import threading
@@ -134,7 +135,10 @@ def exit_with_parent(parent: int) -> None:
 
     On Linux the kernel sends SIGKILL when the process that started this one exits
     (``prctl(PR_SET_PDEATHSIG)``); that is the forkserver, not the pool's owner, so a
-    daemon thread also checks every half second that ``parent`` is alive.
+    daemon thread also waits for ``parent`` to end. A dead process stays a zombie until
+    its own parent reaps it, and a signal to a zombie succeeds, so the thread waits on a
+    pidfd of ``parent`` (readable once it has exited, zombie or not) and, where there is
+    none, polls ``parent``'s state in ``/proc`` every half second.
     """
     if sys.platform.startswith("linux"):
         import ctypes
@@ -144,18 +148,39 @@ def exit_with_parent(parent: int) -> None:
             libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
         except (OSError, AttributeError):
             pass
+    try:
+        pidfd = os.pidfd_open(parent)
+    except (AttributeError, OSError):  # not Linux 5.3+, or the parent has gone already
+        pidfd = None
+    if pidfd is None and not _alive(parent):
+        os._exit(1)
 
     def watch() -> None:
+        if pidfd is not None:
+            select.select([pidfd], [], [])  # readable when the parent has exited
+            os._exit(1)
         while True:
             time.sleep(_PARENT_POLL_SECONDS)
-            try:
-                os.kill(parent, 0)
-            except ProcessLookupError:
-                os._exit(1)
-            except PermissionError:  # the pid now belongs to another user's process
+            if not _alive(parent):
                 os._exit(1)
 
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs: false once it has exited, zombie or reaped."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # the pid now belongs to another user's process
+        return False
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            state = f.read().rsplit(b")", 1)[1].split()[0]
+    except (OSError, IndexError):  # no /proc here: the signal's answer is all there is
+        return True
+    return state not in (b"Z", b"X")
 
 
 def _worker_cell(spec: dict[str, Any]) -> CellResult | None:

@@ -705,7 +705,10 @@ def _descendants(pid: int) -> set[int]:
     return found
 
 
-def test_sweep_workers_exit_when_the_sweep_is_killed(tmp_path):
+def test_sweep_workers_exit_when_the_sweep_is_killed_before_its_caller_reaps_it(tmp_path):
+    """A SIGKILLed sweep stays a zombie until its caller waits for it; its workers, forkserver
+    and resource tracker end all the same (a signal to a zombie succeeds, so they must not
+    ask that way)."""
     import signal
     import time
 
@@ -718,17 +721,20 @@ def test_sweep_workers_exit_when_the_sweep_is_killed(tmp_path):
     for _ in range(300):  # until the pool's two workers run
         time.sleep(0.1)
         workers = _descendants(process.pid)
-        if len(workers) >= 3:  # the forkserver and two workers
+        if len(workers) >= 4:  # the resource tracker, the forkserver and two workers
             break
-    assert len(workers) >= 3, workers
+    assert len(workers) >= 4, workers
     time.sleep(0.5)
     process.send_signal(signal.SIGKILL)
-    process.wait(timeout=30)
-    for _ in range(100):
-        alive = {pid for pid in workers if Path(f"/proc/{pid}").exists() and "Z" not in _state(pid)}
-        if not alive:
-            break
-        time.sleep(0.1)
+    try:
+        for _ in range(100):
+            alive = {pid for pid in workers if "Z" not in _state(pid)}
+            if not alive:
+                break
+            time.sleep(0.1)
+        assert _state(process.pid) == "Z"  # not reaped while the others were watched
+    finally:
+        process.wait(timeout=30)
     assert not alive, f"orphaned workers still running: {alive}"
 
 
