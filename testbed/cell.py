@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -31,6 +32,26 @@ def split_seed(seed: int | None) -> tuple[int | None, int | None]:
         return None, None
     world, agent = np.random.SeedSequence(int(seed)).spawn(2)
     return int(world.generate_state(1)[0]), int(agent.generate_state(1)[0])
+
+
+def check_steps(steps: int, n_actions: int) -> None:
+    """``ValueError`` when a run of ``steps`` steps would not fit its record in this machine's memory.
+
+    :func:`becca.run` keeps 8 bytes a step for the reward and each timing and 8 per action
+    element (``8 * (3 + n_actions)`` bytes a step); ``becca run --steps`` and a sweep's
+    ``steps`` are held to that bound before the first step; the caller names the setting.
+    """
+    per_step = 8 * (3 + n_actions)
+    try:
+        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        memory = 2**40
+    if steps * per_step > memory:
+        raise ValueError(
+            f"the run's record would take {steps * per_step / 2**30:.0f} GiB, "
+            f"more than this machine's {memory / 2**30:.0f} GiB of memory; "
+            f"at most {memory // per_step} steps here"
+        )
 
 
 def learning_curve(

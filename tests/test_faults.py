@@ -638,6 +638,26 @@ def test_a_vast_sweep_is_refused_before_it_is_expanded(tmp_path):
         assert peak < 2**25 and (key is None or key in str(error.value)), str(error.value)
 
 
+def test_a_sweep_takes_the_same_step_bounds_as_run(tmp_path, capsys):
+    """10^17 steps a run: refused when the file is read, as ``becca run --steps`` refuses it."""
+    from testbed import sweep
+    from testbed.cli import main
+
+    path = tmp_path / "long.toml"
+    path.write_text('name = "long"\nsteps = [100, 100000000000000000]\nworlds = ["grid_1D"]\n')
+    with pytest.raises(
+        ValueError,
+        match=r"key 'steps': 100000000000000000 steps of 'grid_1D': the run's record would take "
+        r"\d+ GiB, more than this machine's \d+ GiB of memory; at most \d+ steps here",
+    ):
+        sweep.load(path)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    assert not (tmp_path / "out").exists()
+    assert main(["run", "grid_1D", "--steps", "100000000000000000", "--quiet"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and all("the run's record would take" in line for line in err), err
+
+
 CONCURRENT = """
 name = "concurrent"
 steps = 300

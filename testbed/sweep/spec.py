@@ -16,6 +16,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..cell import check_steps
+
 
 TOP_KEYS = ("name", "steps", "seeds", "agents", "worlds", "config", "record", "reference", "out")
 WORLD_KEYS = ("name", "options")
@@ -209,9 +211,15 @@ def parse(
     config_combos = _product(config_axes)
     for i, (world, option_axes) in enumerate(world_axes):
         for options in _product(option_axes):
-            has_expert = (
-                _check_world(world, options, i, bool(option_axes), fail) if check_worlds else True
+            has_expert, n_actions = (
+                _check_world(world, options, i, bool(option_axes), fail)
+                if check_worlds
+                else (True, 1)
             )
+            try:
+                check_steps(max(steps), n_actions)
+            except ValueError as error:
+                raise fail("steps", f"{max(steps)} steps of {world!r}: {error}") from None
             for n_steps in steps:
                 for agent in agents:
                     for config in config_combos if agent == "becca" else [None]:
@@ -409,8 +417,11 @@ def _product(axes: Sequence[tuple[str, list[Any]]]) -> list[dict[str, Any]]:
     return [dict(zip(names, combo)) for combo in itertools.product(*(values for _, values in axes))]
 
 
-def _check_world(name: str, options: dict[str, Any], index: int, has_options: bool, fail) -> bool:
-    """Build the world once to check its name and options; return whether it has an expert."""
+def _check_world(
+    name: str, options: dict[str, Any], index: int, has_options: bool, fail
+) -> tuple[bool, int]:
+    """Build the world once to check its name and options; return whether it has an expert and
+    its number of actions."""
     import worlds
 
     if ":" not in name and name not in worlds.available():
@@ -430,6 +441,6 @@ def _check_world(name: str, options: dict[str, Any], index: int, has_options: bo
                 break
         raise fail(key, f"cannot build world {name!r} with options {options}: {error}") from None
     try:
-        return bool(world.has_expert)
+        return bool(world.has_expert), int(world.n_actions)
     finally:
         world.close()
