@@ -26,6 +26,10 @@ TEMPLATES = ("blank", "mural", "reach")
 TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
 # A world name is also a module name and a file name.
 NAME_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
+# Device names Windows reserves, whatever the extension: a file 'con.py' cannot be made there.
+WINDOWS_RESERVED = frozenset(
+    ["con", "prn", "aux", "nul", *(f"{d}{i}" for d in ("com", "lpt") for i in range(10))]
+)
 
 
 def class_name(name: str) -> str:
@@ -102,7 +106,9 @@ def _scene(template: str, name: str):
 
 
 def check_name(name: str, *, rewriting: Path | None = None) -> None:
-    """``ValueError`` unless ``name`` can name a new world: a lower-case identifier not taken in the registry.
+    """``ValueError`` unless ``name`` can name a new world: a lower-case identifier not taken in
+    the registry, not the name of a module Python can import (``numpy``, ``becca``, ``json``:
+    the world's module would shadow it beside its test) nor a device name Windows reserves.
 
     ``rewriting``: the module file being overwritten; the name may be taken by the world it defines.
     """
@@ -116,18 +122,45 @@ def check_name(name: str, *, rewriting: Path | None = None) -> None:
         raise ValueError(
             f"world name {name!r}: must not start with 'test_' (those files are tests)"
         )
+    if name in WINDOWS_RESERVED:
+        raise ValueError(
+            f"world name {name!r} is a device name Windows reserves "
+            "(con, prn, aux, nul, com0-com9, lpt0-lpt9); choose another"
+        )
     entry = {entry.name: entry for entry in worlds.entries()}.get(name)
-    if entry is None:
-        return
-    defined_in = getattr(sys.modules.get(entry.factory.__module__), "__file__", None)
-    if (
-        rewriting is not None
-        and defined_in is not None
-        and Path(defined_in).resolve() == rewriting.resolve()
-    ):
-        return
-    where = entry.source if entry.source != "worlds" else entry.factory.__module__
-    raise ValueError(f"world name {name!r} is taken (by {where}); choose another")
+    if entry is not None:
+        defined_in = getattr(sys.modules.get(entry.factory.__module__), "__file__", None)
+        if (
+            rewriting is None
+            or defined_in is None
+            or Path(defined_in).resolve() != rewriting.resolve()
+        ):
+            where = entry.source if entry.source != "worlds" else entry.factory.__module__
+            raise ValueError(f"world name {name!r} is taken (by {where}); choose another")
+    shadowed = _importable(name)
+    if shadowed is not None and (rewriting is None or shadowed != str(rewriting.resolve())):
+        raise ValueError(
+            f"world name {name!r} would shadow the importable module {name!r} ({shadowed}), "
+            "breaking imports of it beside the world; choose another"
+        )
+
+
+def _importable(name: str) -> str | None:
+    """Where the top-level module ``name`` would be imported from (its path, or 'the standard
+    library'), or None when nothing of that name can be imported."""
+    import importlib.util
+
+    if name in sys.stdlib_module_names or name in sys.builtin_module_names:
+        return "the standard library"
+    try:
+        spec = importlib.util.find_spec(name)
+    except (ImportError, ValueError):
+        return None
+    if spec is None:
+        return None
+    if spec.has_location and spec.origin:
+        return str(Path(spec.origin).resolve())
+    return next(iter(spec.submodule_search_locations or []), None) or "a namespace package"
 
 
 def new_world(

@@ -134,6 +134,13 @@ def test_the_generated_files_read_as_the_world_they_are(tmp_path, registry):
         ("class", "expected lower-case letters"),
         ("test_thing", "must not start with 'test_'"),
         ("mural", r"world name 'mural' is taken \(by worlds.mural\)"),
+        ("numpy", r"world name 'numpy' would shadow the importable module 'numpy' \(/.*numpy/"),
+        ("becca", r"would shadow the importable module 'becca'"),
+        ("worlds", r"would shadow the importable module 'worlds'"),
+        ("json", r"would shadow the importable module 'json' \(the standard library\)"),
+        ("con", r"world name 'con' is a device name Windows reserves"),
+        ("nul", r"world name 'nul' is a device name Windows reserves"),
+        ("lpt1", r"world name 'lpt1' is a device name Windows reserves"),
     ],
 )
 def test_bad_names_are_refused_and_nothing_is_written(name, message, tmp_path, capsys):
