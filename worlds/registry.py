@@ -81,6 +81,7 @@ _MODULES = [
     "worlds.dmc",
     "worlds.gym_adapter",
     "worlds.distracted",
+    "worlds.families",
 ]
 _loaded = False
 _AFTER_LOAD: list[Callable[[], Any]] = []
