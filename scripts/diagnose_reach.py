@@ -16,7 +16,7 @@ about 0.05 a step to it). This script runs agents on ``reach`` and, over the las
     python scripts/diagnose_reach.py [--agents becca expert random] [--seeds 3] [--steps 50000]
         [--window 5000] [--config '{"reward_potential": 1.0}'] [--jobs 2]
 
-Prints a markdown table; docs/experiments.md cites it (session 17).
+Prints a markdown table; docs/notebook/experiments.md cites it (session 17).
 """
 
 from __future__ import annotations

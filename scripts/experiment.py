@@ -1,4 +1,4 @@
-"""Quick learning experiments for the lab notebook (docs/experiments.md).
+"""Quick learning experiments for the lab notebook (docs/notebook/experiments.md).
 
 Runs BECCA with Config changes on worlds with options, over seeds, in parallel, and
 prints each run's normalized score (against the same seed's random and expert runs,

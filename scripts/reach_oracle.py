@@ -16,7 +16,7 @@ the columns printed (last-half reward, the fraction of steps inside the target).
 
     python scripts/reach_oracle.py [--seeds 3] [--steps 20000] [--horizon 10] [--hold 40]
 
-docs/experiments.md cites it (session 24, "what holding a move is worth").
+docs/notebook/experiments.md cites it (session 24, "what holding a move is worth").
 """
 
 from __future__ import annotations

@@ -37,7 +37,7 @@ def test_agent_senses_observation_and_previous_action():
 
 def test_agent_learns_a_contextual_bandit_far_better_than_chance():
     """Over ten seeds every run is far better than chance, and most solve all three contexts.
-    Not every one does: in 6 runs of 20 (docs/experiments.md, "a contextual bandit left on a
+    Not every one does: in 6 runs of 20 (docs/notebook/experiments.md, "a contextual bandit left on a
     wrong action") one context stays on a wrong action whose value, kept fresh by being taken,
     is above the right action's stale value and its bonus."""
     last_half = np.array(

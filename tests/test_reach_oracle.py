@@ -11,7 +11,7 @@ from scripts import reach_oracle  # noqa: E402
 
 @pytest.mark.parametrize("rule", reach_oracle.RULES)
 def test_each_rule_reaches_the_target(rule):
-    # A random agent is inside on about 5% of the steps and earns about 0.14 (docs/experiments.md).
+    # A random agent is inside on about 5% of the steps and earns about 0.14 (docs/notebook/experiments.md).
     reward, inside = reach_oracle.run(rule, 0, 800, 10.0, 40)
     assert inside > 0.3 and reward > 0.4
 
