@@ -17,11 +17,25 @@ does not change the model's visual settings; it renders what the MJCF asks for.
 The backend is fixed per process (PyOpenGL binds its platform on first import), so
 set it before anything imports ``OpenGL``; worker processes inherit ``MUJOCO_GL``
 from the environment :func:`ensure_backend` sets.
+
+Libraries with an LLVM of their own: Mesa's software EGL and OSMesa load Mesa's
+``libLLVM`` with their first context (``import dm_control.suite`` makes one). Loaded
+after it, triton's bundled LLVM crashes the process (SIGSEGV, no Python error); torch
+imports triton with ``torch._dynamo``, so PPO of stable-baselines3 with pip's torch
+crashed in a process that had rendered. :func:`load_before_mesa` (run by ``import
+worlds`` and by :func:`ensure_backend`) imports triton first when it is installed
+(about 0.1 s); where Mesa's LLVM is already loaded, it makes ``import triton`` raise
+an ImportError that names the fix instead, which torch and stable-baselines3 on a CPU
+take as "no triton" and run without.
 """
 
 from __future__ import annotations
 
 import atexit
+import contextlib
+import importlib.abc
+import importlib.machinery
+import importlib.util
 import os
 import subprocess
 import sys
@@ -29,7 +43,7 @@ import weakref
 
 import numpy as np
 
-__all__ = ["ensure_backend", "OffscreenCamera", "BACKENDS"]
+__all__ = ["BACKENDS", "OffscreenCamera", "ensure_backend", "load_before_mesa"]
 
 # Backends that render without a window, in the order they are tried.
 BACKENDS = ("egl", "osmesa")
@@ -81,6 +95,67 @@ def _probe(backend: str) -> str | None:
     return lines[-1] if lines else f"exit status {done.returncode}"
 
 
+# Packages that bundle an LLVM which crashes when loaded after Mesa's libLLVM; see the module docstring.
+BEFORE_MESA = ("triton",)
+TOO_LATE = (
+    "{name} cannot be imported in this process: Mesa's libLLVM (loaded by EGL/OSMesa, e.g. by "
+    "`import dm_control.suite` or a first render) is already loaded, and {name}'s own LLVM "
+    "crashes the process when loaded after it; import worlds (or {name}) before dm_control "
+    "and before rendering"
+)
+
+
+def mesa_llvm_loaded() -> bool:
+    """True when Mesa's ``libLLVM`` is mapped into this process (Linux; False where there is no /proc)."""
+    try:
+        with open("/proc/self/maps") as maps:
+            return any("libLLVM" in line for line in maps)
+    except OSError:
+        return False
+
+
+class _Refused(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Finds ``name`` and its submodules and makes their import raise ImportError (:data:`TOO_LATE`).
+
+    ``importlib.util.find_spec(name)`` still finds it, so libraries that check for it first
+    (torch does) import it and take the ImportError as its absence.
+    """
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def find_spec(self, fullname, path=None, target=None):
+        if fullname == self.name or fullname.startswith(self.name + "."):
+            return importlib.machinery.ModuleSpec(fullname, self)
+        return None
+
+    def create_module(self, spec):
+        return None
+
+    def exec_module(self, module):
+        raise ImportError(TOO_LATE.format(name=self.name), name=self.name)
+
+
+def load_before_mesa() -> None:
+    """Import each of :data:`BEFORE_MESA` that is installed and not imported yet, before Mesa's LLVM.
+
+    Where Mesa's libLLVM is already loaded, importing it would crash the process: its import
+    is refused with an ImportError instead (:data:`TOO_LATE`). Cheap after the first call.
+    """
+    for name in BEFORE_MESA:
+        if name in sys.modules or any(
+            isinstance(finder, _Refused) and finder.name == name for finder in sys.meta_path
+        ):
+            continue
+        if importlib.util.find_spec(name) is None:
+            continue
+        if mesa_llvm_loaded():
+            sys.meta_path.insert(0, _Refused(name))
+            continue
+        with contextlib.suppress(ImportError):  # a broken install fails its own imports, not ours
+            importlib.import_module(name)
+
+
 def ensure_backend() -> str:
     """Choose the offscreen OpenGL backend for this process and return its name.
 
@@ -93,6 +168,7 @@ def ensure_backend() -> str:
     ``MUJOCO_GL`` value.
     """
     global _backend
+    load_before_mesa()
     if _backend is not None:
         return _backend
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
