@@ -21,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-
 from worlds.encoders import StepActions, with_complements  # noqa: E402
 
 N_ACTIONS = 8

@@ -80,9 +80,11 @@ def main() -> None:
             for agent in set(AGENTS) - set(args.agents):
                 found = {c["seed"] for c in kept if c["world"] == label and c["agent"] == agent}
                 if not set(range(args.seeds)) <= found:
-                    parser.error(f"{OUT} has no {agent} cells for {label!r}, seeds 0-{args.seeds - 1}")
+                    parser.error(
+                        f"{OUT} has no {agent} cells for {label!r}, seeds 0-{args.seeds - 1}"
+                    )
     specs, labels = [], []
-    for group, label, world, options, steps, _ in rows:
+    for _group, label, world, options, steps, _ in rows:
         for agent in args.agents:
             for seed in range(args.seeds):
                 specs.append(
@@ -126,7 +128,7 @@ def write(rows, cells, seeds: int, ran: list[str] | None = None) -> None:
         "| group | world and options | steps | BECCA normalized (median; seeds) | Q-learning | target | met | BECCA pairs |",
         "|---|---|---:|---|---:|---:|---|---:|",
     ]
-    for group, label, world, options, steps, target in rows:
+    for group, label, _world, _options, steps, target in rows:
         mine = [
             (s, c) for s, c in zip(scores, cells) if c["world"] == label and c["agent"] == "becca"
         ]

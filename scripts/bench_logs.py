@@ -27,11 +27,10 @@ from pathlib import Path
 import becca
 import worlds
 from testbed import logs
+from testbed.benchdoc import update_section
 from testbed.logs.recorder import MAX_CHUNK_BYTES, STEPS_PER_CHUNK
 from testbed.replay import replay_video
 from testbed.report import write_report
-
-from testbed.benchdoc import update_section
 
 REPO = Path(__file__).resolve().parents[1]
 FIGURE = REPO / "docs" / "figures" / "report_example.png"

@@ -24,9 +24,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from testbed import benchdoc
-
-from testbed import sweep  # noqa: E402
+from testbed import (
+    benchdoc,
+    sweep,  # noqa: E402
+)
 
 REPO = Path(__file__).resolve().parents[1]
 SWEEP_FILE = REPO / "examples" / "sweeps" / "exploration.toml"

@@ -15,7 +15,6 @@ import time
 
 import numpy as np
 
-
 from becca import Config  # noqa: E402
 from testbed import bench  # noqa: E402
 

@@ -23,9 +23,8 @@ import time
 
 import numpy as np
 
-from testbed import benchdoc
-
 import worlds  # noqa: E402
+from testbed import benchdoc
 from worlds.render import ensure_backend  # noqa: E402
 
 MURAL_RESOLUTIONS = (40, 64, 100, 200)

@@ -170,6 +170,7 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
         "|---|" + "---:|" * (2 * len(agents) + len(timed)),
     ]
     for world in dict.fromkeys(c["world"] for c in cells):
+
         def pick(agent: str, key: str, world: str = world) -> list[float]:
             return [c[key] for c in cells if c["world"] == world and c["agent"] == agent]
 
@@ -234,7 +235,9 @@ def main(argv: list[str] | None = None) -> int:
         help="run nothing: write the table from cells saved by earlier --json runs",
     )
     parser.add_argument(
-        "--note", default="", help="a sentence to add to the table's caption (where cells came from)"
+        "--note",
+        default="",
+        help="a sentence to add to the table's caption (where cells came from)",
     )
     parser.add_argument(
         "--no-doc",

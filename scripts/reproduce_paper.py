@@ -47,10 +47,9 @@ from pathlib import Path
 
 import numpy as np
 
-from testbed import benchdoc
-
 import becca  # noqa: E402
 from becca.baselines import make_agent  # noqa: E402
+from testbed import benchdoc
 from testbed.bench import learning_curve, revision, split_seed  # noqa: E402
 from worlds.render import ensure_backend  # noqa: E402
 
@@ -599,7 +598,7 @@ def config_result(config: str, runs: dict, steps: int) -> dict:
         "steps": steps,
         "commit": revision(),
         "agent_commit": git("log", "-1", "--format=%h %cI", "--", "becca"),
-        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
         "machine": benchdoc.machine(),
         "load_average": round(os.getloadavg()[0], 1),
     }

@@ -432,7 +432,7 @@ def test_state_stays_within_the_caps_in_a_long_run():
     )
     agent = Agent(10, 4, config=config, seed=0)
     rng = np.random.default_rng(0)
-    for t in range(
+    for _t in range(
         5000
     ):  # a random position among 8 (many contexts) and a coin seen twice (a group)
         coin = float(rng.integers(2))

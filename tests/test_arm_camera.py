@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 import worlds
+from helpers import random_one_hot_actions, rollout
 from worlds.arm_camera import ArmCamera
 from worlds.encoders import pixelize
-
-from helpers import random_one_hot_actions, rollout
 
 
 @pytest.fixture(scope="module")

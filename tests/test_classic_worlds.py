@@ -8,7 +8,6 @@ import pytest
 import becca
 import worlds
 from becca.baselines import ExpertAgent, RandomAgent
-
 from helpers import rollout
 
 # name -> (n_observations, n_actions, approximate best mean reward with the default options)

@@ -7,9 +7,8 @@ import pytest
 
 import becca
 import worlds
-from worlds.dmc import DmcWorld
-
 from helpers import rollout
+from worlds.dmc import DmcWorld
 
 
 def one_hot_actions(n_actions: int, steps: int, seed: int) -> np.ndarray:

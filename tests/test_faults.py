@@ -132,7 +132,7 @@ def test_metadata_sizes_are_capped_before_allocating(agent_file, tmp_path):
     ):
         Agent.load(wide)
     for path in (huge, big, wide):
-        assert _peak_bytes(lambda: Agent.load(path)) < 2**24
+        assert _peak_bytes(lambda path=path: Agent.load(path)) < 2**24
 
 
 def test_a_header_declaring_a_vast_shape_is_refused_without_a_memory_error(agent_file, tmp_path):
@@ -630,7 +630,7 @@ def test_a_vast_sweep_is_refused_before_it_is_expanded(tmp_path):
     ]:
         path = tmp_path / "vast.toml"
         path.write_text(f'name = "vast"\n{text}')
-        peak = _peak_bytes(lambda: sweep.load(path))
+        peak = _peak_bytes(lambda path=path: sweep.load(path))
         with pytest.raises(
             ValueError, match=r"expands to \d+ cells or values, more than the limit of 100000"
         ) as error:
@@ -902,7 +902,6 @@ def test_an_interrupt_inside_a_step_saves_no_torn_agent(tmp_path, capsys, monkey
     """Ctrl-C that is not held to a boundary (here raised inside the world's step, after the
     agent took its part of the step): the agent is not saved, the previous file stays."""
     from test_cli import Interrupting
-
     from testbed.cli import main
 
     worlds.registry._load()

@@ -13,10 +13,9 @@ from gymnasium.utils.env_checker import check_env
 
 import becca
 import worlds
+from helpers import random_one_hot_actions, rollout
 from worlds import gym_adapter
 from worlds.gym_adapter import BeccaEnv, GymWorld
-
-from helpers import random_one_hot_actions, rollout
 
 BECCA_IDS = gym_adapter.register_envs()
 

@@ -253,7 +253,7 @@ def test_the_coarse_value_bootstraps_from_its_own_target(coarse_target):
     rl.coarse.update = lambda phi, slot, target: (seen.append(target), update(phi, slot, target))
     reward = 0.0
     rl.step((rng.random(6) < 0.5).astype(float), reward)  # no last step to update yet
-    for t in range(399):
+    for _t in range(399):
         features = (rng.random(6) < 0.5).astype(float)
         action = rl.step(features, reward)
         estimates = rl.action_values - rl._bonus

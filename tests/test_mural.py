@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import ctypes.util
 import json
+import multiprocessing
 import os
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 from concurrent.futures import ProcessPoolExecutor
-import multiprocessing
+from pathlib import Path
 
 import numpy as np
 import pytest

@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 
 import worlds
-from worlds.reach import Reach
-
 from helpers import random_one_hot_actions, rollout
+from worlds.reach import Reach
 
 
 @pytest.fixture

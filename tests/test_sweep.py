@@ -10,8 +10,7 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
-from testbed import logs
-from testbed import bench, sweep
+from testbed import bench, logs, sweep
 from testbed.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "sweeps"

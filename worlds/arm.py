@@ -10,7 +10,8 @@ target schedule and rendering. The arm itself is :func:`worlds.parts.planar_arm`
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import mujoco
 import numpy as np

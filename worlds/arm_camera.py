@@ -33,13 +33,14 @@ shoulder, elbow straight, so the optical axis passes through the patch centre.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from worlds import parts, register
-from worlds.options import accepts_renamed_options, check_option
 from worlds.arm import ArmWorld
+from worlds.options import accepts_renamed_options, check_option
 
 # Where the patch can be: its centre slides along the wall's face in y, metres.
 PATCH_Y = (-0.4, 0.4)

@@ -13,7 +13,7 @@ Built on :mod:`worlds.encoders`; shared by :mod:`worlds.dmc` and :mod:`worlds.gy
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -49,7 +49,7 @@ class BoxCode:
         self.n_outputs = self.low.size * self.code.n_bins
 
     @classmethod
-    def from_samples(cls, samples: np.ndarray, bins: int, margin: float = 0.1) -> "BoxCode":
+    def from_samples(cls, samples: np.ndarray, bins: int, margin: float = 0.1) -> BoxCode:
         """A code whose ranges span ``samples`` (shape (n, elements)), widened by ``margin`` of each span on both sides.
 
         An element that never varied gets the range [value - 1, value + 1].

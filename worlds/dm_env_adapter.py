@@ -19,7 +19,8 @@ made with the same seed repeats its episodes.
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import dm_env
 import numpy as np

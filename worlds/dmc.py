@@ -41,7 +41,8 @@ suite's camera 0 with MuJoCo's default shadows, about 30 ms a frame here: for lo
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -51,7 +51,8 @@ registered env whose spaces are Box or Discrete (:class:`GymWorld`):
 from __future__ import annotations
 
 import importlib
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -60,7 +61,6 @@ from gymnasium import spaces
 from becca.checks import check_seed
 from becca.world import World
 from worlds import registry
-from worlds.registry import register_prefix
 from worlds.continuous import (
     BoxCode,
     CommandActions,
@@ -70,6 +70,7 @@ from worlds.continuous import (
     map_reward,
 )
 from worlds.options import check_option
+from worlds.registry import register_prefix
 
 NAMESPACE = "becca"
 MAX_EPISODE_STEPS = 1000

@@ -219,7 +219,7 @@ def _context_class(backend: str):
 # Cameras still open, closed at interpreter exit while ctypes, PyOpenGL and the EGL
 # display still exist. The hook is registered after the first context is made so that
 # it runs before the backend's own exit hook (atexit runs hooks last-in first-out).
-_open: "weakref.WeakSet[OffscreenCamera]" = weakref.WeakSet()
+_open: weakref.WeakSet[OffscreenCamera] = weakref.WeakSet()
 _exit_hook = False
 # The process that made this process's first OpenGL context: another one's after a fork.
 _gl_pid: int | None = None
@@ -382,7 +382,7 @@ class OffscreenCamera:
             self._gl = None
         _open.discard(self)
 
-    def __enter__(self) -> "OffscreenCamera":
+    def __enter__(self) -> OffscreenCamera:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -36,7 +36,7 @@ class StateField:
         return {"key": self.key, "field": self.field, "kind": self.kind, "shape": list(self.shape)}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "StateField":
+    def from_dict(cls, d: dict[str, Any]) -> StateField:
         return cls(d["key"], d["field"], d["kind"], tuple(d["shape"]))
 
 

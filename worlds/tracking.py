@@ -33,16 +33,17 @@ the one command that closes the remaining angle most.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds import parts, register
-from worlds.options import accepts_renamed_options, check_option
 from worlds.continuous import check_magnitudes
 from worlds.encoders import StepActions
+from worlds.options import accepts_renamed_options, check_option
 from worlds.render import ensure_backend
 from worlds.snapshots import Snapshots
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
 from . import bench, check_world, export, new_world, replay, report, run, sweep, worlds
 from .common import EXIT_INTERRUPTED, EXIT_USAGE, UsageError

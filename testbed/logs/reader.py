@@ -17,8 +17,9 @@ import json
 import struct
 import tempfile
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 from mcap.exceptions import McapError

@@ -277,7 +277,7 @@ class Recorder(Callback):
                 "mean_reward": result.mean_reward if done else None,
                 "ms_per_step": result.ms_per_step if done else None,
                 "wall_seconds": time.perf_counter() - self._t0,
-                "ended": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                "ended": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             }
             self._writer.add_metadata("becca.end", {k: to_json(v) for k, v in end.items()})
             self._writer.finish()
@@ -363,7 +363,7 @@ class Recorder(Callback):
             else config,
             "versions": package_versions(),
             "argv": list(sys.argv),
-            "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "state_fields": [f.as_dict() for f in self._fields],
             "camera": self._camera,
             "view": view_info,

@@ -14,12 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-
 from becca.files import atomic_write
 
 from .. import bench, pool
 from ..cell import CellResult
-
 from .spec import Sweep, _is_int
 from .summary import plot_summary
 from .table import (
@@ -31,7 +29,6 @@ from .table import (
     normalize,
     read_table,
 )
-
 
 TABLE, PLOT, META, LOGS, LOCK = "results.csv", "summary.png", "sweep.json", "logs", ".sweep.lock"
 

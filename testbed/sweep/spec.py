@@ -10,14 +10,14 @@ import math
 import os
 import re
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from ..cell import check_steps
-
 
 TOP_KEYS = ("name", "steps", "seeds", "agents", "worlds", "config", "record", "reference", "out")
 WORLD_KEYS = ("name", "options")

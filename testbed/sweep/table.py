@@ -9,8 +9,9 @@ import json
 import math
 import os
 import sys
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -18,9 +19,7 @@ from becca.files import atomic_write
 
 from .. import bench
 from ..cell import CellResult
-
 from .spec import Cell, _canonical
-
 
 FINAL_FRACTION = 0.1
 """``final`` is the mean reward over the last tenth of a run's steps."""

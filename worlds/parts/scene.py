@@ -3,8 +3,9 @@ way from a scene to MuJoCo (a compiled ``MjModel``, an ``MjSpec``, clean MJCF te
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 # Digits of the floats in an exported MJCF file: short enough that computed values such
 # as 2e-3 * 200**2 read "80". Compiling uses 17 digits, every bit of the value.
