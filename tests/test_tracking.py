@@ -55,7 +55,11 @@ def test_the_wall_fills_the_view_at_every_reachable_angle(tracking):
     import mujoco
 
     tracking.reset(seed=0)
-    tracking.data.mocap_pos[tracking._mocap] = (10.0, 0.0, 0.0)  # the disc hidden behind the wall
+    tracking.data.mocap_pos[tracking.physics.target_id] = (
+        10.0,
+        0.0,
+        0.0,
+    )  # the disc hidden behind the wall
     for pan in tracking.ranges[0]:
         for tilt in tracking.ranges[1]:
             tracking.data.qpos[:2] = (pan, tilt)

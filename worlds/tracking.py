@@ -1,7 +1,11 @@
 """tracking: a camera head keeps a target that wanders over a wall in the middle of its view.
 
 The worked example of docs/authoring-worlds.md: a world composed of
-:mod:`worlds.parts` and the shared encoders, with nothing of its own but the task.
+:mod:`worlds.parts` and the shared encoders, with nothing of its own but the task. Its
+physics (:class:`TrackingPhysics`) names the quantities of the scene (the head's angles and
+commands, the disc's place, the angle from the optical axis to the disc); the task
+(:class:`Tracking`) says how an episode starts, how the disc wanders, what is observed and
+what is rewarded.
 
 Scene (:func:`scene`): the pan-tilt head of the mural world
 (:func:`~worlds.parts.pan_tilt_head`) at the origin, looking along +x at a white
@@ -85,6 +89,84 @@ def scene(resolution: int = 48, target_size: float = 0.1):
     return root
 
 
+class TrackingPhysics:
+    """The pan-tilt head facing the wall with the disc on it, with the quantities of the task named.
+
+    Wraps the compiled ``mujoco.MjModel`` of a tracking scene (:func:`scene`) and its
+    ``MjData``: hinges ``pan`` and ``tilt`` (qpos 0 and 1) held by position servos, the camera
+    ``eye`` and the mocap body ``target`` (the disc) on the wall at ``x = WALL_DISTANCE``.
+    Raw MuJoCo, as :class:`worlds.arm.ArmPhysics`: a step is a few microseconds of physics.
+
+    Attributes:
+        model, data: the MuJoCo model and data.
+        substeps: physics steps of ``model.opt.timestep`` (2 ms) per :meth:`step`.
+        ranges: joint ranges, radians, shape (2, 2): rows pan, tilt; columns low, high.
+        eye_id: MuJoCo id of the camera ``eye``.
+        target_id: mocap index of the body ``target``.
+    """
+
+    def __init__(self, model, substeps: int) -> None:
+        import mujoco
+
+        self._mujoco = mujoco
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.substeps = int(substeps)
+        ids = lambda kind, label: mujoco.mj_name2id(model, getattr(mujoco.mjtObj, kind), label)  # noqa: E731
+        self.target_id = model.body_mocapid[ids("mjOBJ_BODY", "target")]
+        self.eye_id = ids("mjOBJ_CAMERA", "eye")
+        self.ranges = model.jnt_range.copy()  # rows pan, tilt; radians
+
+    @property
+    def timestep(self) -> float:
+        """Seconds of simulated time per :meth:`step`."""
+        return self.substeps * float(self.model.opt.timestep)
+
+    def reset(self, target: np.ndarray, angles: np.ndarray) -> None:
+        """The disc at ``target`` (y, z on the wall, metres), the head at rest at ``angles``
+        (pan, tilt, radians) and holding them."""
+        self._mujoco.mj_resetData(self.model, self.data)
+        self.set_target(target)
+        self.data.qpos[:2] = angles
+        self.data.ctrl[:2] = angles
+        self._mujoco.mj_forward(self.model, self.data)
+
+    def step(self) -> None:
+        """Run the physics for ``substeps`` steps (the servos settle)."""
+        self._mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+
+    def head_angles(self) -> np.ndarray:
+        """(pan, tilt), radians."""
+        return self.data.qpos[:2].copy()
+
+    def command(self) -> np.ndarray:
+        """The (pan, tilt) the servos are holding, radians."""
+        return self.data.ctrl[:2].copy()
+
+    def move_command(self, displacement: np.ndarray) -> None:
+        """Add ``displacement`` (pan, tilt, radians) to the servo commands, clipped to the joint ranges."""
+        self.data.ctrl[:2] = np.clip(
+            self.data.ctrl[:2] + displacement, self.ranges[:, 0], self.ranges[:, 1]
+        )
+
+    def set_target(self, target: np.ndarray) -> None:
+        """Put the disc at ``target``, (y, z) on the wall, metres."""
+        self.data.mocap_pos[self.target_id, 1:] = target
+
+    def aim(self, target: np.ndarray) -> np.ndarray:
+        """(pan, tilt) radians that point the optical axis at ``target`` (y, z on the wall, metres), within the joint ranges."""
+        y, z = target
+        pan = math.atan2(-y, WALL_DISTANCE)
+        tilt = math.atan2(z, math.hypot(WALL_DISTANCE, y))
+        return np.clip([pan, tilt], self.ranges[:, 0], self.ranges[:, 1])
+
+    def target_angle(self) -> float:
+        """Angle between the optical axis and the direction to the disc's centre, radians."""
+        offset = self.data.mocap_pos[self.target_id] - self.data.cam_xpos[self.eye_id]
+        axis = -self.data.cam_xmat[self.eye_id].reshape(3, 3)[:, 2]
+        return math.acos(float(np.clip(offset @ axis / np.linalg.norm(offset), -1.0, 1.0)))
+
+
 @register(
     "tracking",
     "a camera head keeps a wandering black disc centred in its 5x5 view (50 sensors, 8 actions)",
@@ -140,9 +222,6 @@ class Tracking(Snapshots, World):
         )
         super().__init__(**options)
         ensure_backend()  # before anything binds PyOpenGL to a platform
-        import mujoco
-
-        self._mujoco = mujoco
         self.speed, self.turn, self.energy_cost = (
             options["speed"],
             options["turn"],
@@ -155,14 +234,17 @@ class Tracking(Snapshots, World):
         self.n_observations = 2 * n_pixels**2
         self._max_step = max(options["magnitudes"])
 
-        self.model = parts.compile_model(scene(options["resolution"], options["target_size"]))
-        ids = lambda kind, label: mujoco.mj_name2id(self.model, getattr(mujoco.mjtObj, kind), label)  # noqa: E731
-        self.data = mujoco.MjData(self.model)
-        self.timestep = self.substeps * float(self.model.opt.timestep)
-        self._mocap = self.model.body_mocapid[ids("mjOBJ_BODY", "target")]
-        self._eye_id = ids("mjOBJ_CAMERA", "eye")
-        self.ranges = self.model.jnt_range.copy()  # rows pan, tilt; radians
-        self._eye = parts.Eye(self.model, self.data, self._eye_id, options["resolution"], n_pixels)
+        self.physics = TrackingPhysics(
+            parts.compile_model(scene(options["resolution"], options["target_size"])),
+            self.substeps,
+        )
+        # The MuJoCo pair, for snapshots (worlds.snapshots.Snapshots) and for posing the head.
+        self.model, self.data = self.physics.model, self.physics.data
+        self.timestep = self.physics.timestep
+        self.ranges = self.physics.ranges
+        self._eye = parts.Eye(
+            self.model, self.data, self.physics.eye_id, options["resolution"], n_pixels
+        )
         self._target = np.zeros(2)  # (y, z) on the wall, metres
         self._heading = 0.0
 
@@ -183,48 +265,37 @@ class Tracking(Snapshots, World):
             )
             self._heading = math.atan2(direction[1], direction[0])
         self._target = position
-        self.data.mocap_pos[self._mocap, 1:] = position
+        self.physics.set_target(position)
 
     def aim(self, target: np.ndarray | None = None) -> np.ndarray:
         """(pan, tilt) radians that point the optical axis at ``target`` (y, z on the wall; default the disc), within the joint ranges."""
-        y, z = self._target if target is None else target
-        pan = math.atan2(-y, WALL_DISTANCE)
-        tilt = math.atan2(z, math.hypot(WALL_DISTANCE, y))
-        return np.clip([pan, tilt], self.ranges[:, 0], self.ranges[:, 1])
+        return self.physics.aim(self._target if target is None else target)
 
     def target_angle(self) -> float:
         """Angle between the optical axis and the direction to the disc's centre, radians."""
-        offset = self.data.mocap_pos[self._mocap] - self.data.cam_xpos[self._eye_id]
-        axis = -self.data.cam_xmat[self._eye_id].reshape(3, 3)[:, 2]
-        return math.acos(float(np.clip(offset @ axis / np.linalg.norm(offset), -1.0, 1.0)))
+        return self.physics.target_angle()
 
     # World interface ------------------------------------------------------------------------------
 
     def reset(self, seed: int | None = None) -> np.ndarray:
         """The disc at a random place and heading; the head still, pointed within START_ERROR radians of it in each axis."""
         self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
-        self._mujoco.mj_resetData(self.model, self.data)
         self._target = self.rng.uniform(-1, 1, 2) * np.array(AREA)
         self._heading = float(self.rng.uniform(-math.pi, math.pi))
-        self.data.mocap_pos[self._mocap, 1:] = self._target
         angles = np.clip(
             self.aim() + self.rng.uniform(-START_ERROR, START_ERROR, 2),
             self.ranges[:, 0],
             self.ranges[:, 1],
         )
-        self.data.qpos[:2] = angles
-        self.data.ctrl[:2] = angles
-        self._mujoco.mj_forward(self.model, self.data)
+        self.physics.reset(self._target, angles)
         return self._observe()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
         displacement = self.actions.decode(action)
-        self.data.ctrl[:2] = np.clip(
-            self.data.ctrl[:2] + displacement, self.ranges[:, 0], self.ranges[:, 1]
-        )
+        self.physics.move_command(displacement)
         self._move_target()
-        self._mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        self.physics.step()
         observation = self._observe()
         reward = (
             float(self.target_angle() <= self.tolerance)
@@ -239,7 +310,7 @@ class Tracking(Snapshots, World):
         """The one command that best closes the gap from the servo commands to :meth:`aim`; none when the disc is well inside the tolerance."""
         if self.target_angle() <= self.tolerance / 2:
             return np.zeros(self.n_actions)
-        return self.actions.encode(self.aim() - self.data.ctrl[:2])
+        return self.actions.encode(self.aim() - self.physics.command())
 
     def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The eye's position and rotation in the world frame (see ``World.camera_pose``)."""
@@ -259,7 +330,7 @@ class Tracking(Snapshots, World):
 
     def state(self) -> dict[str, Any]:
         """Head angles (radians), the disc's place on the wall (metres) and its angle from the optical axis (degrees)."""
-        pan, tilt = self.data.qpos[:2]
+        pan, tilt = self.physics.head_angles()
         return {
             "pan": float(pan),
             "tilt": float(tilt),
