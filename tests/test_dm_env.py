@@ -57,3 +57,14 @@ def test_same_seed_same_episodes_and_a_made_world_is_accepted():
         np.testing.assert_array_equal(observations(first), observations(second))
     with pytest.raises(ValueError, match="episode_steps"):
         DmEnv("grid_1D", episode_steps=0)
+
+
+def test_world_options_are_plain_keyword_arguments():
+    env = DmEnv("mural", seed=0, n_pixels=3)
+    try:
+        assert env.observation_spec().shape == (18,)
+        assert env.reset().observation.shape == (18,)
+    finally:
+        env.close()
+    with worlds.make("grid_1D") as world, pytest.raises(ValueError, match="apply to a world name"):
+        DmEnv(world, n_positions=5)

@@ -52,6 +52,20 @@ def test_check_env_passes(env_id):
         env.close()
 
 
+def test_world_options_are_plain_keyword_arguments_of_gymnasium_make():
+    env = gymnasium.make("becca/mural-v0", n_pixels=7, action_type="box")
+    try:
+        assert env.unwrapped.world.options["n_pixels"] == 7
+        assert env.observation_space.shape == (98,)  # 7x7 pixels and their complements
+        assert env.spec.kwargs == {"world": "mural", "n_pixels": 7, "action_type": "box"}
+        observation, _ = env.reset(seed=0)
+        assert env.observation_space.contains(observation)
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="world 'mural' has no option 'n_pixel'; its options are: "):
+        gymnasium.make("becca/mural-v0", n_pixel=7)
+
+
 def test_multibinary_actions_and_rgb_array_render():
     env = gymnasium.make("becca/reach-v0", render_mode="rgb_array", action_type="multibinary")
     try:

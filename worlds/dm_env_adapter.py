@@ -19,7 +19,6 @@ made with the same seed repeats its episodes.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import dm_env
@@ -39,7 +38,8 @@ class DmEnv(dm_env.Environment):
         world: a registry name (``"mural"``, ``"grid_1D"``) or a world already made.
         seed: seeds the generator of each episode's world seed; None draws one.
         episode_steps: steps per episode, at least 1.
-        world_options: options for ``worlds.make(world, **world_options)`` (names only).
+        **options: the world's options, as ``worlds.make(world, **options)`` takes them
+            (``DmEnv("mural", n_pixels=7)``); for a world name only.
     """
 
     def __init__(
@@ -48,14 +48,16 @@ class DmEnv(dm_env.Environment):
         *,
         seed: int | None = None,
         episode_steps: int = EPISODE_STEPS,
-        world_options: Mapping[str, Any] | None = None,
+        **options: Any,
     ) -> None:
         if not isinstance(episode_steps, (int, np.integer)) or episode_steps < 1:
             raise ValueError(f"DmEnv: episode_steps must be an integer >= 1, got {episode_steps!r}")
         if isinstance(world, str):
-            world = worlds.make(world, **dict(world_options or {}))
-        elif world_options:
-            raise ValueError("DmEnv: world_options apply to a world name, not to a world made")
+            world = worlds.make(world, **options)
+        elif options:
+            raise ValueError(
+                f"DmEnv: options ({', '.join(sorted(options))}) apply to a world name, not to a world made"
+            )
         self.world = world
         self.episode_steps = int(episode_steps)
         self._rng = np.random.default_rng(seed)

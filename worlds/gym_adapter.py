@@ -104,7 +104,8 @@ class BeccaEnv(gymnasium.Env):
         render_mode: None or ``"rgb_array"``.
         action_type: ``"discrete"`` (Discrete(n_actions + 1), 0 = no action),
             ``"multibinary"`` (MultiBinary(n_actions)) or ``"box"`` (Box(0, 1, (n_actions,))).
-        world_options: options for ``registry.make(world, **world_options)``.
+        **options: the world's options, as ``registry.make(world, **options)`` takes them
+            (``gymnasium.make("becca/mural-v0", n_pixels=7)``); the world checks them.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
@@ -114,7 +115,7 @@ class BeccaEnv(gymnasium.Env):
         world: str,
         render_mode: str | None = None,
         action_type: str = "discrete",
-        world_options: Mapping[str, Any] | None = None,
+        **options: Any,
     ) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
@@ -124,7 +125,7 @@ class BeccaEnv(gymnasium.Env):
             raise ValueError(
                 f"BeccaEnv: action_type must be one of {', '.join(ACTION_TYPES)}, got {action_type!r}"
             )
-        self.world = registry.make(world, **dict(world_options or {}))
+        self.world = registry.make(world, **options)
         self.render_mode = render_mode
         self.action_type = action_type
         n = self.world.n_actions
