@@ -20,8 +20,16 @@ Each log (one run, :mod:`testbed.logs`) becomes one or more Minari episodes:
   the last episode; a world without episodes (mural, reach, ...) gives one episode per
   run.
 
-The spaces are ``Box(0, 1, (n_observations,))`` and ``Box(0, 1, (n_actions,))``,
-float64; the dataset's description names the world and the logs.
+The dataset names the environment its steps hold (``env_spec``): the world as a
+Gymnasium env, ``becca/<world>-v0`` made by :class:`worlds.gym_adapter.BeccaEnv` with the
+log's world options and ``action_type="box"``, so ``dataset.recover_environment()`` makes
+it, and its spaces are the dataset's: observations ``Box(0, 1, (n_observations,),
+float32)``, actions ``Box(0, 1, (n_actions,), float32)`` (the world's action vector;
+graded values are half commands). The dataset's metadata says what the vectors are
+(:func:`encodings`): ``observation_encoding`` (for ``gym:`` and ``dmc:`` worlds BECCA's
+population-code encoding of the env's observation, not the env's own observation),
+``action_encoding``, ``becca_world``, ``becca_world_options`` (JSON) and
+``observation_names`` (JSON); the description names the world and the logs.
 """
 
 from __future__ import annotations
@@ -29,11 +37,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import json
+
 import numpy as np
 
 from testbed.logs import Episode, read
 
-__all__ = ["export_minari", "log_episodes", "log_paths"]
+__all__ = ["encodings", "env_spec", "export_minari", "log_episodes", "log_paths"]
 
 
 def log_paths(source: str | Path) -> list[Path]:
@@ -72,8 +82,8 @@ def log_episodes(log: Episode) -> list[dict[str, Any]]:
         n = end - start + 1
         episodes.append(
             {
-                "observations": observations[start : end + 2],
-                "actions": log.actions[start : end + 1],
+                "observations": observations[start : end + 2].astype(np.float32),
+                "actions": log.actions[start : end + 1].astype(np.float32),
                 "rewards": log.rewards[start : end + 1],
                 "terminations": np.arange(n) == n - 1 if terminal else np.zeros(n, dtype=bool),
                 "truncations": np.zeros(n, dtype=bool) if terminal else np.arange(n) == n - 1,
@@ -81,6 +91,53 @@ def log_episodes(log: Episode) -> list[dict[str, Any]]:
         )
         start = end + 1
     return episodes
+
+
+def env_spec(log: Episode):
+    """The Gymnasium spec of the env whose steps ``log`` holds: ``becca/<world>-v0`` with box actions.
+
+    Its kwargs are the log's world options, so ``gymnasium.make(spec)`` (Minari's
+    ``recover_environment()``) makes the world as it was recorded. Prefix worlds
+    (``gym:CartPole-v1``) are not registered with Gymnasium; the spec names its entry point.
+    """
+    from gymnasium.envs.registration import EnvSpec
+
+    from worlds.gym_adapter import MAX_EPISODE_STEPS, env_id
+
+    options = dict(log.metadata.get("world_options") or {})
+    return EnvSpec(
+        id=env_id(log.world),
+        entry_point="worlds.gym_adapter:BeccaEnv",
+        kwargs={"world": log.world, "action_type": "box", **options},
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
+
+
+def encodings(log: Episode) -> dict[str, str]:
+    """What a dataset's vectors are, for its metadata: observation and action encodings, world, names."""
+    world = log.world
+    prefix = world.split(":", 1)[0] if ":" in world else None
+    if prefix in ("gym", "dmc"):
+        source = "Gymnasium env" if prefix == "gym" else "dm_control task"
+        observation = (
+            f"BECCA's encoding of the {source} {world.split(':', 1)[1]!r}: each element of its "
+            "observation as population-code bins in [0, 1] (or a Discrete state one-hot), as "
+            f"worlds.make({world!r}) gives it; not the env's own observation"
+        )
+    else:
+        observation = f"the observation vector of the BECCA world {world!r}, in [0, 1]"
+    names = log.metadata.get("observation_names")
+    return {
+        "observation_encoding": observation
+        + f", as gymnasium.make of the dataset's env_spec ({env_spec(log).id}) gives it",
+        "action_encoding": (
+            f"the world's action vector in [0, 1]^{log.actions.shape[1]} (1 issues a command, "
+            "0.5 half of it), as the env_spec's BeccaEnv with action_type='box' takes it"
+        ),
+        "becca_world": world,
+        "becca_world_options": json.dumps(log.metadata.get("world_options") or {}, sort_keys=True),
+        "observation_names": json.dumps(names if names is not None else []),
+    }
 
 
 def export_minari(source: str | Path, name: str, *, author: str | None = None) -> dict[str, Any]:
@@ -118,20 +175,28 @@ def export_minari(source: str | Path, name: str, *, author: str | None = None) -
             buffers.append(EpisodeBuffer(id=len(buffers), **episode))
     if not buffers:
         raise ValueError(f"{str(source)!r}: the logs hold no steps to export")
-    _, n_observations, n_actions = shape
-    minari.create_dataset_from_buffers(
+    options = [json.dumps(log.metadata.get("world_options") or {}, sort_keys=True) for log in logs]
+    for path, text in zip(paths, options):
+        if text != options[0]:
+            raise ValueError(
+                f"{str(path)!r}: world options {text} unlike {str(paths[0])!r}'s {options[0]}; "
+                "export the logs of one world at a time"
+            )
+    spec = env_spec(first)
+    dataset = minari.create_dataset_from_buffers(
         dataset_id=name,
         buffer=buffers,
-        observation_space=gymnasium.spaces.Box(0.0, 1.0, (n_observations,), np.float64),
-        action_space=gymnasium.spaces.Box(0.0, 1.0, (n_actions,), np.float64),
+        env=spec,
         algorithm_name="BECCA testbed log",
         author=author,
         description=(
-            f"BECCA testbed logs of world {first.world!r}: "
+            f"BECCA testbed logs of world {first.world!r} (as the env {spec.id}): "
             + ", ".join(path.name for path in paths)
         ),
         data_format="hdf5",
+        requirements=["becca-testbed[worlds]"],
     )
+    dataset.storage.update_metadata(encodings(first))
     return {
         "dataset_id": name,
         "path": str(get_dataset_path(name)),

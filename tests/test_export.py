@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import minari
 import numpy as np
 import pytest
@@ -19,8 +21,8 @@ def datasets_dir(tmp_path, monkeypatch):
     return tmp_path / "datasets"
 
 
-def record(name: str, steps: int, path, seed: int = 0):
-    world = worlds.make(name)
+def record(name: str, steps: int, path, seed: int = 0, **options):
+    world = worlds.make(name, **options)
     try:
         agent = becca.Agent(world.n_observations, world.n_actions, seed=seed)
         becca.run(agent, world, steps, seed=seed, callbacks=[logs.Recorder(str(path))])
@@ -37,14 +39,64 @@ def test_mural_log_round_trips_through_minari(tmp_path, capsys):
     log = logs.read(log_path)
     assert dataset.total_episodes == 1 and dataset.total_steps == 60
     (episode,) = list(dataset.iterate_episodes())
-    np.testing.assert_array_equal(episode.observations[0], log.initial_observation)
-    np.testing.assert_array_equal(episode.observations[1:], log.observations)
-    np.testing.assert_array_equal(episode.actions, log.actions)
+    f32 = np.float32
+    np.testing.assert_array_equal(episode.observations[0], log.initial_observation.astype(f32))
+    np.testing.assert_array_equal(episode.observations[1:], log.observations.astype(f32))
+    np.testing.assert_array_equal(episode.actions, log.actions.astype(f32))
     np.testing.assert_array_equal(episode.rewards, log.rewards)
     assert episode.observations[1:].std() > 0.01  # rendered views, not zeros
     # The mural never ends: the run's end truncates its one episode.
     assert not episode.terminations.any() and episode.truncations.tolist() == [False] * 59 + [True]
     assert dataset.observation_space.shape == (50,) and dataset.action_space.shape == (8,)
+
+
+def test_recover_environment_gives_the_env_whose_spaces_hold_the_steps(tmp_path):
+    record("mural", 40, tmp_path / "mural.mcap")
+    assert main(["export", str(tmp_path / "mural.mcap"), "--minari", "becca/mural-v0"]) == 0
+    dataset = minari.load_dataset("becca/mural-v0")
+    env = dataset.recover_environment()
+    try:
+        assert env.spec.id == "becca/mural-v0"
+        assert env.spec.kwargs["action_type"] == "box" and env.spec.kwargs["n_pixels"] == 5
+        assert env.observation_space == dataset.observation_space
+        assert env.action_space == dataset.action_space
+        (episode,) = list(dataset.iterate_episodes())
+        assert all(env.observation_space.contains(o) for o in episode.observations)
+        assert all(env.action_space.contains(a) for a in episode.actions)
+        observation, _ = env.reset(seed=0)
+        assert observation.shape == (50,) and observation.std() > 0.01  # it renders the mural
+        observation, reward, *_ = env.step(episode.actions[0])  # a logged action drives it
+        assert env.observation_space.contains(observation) and -1 <= reward <= 1
+    finally:
+        env.close()
+    metadata = dataset.storage.metadata
+    assert metadata["becca_world"] == "mural"
+    assert metadata["observation_encoding"].startswith("the observation vector of the BECCA world")
+    assert json.loads(metadata["observation_names"])[:2] == ["pixel[0,0]", "pixel[0,1]"]
+
+
+def test_gym_world_datasets_say_their_observations_are_beccas_encoding(tmp_path):
+    log_path = record("gym:CartPole-v1", 50, tmp_path / "cartpole.mcap")
+    assert main(["export", str(log_path), "--minari", "cartpole-v0"]) == 0
+    dataset = minari.load_dataset("cartpole-v0")
+    metadata = dataset.storage.metadata
+    assert "BECCA's encoding of the Gymnasium env 'CartPole-v1'" in metadata["observation_encoding"]
+    assert json.loads(metadata["becca_world_options"])["bins"] == 7
+    env = dataset.recover_environment()
+    try:
+        # The recovered env is the world as BECCA saw it: 4 elements x 7 bins, not CartPole's 4 floats.
+        assert env.observation_space.shape == (28,) == dataset.observation_space.shape
+        assert env.action_space.shape == (2,)
+        steps = np.concatenate([e.observations for e in dataset.iterate_episodes()])
+        assert all(env.observation_space.contains(o) for o in steps)
+        observation, _ = env.reset(seed=0)
+        # One bin set per CartPole element, the same code as the logged steps.
+        assert observation.shape == steps[0].shape
+        np.testing.assert_allclose(
+            observation.reshape(4, 7).sum(axis=1), steps[0].reshape(4, 7).sum(axis=1), rtol=1e-5
+        )
+    finally:
+        env.close()
 
 
 def test_gym_episodes_become_minari_episodes_with_terminations(tmp_path):
@@ -90,5 +142,11 @@ def test_existing_dataset_and_mixed_worlds_are_refused(tmp_path, capsys):
     record("fruit", 10, mixed / "b.mcap")
     assert main(["export", str(mixed), "--minari", "mixed-v0"]) == 2
     assert "one world at a time" in capsys.readouterr().err
+    options = tmp_path / "options"
+    options.mkdir()
+    record("grid_1D", 10, options / "a.mcap")
+    record("grid_1D", 10, options / "b.mcap", energy_cost=0.05)
+    assert main(["export", str(options), "--minari", "options-v0"]) == 2
+    assert "world options" in capsys.readouterr().err
     assert main(["export", str(tmp_path / "none.mcap"), "--minari", "x-v0"]) == 2
     assert "no such file" in capsys.readouterr().err

@@ -62,7 +62,9 @@ def test_world_options_are_plain_keyword_arguments_of_gymnasium_make():
         assert env.observation_space.contains(observation)
     finally:
         env.close()
-    with pytest.raises(ValueError, match="world 'mural' has no option 'n_pixel'; its options are: "):
+    with pytest.raises(
+        ValueError, match="world 'mural' has no option 'n_pixel'; its options are: "
+    ):
         gymnasium.make("becca/mural-v0", n_pixel=7)
 
 

@@ -26,7 +26,7 @@ def command(args: argparse.Namespace) -> int:
     from ..export import export_minari
 
     with warnings.catch_warnings():
-        # Minari warns that the dataset names no Gymnasium env (a log has none to name).
+        # Minari warns that no author email and no separate evaluation env are given (none apply).
         warnings.filterwarnings("ignore", category=UserWarning, module="minari")
         summary = export_minari(args.logs, args.minari)
     print(
