@@ -34,10 +34,9 @@ population-code encoding of the env's observation, not the env's own observation
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
-
-import json
 
 import numpy as np
 
@@ -148,7 +147,6 @@ def export_minari(source: str | Path, name: str, *, author: str | None = None) -
     exists (it is left as it is). Returns a summary: dataset id, where it is, logs,
     episodes and steps.
     """
-    import gymnasium
     import minari
     from minari.data_collector.episode_buffer import EpisodeBuffer
     from minari.storage.datasets_root_dir import get_dataset_path
