@@ -69,6 +69,7 @@ from worlds.continuous import (
     check_mode,
     map_reward,
 )
+from worlds.extras import missing_dependency
 from worlds.options import check_option
 from worlds.registry import register_prefix
 
@@ -332,6 +333,11 @@ class GymWorld(World):
             options["env_options"].setdefault("render_mode", "rgb_array")
         try:
             return gymnasium.make(env, **options["env_options"])
+        except ModuleNotFoundError as error:  # the env's own dependency (imageio for MuJoCo's)
+            line = missing_dependency(error, self.name)
+            if line is None:
+                raise
+            raise ValueError(line) from None
         except gymnasium.error.Error as error:  # unknown or deprecated id, missing module
             raise ValueError(
                 f"{self.name}: cannot make the Gymnasium env {env!r}: {error}"

@@ -56,6 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    args = None
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)
@@ -65,6 +66,15 @@ def _main(argv: Sequence[str] | None) -> int:
     except (ValueError, OSError) as error:
         # Bad input the libraries caught (unknown world or option, a file that is not what it should be).
         message = str(error).splitlines()[0] if str(error) else type(error).__name__
+        print(f"becca: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except ImportError as error:
+        # An optional dependency that is not installed: the module and the extra that brings it.
+        from worlds.extras import missing_dependency
+
+        message = missing_dependency(error, f"becca {args.command}" if args else None)
+        if message is None:
+            message = str(error).splitlines()[0] if str(error) else type(error).__name__
         print(f"becca: error: {message}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
