@@ -201,27 +201,57 @@ def run_cell(
         result = becca.run(agent_obj, world_obj, steps, seed=world_seed, callbacks=callbacks)
     finally:
         world_obj.close()
-    ends, means = learning_curve(result.rewards, curve_points)
-    steps_done = result.steps
+    spec = {"world": world, "agent": agent, "seed": seed, "steps": steps, "options": options}
+    return finished_cell(
+        {**spec, "config": config},
+        result.rewards,
+        result.agent_seconds,
+        result.world_seconds,
+        started=started,
+        cpu_started=cpu_started,
+        interrupted=result.interrupted,
+        stats=agent_stats(agent_obj),
+        curve_points=curve_points,
+    )
+
+
+def finished_cell(
+    spec: dict[str, Any],
+    rewards: np.ndarray,
+    agent_seconds: np.ndarray,
+    world_seconds: np.ndarray,
+    *,
+    started: float,
+    cpu_started: float,
+    interrupted: bool,
+    stats: dict[str, int],
+    curve_points: int = CURVE_POINTS,
+) -> CellResult:
+    """The :class:`CellResult` of the cell ``spec`` (keyword arguments of :func:`run_cell`) that
+    ran: from its per-step rewards and agent and world seconds, the ``time.perf_counter()`` and
+    ``time.process_time()`` it started at, whether it was interrupted and the agent's counts."""
+    ends, means = learning_curve(rewards, curve_points)
+    n = int(np.asarray(rewards).shape[0])
+    config = spec.get("config")
     return CellResult(
-        world=world,
-        agent=agent,
-        seed=int(seed),
-        steps=steps_done,
-        steps_requested=int(steps),
-        options=dict(options or {}),
+        world=spec["world"],
+        agent=spec["agent"],
+        seed=int(spec["seed"]),
+        steps=n,
+        steps_requested=int(spec["steps"]),
+        options=dict(spec.get("options") or {}),
         config=dict(config) if config is not None else None,
-        last_half_mean=result.last_half_mean,
-        mean=result.mean_reward,
-        ms_per_step=result.ms_per_step,
-        agent_ms_per_step=float(np.median(result.agent_seconds) * 1e3) if steps_done else math.nan,
-        world_ms_per_step=float(np.median(result.world_seconds) * 1e3) if steps_done else math.nan,
+        last_half_mean=float(rewards[n // 2 :].mean()) if n else math.nan,
+        mean=float(rewards.mean()) if n else math.nan,
+        ms_per_step=float(np.median(agent_seconds + world_seconds) * 1e3) if n else math.nan,
+        agent_ms_per_step=float(np.median(agent_seconds) * 1e3) if n else math.nan,
+        world_ms_per_step=float(np.median(world_seconds) * 1e3) if n else math.nan,
         wall_seconds=time.perf_counter() - started,
         cpu_seconds=time.process_time() - cpu_started,
-        interrupted=result.interrupted,
+        interrupted=interrupted,
         curve=means.tolist(),
         curve_steps=ends.tolist(),
-        stats=agent_stats(agent_obj),
+        stats=stats,
     )
 
 

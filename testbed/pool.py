@@ -1,6 +1,7 @@
 """Running many cells at once: a local process pool (:func:`run_cells`) or Ray tasks (:func:`run_ray`).
 
-Both run :func:`testbed.cell.run_cell` once per spec (a dict of its keyword arguments),
+Both run :func:`testbed.cell.run_cell` (or another ``cell`` function of the same form,
+such as :func:`testbed.bsuite_sweep.run_bsuite_cell`) once per spec (a dict of its keyword arguments),
 turn a cell that raises into a failed cell (:func:`testbed.cell.failed_cell`) and go on
 with the others, call ``on_result(index, cell)`` in this process as each cell ends, and
 stop cleanly on Ctrl-C. The benchmark (:mod:`testbed.bench`) and the sweeps
@@ -37,6 +38,7 @@ def run_cells(
     jobs: int | None = None,
     progress: bool = False,
     on_result: Callable[[int, CellResult], None] | None = None,
+    cell: Callable[..., CellResult] = run_cell,
 ) -> tuple[list[CellResult], bool]:
     """Run cells described by ``specs`` (keyword arguments of :func:`run_cell`) on ``jobs`` processes.
 
@@ -45,6 +47,7 @@ def run_cells(
     single-threaded BLAS since the pool already fills every core. A cell that raises
     becomes a cell with an ``error`` message (and a warning on stderr); the others go on.
     ``on_result(index, cell)`` is called in this process as each cell ends (index into ``specs``).
+    ``cell`` runs one spec (a module-level function, so that worker processes can import it).
     Returns (cells in the order of ``specs``, interrupted): on Ctrl-C the running cells
     stop within a few steps and are kept with the steps they completed (marked
     ``interrupted``), the finished ones are kept, and those not started are dropped.
@@ -78,15 +81,15 @@ def run_cells(
         if jobs == 1 or len(specs) <= 1:
             for i, spec in enumerate(specs):
                 try:
-                    cell = run_cell(**spec)
+                    result = cell(**spec)
                 except Exception as error:
-                    cell = failed_cell(spec, error)
-                finish(i, cell)
-                if cell.interrupted:
+                    result = failed_cell(spec, error)
+                finish(i, result)
+                if result.interrupted:
                     interrupted = True
                     break
         else:
-            interrupted = _run_pool(specs, min(jobs, len(specs)), finish)
+            interrupted = _run_pool(specs, min(jobs, len(specs)), finish, cell)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -184,15 +187,15 @@ def _alive(pid: int) -> bool:
     return state not in (b"Z", b"X")
 
 
-def _worker_cell(spec: dict[str, Any]) -> CellResult | None:
+def _worker_cell(spec: dict[str, Any], cell: Callable[..., CellResult]) -> CellResult | None:
     if _stop_event.is_set():
         return None
     spec = dict(spec)
     callbacks = [*spec.pop("callbacks", ()), _StopOnEvent(_stop_event)]
-    return run_cell(**spec, callbacks=callbacks)
+    return cell(**spec, callbacks=callbacks)
 
 
-def _run_pool(specs: list[dict[str, Any]], jobs: int, finish) -> bool:
+def _run_pool(specs: list[dict[str, Any]], jobs: int, finish, cell=run_cell) -> bool:
     context = multiprocessing.get_context(_start_method())
     stop = context.Event()
     saved = {key: os.environ.get(key) for key in _SINGLE_THREADED}
@@ -204,7 +207,7 @@ def _run_pool(specs: list[dict[str, Any]], jobs: int, finish) -> bool:
         initargs=(stop, os.getpid()),
     )
     try:
-        futures = {pool.submit(_worker_cell, spec): i for i, spec in enumerate(specs)}
+        futures = {pool.submit(_worker_cell, spec, cell): i for i, spec in enumerate(specs)}
         pending = set(futures)
         try:
             while pending:
@@ -234,10 +237,10 @@ def _run_pool(specs: list[dict[str, Any]], jobs: int, finish) -> bool:
                 os.environ.pop(key, None)
 
 
-def _ray_cell(spec: dict[str, Any]) -> CellResult:
+def _ray_cell(spec: dict[str, Any], cell: Callable[..., CellResult] = run_cell) -> CellResult:
     """A Ray task: one cell, with its failure turned into a failed cell as on the local pool."""
     try:
-        return run_cell(**spec)
+        return cell(**spec)
     except Exception as error:
         return failed_cell(spec, error)
 
@@ -248,8 +251,9 @@ def run_ray(
     *,
     address: str | None,
     jobs: int | None,
+    cell: Callable[..., CellResult] = run_cell,
 ) -> bool:
-    """Run ``specs`` as Ray tasks; call ``on_result`` as each ends; return whether Ctrl-C stopped them."""
+    """Run ``specs`` as Ray tasks (each ``cell(**spec)``); call ``on_result`` as each ends; return whether Ctrl-C stopped them."""
     try:
         import ray
     except ImportError:
@@ -264,7 +268,7 @@ def run_ray(
             options |= {"num_cpus": jobs or os.cpu_count(), "include_dashboard": False}
         ray.init(**options)
     task = ray.remote(num_cpus=1, max_retries=1)(_ray_cell)
-    refs = {task.remote(spec): i for i, spec in enumerate(specs)}
+    refs = {task.remote(spec, cell): i for i, spec in enumerate(specs)}
     pending = list(refs)
     try:
         while pending:

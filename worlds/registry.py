@@ -81,6 +81,7 @@ _MODULES = [
     "worlds.tracking",
     "worlds.dmc",
     "worlds.gym_adapter",
+    "worlds.bsuite_adapter",
     "worlds.distracted",
     "worlds.families",
 ]

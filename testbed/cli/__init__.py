@@ -4,6 +4,7 @@
     becca run WORLD --steps N ...      run one agent in one world, with a progress bar and a summary
     becca bench [--worlds ...] ...     run worlds x agents x seeds in parallel; table, JSON and plot
     becca sweep FILE [--backend ray]   run a sweep file (worlds, agents, seeds, settings); resumable
+    becca bsuite IDS|quick|full        bsuite ids x agents x seeds, scored by bsuite; resumable
     becca new-world NAME [--from T]    write a new world (module, MJCF scene, test) that runs out of the box
     becca check-world WORLD            check a world's shapes, ranges, determinism, expert and step cost
     becca replay LOG --video OUT.mp4   render a recorded run (MCAP) to a video
@@ -22,7 +23,7 @@ agent and the recording cover the same completed steps, and the exit status is 1
 world can snapshot it, and ``--resume`` then continues the run exactly; other worlds
 restart from ``reset(seed)``, as the command says. ``becca run`` without ``--seed``
 draws a seed, prints it and records it, so that ``--seed N`` repeats the r
-Each command is a module of this package (``worlds``, ``run``, ``bench``, ``sweep``,
+Each command is a module of this package (``worlds``, ``run``, ``bench``, ``sweep``, ``bsuite``,
 ``new_world``, ``check_world``, ``replay``, ``report``, ``export``) with ``add_parser``, which
 declares its arguments, and ``command``, which carries it out; :mod:`testbed.cli.main` puts
 them together. What they share is in :mod:`testbed.cli.common`.

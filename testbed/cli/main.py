@@ -7,11 +7,11 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import bench, check_world, export, new_world, replay, report, run, sweep, worlds
+from . import bench, bsuite, check_world, export, new_world, replay, report, run, sweep, worlds
 from .common import EXIT_INTERRUPTED, EXIT_USAGE, UsageError
 from .stdout import PipeSafeStdout
 
-COMMANDS = (worlds, run, bench, sweep, new_world, check_world, replay, report, export)
+COMMANDS = (worlds, run, bench, sweep, bsuite, new_world, check_world, replay, report, export)
 """The command modules, in the order ``becca --help`` lists them."""
 
 
