@@ -184,3 +184,14 @@ def test_known_bounds_come_from_the_physics_and_ranges_override_them():
         assert world.code.low[2] < 0 < world.code.high[2] and world.code.high[2] != 1.0
     with worlds.make("dmc:pendulum-swingup", warmup=50, ranges={"orientation": (-2, 2)}) as world:
         np.testing.assert_array_equal(world.code.low[:2], [-2, -2])
+
+
+def test_lqr_commands_stay_bounded_and_its_reward_varies():
+    # lqr's actuators are unbounded (+-1e10): half of that range sent it unstable (PhysicsError)
+    # in a few hundred random steps, its reward clipped to -1 throughout.
+    with worlds.make("dmc:lqr-lqr_2_1", warmup=300) as world:
+        assert world.actions.high.tolist() == [1.0] and world.actions.low.tolist() == [-1.0]
+        _, rewards = rollout(world, one_hot_actions(world.n_actions, 1000, 0), 0)
+        assert rewards.std() > 0.1 and rewards.max() > 0.5 and rewards.min() > -1.0
+    with worlds.make("dmc:lqr-lqr_2_1", warmup=10, action_limit=3.0) as world:
+        assert world.actions.high.tolist() == [3.0]

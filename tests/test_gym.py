@@ -306,3 +306,16 @@ def test_unsupported_spaces_and_unknown_envs_are_rejected():
 def test_bad_options_are_rejected(options, message):
     with pytest.raises(ValueError, match=message):
         worlds.make("gym:CartPole-v1", **options)
+
+
+def test_cliff_walking_tells_the_cliff_from_a_step_and_pays_the_goal():
+    up, right, down = (np.eye(4)[k] for k in (0, 1, 2))
+    with worlds.make("gym:CliffWalking-v1") as world:
+        world.reset(seed=0)
+        # From the start (bottom left) one step right is the cliff: -100 natively, which the
+        # clip made the -1 of every step; mapped it is -1 and a plain step 0.
+        assert world.step(right)[1] == -1.0
+        assert world.step(up)[1] == 0.0
+        rewards = [world.step(right)[1] for _ in range(11)]
+        assert rewards == [0.0] * 11
+        assert world.step(down)[1] == 1.0 and world.terminated  # the goal

@@ -27,9 +27,16 @@ Any ``domain-task`` of ``dm_control.suite.ALL_TASKS`` (``dmc:cartpole-balance``,
   (:class:`CommandActions`). ``mode="levels"`` (default): the command is the centre of
   the actuator's range plus this step's steps, so no action means zero torque on a
   symmetric range; ``mode="increment"``: a held command moved by the steps.
-- **Reward.** The suite's reward (in [0, 1]) mapped by
+  An actuator the suite leaves unbounded (beyond +-1e6: ``lqr``'s, +-1e10) is commanded
+  within ``+-action_limit`` (default 1): half its range was a force of 5e9, which sent
+  ``lqr`` unstable within a few hundred steps of random actions (MuJoCo's PhysicsError).
+- **Reward.** The suite's reward mapped by
   ``clip(reward_scale * (reward - reward_offset), -1, 1)``; the defaults keep it as it
-  is, ``reward_offset=0.5, reward_scale=2`` makes it signed.
+  is, ``reward_offset=0.5, reward_scale=2`` makes it signed. Every task's reward is in
+  [0, 1] but ``lqr``'s: ``1 - (0.5 |position|^2 + 0.05 |control|^2)``, at most 1, about
+  0 at its start states (on a sphere of radius sqrt(2)), unbounded below. Several tasks
+  pay only at a goal that random actions do not reach (point_mass, reacher-hard,
+  finger-spin): their reward stays 0, which ``becca run`` reports (docs/ecosystem.md).
 - **Episodes.** When the suite's episode ends (its time limit, 1000 steps for most
   tasks) the world returns that step's reward with the first observation of the next
   episode, and counts it in :attr:`DmcWorld.episodes` (the runner reports it in
@@ -109,6 +116,15 @@ def _suite():
     return suite
 
 
+def unbounded_to_limit(low, high, limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Actuator bounds with each beyond +-:data:`UNBOUNDED` replaced by +-``limit``."""
+    low = np.array(low, dtype=np.float64).ravel()
+    high = np.array(high, dtype=np.float64).ravel()
+    low[~(low > -UNBOUNDED)] = -limit
+    high[~(high < UNBOUNDED)] = limit
+    return low, high
+
+
 def parse_task(name: str) -> tuple[str, str]:
     """``"reacher-easy"`` -> ``("reacher", "easy")``; ``ValueError`` listing the suite's tasks otherwise."""
     suite = _suite()
@@ -119,6 +135,10 @@ def parse_task(name: str) -> tuple[str, str]:
             f"unknown dm_control suite task {name!r} (expected 'domain-task'); the suite's tasks are: {known}"
         )
     return domain, task
+
+
+# Actuator bounds beyond this are unbounded (lqr's are +-1e10).
+UNBOUNDED = 1e6
 
 
 @register_prefix(
@@ -137,6 +157,8 @@ class DmcWorld(World):
         warmup_seed: seed of the warm-up task and actions, [0, 2**31 - 1].
         reward_scale, reward_offset: the reward mapping, scale in [0.001, 1000], offset in [-1000, 1000].
         time_limit: seconds per episode, [0.1, 1e5], or None for the task's own limit.
+        action_limit: the command range +-action_limit of an actuator the suite leaves
+            unbounded (lqr's), [0.001, 1e6].
         render_size: side of the :meth:`render` frame, pixels, [16, 480].
     """
 
@@ -153,6 +175,7 @@ class DmcWorld(World):
         reward_scale: float = 1.0,
         reward_offset: float = 0.0,
         time_limit: float | None = None,
+        action_limit: float = 1.0,
         render_size: int = 120,
     ) -> None:
         name = f"dmc:{task}"
@@ -170,6 +193,7 @@ class DmcWorld(World):
             time_limit=None
             if time_limit is None
             else check_option(name, "time_limit", time_limit, 0.1, 1e5),
+            action_limit=check_option(name, "action_limit", action_limit, 0.001, 1e6),
             render_size=check_option(name, "render_size", render_size, 16, 480, integer=True),
         )
         super().__init__(**options)
@@ -178,9 +202,8 @@ class DmcWorld(World):
         self.env = self._load(options["warmup_seed"])
         self.timestep = float(self.env.control_timestep())
         spec = self.env.action_spec()
-        self.actions = CommandActions(
-            spec.minimum, spec.maximum, options["magnitudes"], options["mode"]
-        )
+        low, high = unbounded_to_limit(spec.minimum, spec.maximum, options["action_limit"])
+        self.actions = CommandActions(low, high, options["magnitudes"], options["mode"])
         self.n_actions = self.actions.n_actions
         self.keys = list(self.env.observation_spec())
         self.sizes = [int(np.prod(s.shape)) for s in self.env.observation_spec().values()]

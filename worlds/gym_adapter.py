@@ -92,6 +92,9 @@ REWARD_DEFAULTS: dict[str, dict[str, float]] = {
     "Acrobot": {"reward_offset": -1.0, "terminal_reward": 1.0},
     # -0.1 * force**2 per step (in [-0.1, 0]), +100 at the goal: the goal pays +1.
     "MountainCarContinuous": {"terminal_reward": 1.0},
+    # -1 a step, -100 for the cliff (back to the start, no termination), which the clip made
+    # one -1: 0 a step, -1 for the cliff, +1 for the goal.
+    "CliffWalking": {"reward_offset": -1.0, "reward_scale": 1.0 / 99.0, "terminal_reward": 1.0},
 }
 # Box bounds beyond this are treated as unbounded (Gymnasium writes "no bound" as float32's max).
 UNBOUNDED = 1e6
