@@ -91,6 +91,10 @@ def test_what_each_parameter_sets():
         np.flatnonzero(rewards), np.arange(4, 40, 5)
     )  # a choice every delay + 1 steps
     assert np.all(rewards[rewards != 0] == 1.0)
+    # Without memory the best is to guess: always option 0 earns 0 a choice on average.
+    memory.reset(1)
+    guesses = [memory.step(np.eye(3)[0])[1] for _ in range(6000)][4::5]
+    assert set(guesses) == {1.0, -0.5} and abs(np.mean(guesses)) < 0.05
     assert np.all(observations[4::5, 4] == 1.0)  # the choose sensor, on the choice steps only
     assert observations[:, 4].sum() == len(range(4, 41, 5))
     deep = worlds.make("family:deep", variant=0, length=12, move_cost=0.01)

@@ -7,7 +7,9 @@
   choice it decides, with blank steps between.
 
 In both a choice is one of the action elements (:func:`~worlds.families.base.command`):
-the right one gives +1, a wrong one -1, and no choice where one is due -``IDLE_PENALTY``.
+the right one gives +1, a wrong one -1 / (choices - 1), and no choice where one is due
+-``IDLE_PENALTY``. So a guess earns 0 on average, whatever the number of choices, and
+an agent that cannot tell the right choice does no better than to guess.
 """
 
 from __future__ import annotations
@@ -25,10 +27,10 @@ from .base import Range, command, draw_parameters
 IDLE_PENALTY = 0.1
 
 
-def _choice_reward(choice: int | None, right: int) -> float:
+def _choice_reward(choice: int | None, right: int, n_choices: int) -> float:
     if choice is None:
         return -IDLE_PENALTY
-    return 1.0 if choice == right else -1.0
+    return 1.0 if choice == right else -1.0 / (n_choices - 1)
 
 
 class JointCuesWorld(Snapshots, World):
@@ -78,7 +80,7 @@ class JointCuesWorld(Snapshots, World):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
-        reward = _choice_reward(command(action), self.right)
+        reward = _choice_reward(command(action), self.right, 2)
         return self._draw(), reward
 
     def expert_action(self) -> np.ndarray:
@@ -101,7 +103,7 @@ class MemoryWorld(Snapshots, World):
     A trial is ``delay + 1`` steps: the cue step shows one of the ``n_options`` cue
     sensors; ``delay - 1`` blank steps show only the waiting sensor; the choice step shows
     only the choose sensor, and the action taken on it is judged: +1 for the cue's
-    action, -1 for another, -0.1 for none. Actions on the other steps do nothing and cost
+    action, -1 / (n_options - 1) for another, -0.1 for none. Actions on the other steps do nothing and cost
     nothing. Then the next trial's cue (drawn uniformly) is shown. The expert earns
     ``1 / (delay + 1)`` a step.
 
@@ -137,7 +139,7 @@ class MemoryWorld(Snapshots, World):
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
         reward = 0.0
         if self.phase == self.delay:
-            reward = _choice_reward(command(action), self.cue)
+            reward = _choice_reward(command(action), self.cue, self.n_options)
             self.cue = int(self.rng.integers(self.n_options))
             self.phase = 0
         else:
