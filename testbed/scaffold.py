@@ -7,11 +7,15 @@ the registry looks; see :mod:`worlds`):
 - ``NAME.xml``: its MJCF scene, composed of :mod:`worlds.parts` and exported (with
   any texture files beside it): the mural scene, the reach scene, or for ``blank``
   a slider on a rail (:func:`blank_scene`);
-- ``test_NAME.py``: its tests, which pass as written (they run :func:`worlds.check`).
+- ``test_NAME.py``: its tests, which pass as written (they run :func:`worlds.check`);
+  plain Python, so ``python DIR/test_NAME.py`` runs them where pytest is not installed, and
+  ``pytest DIR/test_NAME.py`` collects them where it is.
 
 Then ``becca run NAME`` runs it from the directory holding ``becca_worlds/`` (or
 from anywhere with ``BECCA_WORLDS_DIR=DIR``), ``becca check-world NAME`` checks it
-and ``pytest DIR/test_NAME.py`` tests it.
+and ``python DIR/test_NAME.py`` tests it. The guide to writing a world,
+docs/authoring-worlds.md in the repository, comes with the package:
+``becca new-world --guide`` prints it (:func:`guide_path`).
 """
 
 from __future__ import annotations
@@ -24,12 +28,20 @@ from string import Template
 
 TEMPLATES = ("blank", "mural", "reach")
 TEMPLATE_DIR = Path(__file__).resolve().parent / "templates"
+GUIDE = "authoring-worlds.md"
 # A world name is also a module name and a file name.
 NAME_PATTERN = re.compile(r"[a-z][a-z0-9_]*")
 # Device names Windows reserves, whatever the extension: a file 'con.py' cannot be made there.
 WINDOWS_RESERVED = frozenset(
     ["con", "prn", "aux", "nul", *(f"{d}{i}" for d in ("com", "lpt") for i in range(10))]
 )
+
+
+def guide_path() -> Path:
+    """The world authoring guide: the installed package's copy (``testbed/guides/``, put there by
+    setup.py's build step), else the repository's ``docs/authoring-worlds.md``."""
+    packaged = Path(__file__).resolve().parent / "guides" / GUIDE
+    return packaged if packaged.is_file() else Path(__file__).resolve().parents[1] / "docs" / GUIDE
 
 
 def class_name(name: str) -> str:

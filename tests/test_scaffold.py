@@ -10,7 +10,7 @@ import sys
 import pytest
 
 import worlds
-from testbed import cli
+from testbed import cli, scaffold
 from testbed.scaffold import TEMPLATES, class_name
 
 BECCA = [sys.executable, "-m", "testbed.cli"]
@@ -57,6 +57,17 @@ def test_generated_worlds_pass_their_own_tests_and_the_checker(tmp_path, registr
     )
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"{3 * len(TEMPLATES)} passed" in done.stdout
+    # And without pytest, as the command's "next:" line says.
+    for name in names:
+        done = subprocess.run(
+            [sys.executable, str(tmp_path / f"test_{name}.py")],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            env=environment(),
+            check=False,
+        )
+        assert done.returncode == 0 and done.stdout.endswith("3 passed\n"), done.stderr
     # The checker, through the command line (a loose step-cost bar: timings are not a test's business).
     for name in names:
         worlds.load_file(tmp_path / f"{name}.py")
@@ -163,6 +174,14 @@ def test_existing_files_are_kept_unless_forced(tmp_path, registry, capsys):
         cli.main(["new-world", "twice", "--dir", str(tmp_path), "--from", "reach", "--force"]) == 0
     )
     assert "(Reach)" in module.read_text()
+
+
+def test_the_guide_is_printed_and_a_missing_name_is_a_usage_error(capsys):
+    assert cli.main(["new-world", "--guide"]) == 0
+    assert capsys.readouterr().out == scaffold.guide_path().read_text(encoding="utf-8")
+    assert scaffold.guide_path().read_text(encoding="utf-8").startswith("# Authoring a world")
+    assert cli.main(["new-world"]) == 2
+    assert "needs the NAME of the world" in capsys.readouterr().err
 
 
 def test_unknown_template_is_a_usage_error(capsys):

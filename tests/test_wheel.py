@@ -100,7 +100,7 @@ def installed(tmp_path_factory):
     if os.environ.get(FULL_INSTALL) == "1":
         # Everything from the package index (pip's cache helps): minutes, not for every run.
         run(
-            pip + ["--python", str(python), "install", "-q", f"{wheel}[testbed]", "pytest"],
+            pip + ["--python", str(python), "install", "-q", f"{wheel}[testbed]"],
             tmp,
             env,
         )
@@ -122,13 +122,19 @@ def test_the_sdist_and_the_wheel_hold_the_assets_and_the_type_markers(installed)
     (sdist,) = wheel.parent.glob("becca_testbed-*.tar.gz")
     with tarfile.open(sdist) as archive:
         in_sdist = {name.split("/", 1)[1] for name in archive.getnames() if "/" in name}
-    assert {"assets/textures/bar.png", "assets/scenes/mural.xml", "setup.py"} <= in_sdist
+    assert {
+        "assets/textures/bar.png",
+        "assets/scenes/mural.xml",
+        "setup.py",
+        "docs/authoring-worlds.md",
+    } <= in_sdist
     names = set(zipfile.ZipFile(wheel).namelist())
     for name in (
         "worlds/assets/textures/bar.png",
         "worlds/assets/textures/natural.png",
         "worlds/assets/scenes/mural.xml",
         "testbed/templates/mural.py.tmpl",
+        "testbed/guides/authoring-worlds.md",
         "becca/py.typed",
         "worlds/py.typed",
         "testbed/py.typed",
@@ -157,11 +163,14 @@ def test_installed_commands_run_outside_the_repository(installed):
     ran = run([becca, "run", "mural", "--steps", "200", "--quiet", "--seed", "0"], work, env)
     assert "steps           200" in ran.stdout
 
-    run([becca, "new-world", "w", "--from", "mural"], work, env)
-    tested = run(
-        [str(bin_dir / "python"), "-m", "pytest", "-q", "becca_worlds/test_w.py"], work, env
-    )
-    assert " passed" in tested.stdout and "failed" not in tested.stdout
+    made = run([becca, "new-world", "w", "--from", "mural"], work, env)
+    # The scaffold's own instructions, as it prints them, work from the wheel: its test runs
+    # without pytest, and the guide it points to is installed.
+    assert "python becca_worlds/test_w.py" in made.stdout and "--guide" in made.stdout
+    tested = run([str(bin_dir / "python"), "becca_worlds/test_w.py"], work, env)
+    assert tested.stdout.endswith("3 passed\n")
+    guide = run([becca, "new-world", "--guide"], work, env).stdout
+    assert guide == (ROOT / "docs" / "authoring-worlds.md").read_text(encoding="utf-8")
 
     # --doc writes the benchmarks page under the current directory, not into site-packages.
     run(
