@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import re
 import subprocess
 import sys
 import tracemalloc
@@ -476,6 +477,198 @@ def test_sigkill_leaves_the_previous_save_intact_and_the_log_readable(tmp_path, 
     ):
         episode = logs.read(record)  # what was written up to the last complete chunk
         assert not episode.complete and episode.steps.tolist() == list(range(len(episode)))
+
+
+_SECOND_SIGNALS = [
+    (name, round(gap, 3))
+    for name, gap in zip(
+        ["SIGINT", "SIGTERM", "SIGINT", "SIGTERM"],
+        np.random.default_rng(43).uniform(0.0, 0.04, size=4),
+    )
+]
+
+
+@pytest.mark.parametrize("second, gap", _SECOND_SIGNALS)
+def test_a_second_signal_during_the_final_save_is_noted_and_the_agent_and_log_are_kept(
+    tmp_path, second, gap
+):
+    """SIGINT, then SIGINT or SIGTERM 0-40 ms later, while the log is finished and the agent
+    saved: both are finished all the same, covering the same steps."""
+    import signal
+    import time
+
+    from testbed import logs
+
+    process, save, record = _start_run(tmp_path, "--seed", "0", "--save", str(tmp_path / "s.npz"))
+    _wait_for(record, process)
+    time.sleep(0.6)
+    process.send_signal(signal.SIGINT)
+    time.sleep(gap)
+    process.send_signal(getattr(signal, second))
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    if "noted" in err:  # else the run had ended before the second signal came
+        assert f"becca: {second} noted: finishing the log and saving the agent first" in err
+    assert save.exists(), (out, err)
+    episode = logs.read(record)
+    assert episode.complete and Agent.load(save).steps == episode.end["steps"] == len(episode)
+
+
+def test_the_third_signal_abandons_the_final_save_after_saying_so_and_the_old_file_stays(
+    tmp_path, capfd
+):
+    """Signals sent from inside the run: the first ends it, a second while the run's outputs
+    are finished is noted, a third stops the save under way (the file that was there stays).
+    Three in a step that hangs stop it there."""
+    import signal
+
+    from becca.files import atomic_write
+    from testbed.cli.run.signals import RunSignals
+
+    class Send(becca.Callback):
+        def __init__(self, at: int, count: int, at_end: bool = False) -> None:
+            self.at, self.count, self.at_end = at, count, at_end
+
+        def on_step(self, step, agent, world):
+            if step.index == self.at:
+                for _ in range(self.count):
+                    os.kill(os.getpid(), signal.SIGINT)
+
+        def on_end(self, result, agent, world):
+            if self.at_end:
+                os.kill(os.getpid(), signal.SIGTERM)
+
+    save = tmp_path / "a.npz"
+    Agent(3, 2, seed=0).save(save)
+    before = save.read_bytes()
+    world = worlds.make("grid_2D")
+    agent = Agent(world.n_observations, world.n_actions, seed=0)
+    with RunSignals() as boundary:
+        first, last = boundary.callbacks()
+        result = becca.run(agent, world, 1000, callbacks=[first, Send(99, 1, True), last])
+        assert result.steps == 100 and not result.torn and boundary.received == "SIGINT"
+        assert (
+            "becca: SIGTERM noted: finishing the log and saving the agent" in capfd.readouterr().err
+        )
+        with pytest.raises(KeyboardInterrupt), atomic_write(save, "agent file") as f:
+            f.write(b"half an agent")
+            os.kill(os.getpid(), signal.SIGINT)
+    err = capfd.readouterr().err
+    assert (
+        err.startswith("becca: SIGINT again: abandoning the final save and log")
+        and save.read_bytes() == before
+    )
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+    class Hung(type(world)):
+        def step(self, action):
+            if agent.steps == 11:  # three Ctrl-C while the world's step runs: the third stops it
+                for _ in range(3):
+                    os.kill(os.getpid(), signal.SIGINT)
+            return super().step(action)
+
+    world.__class__ = Hung
+    agent = Agent(world.n_observations, world.n_actions, seed=0)
+    with RunSignals() as boundary:
+        first, last = boundary.callbacks()
+        result = becca.run(agent, world, 1000, seed=0, callbacks=[first, last])
+    assert result.torn and result.steps == 10
+
+
+_UNSHARE = ["unshare", "--user", "--map-root-user", "--mount"]
+
+
+def _can_mount() -> bool:
+    """Whether this machine lets a process mount a tmpfs in namespaces of its own."""
+    import shutil
+
+    return bool(shutil.which("unshare")) and (
+        subprocess.run([*_UNSHARE, "true"], check=False, capture_output=True).returncode == 0
+    )
+
+
+def _on_a_small_disk(argv: list[str], small: Path, size: int) -> subprocess.CompletedProcess:
+    """Run ``argv`` with ``small`` a filesystem of ``size`` bytes (a tmpfs mounted in a user and
+    mount namespace of its own); where none can be made, with writes limited to ``size`` bytes a
+    file (RLIMIT_FSIZE, which fails a write with EFBIG as a full disk does with ENOSPC)."""
+    import resource
+    import signal
+
+    small.mkdir()
+    if _can_mount():
+        unshare = _UNSHARE
+        script = f'mount -t tmpfs -o size={size} tmpfs "$0" && exec "$@"'
+        return subprocess.run(
+            [*unshare, "sh", "-c", script, str(small), *argv],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+
+    def limit() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (size, size))
+
+    return subprocess.run(argv, capture_output=True, text=True, preexec_fn=limit, check=False)
+
+
+_FULL = r"(No space left on device|File too large)"
+
+
+def test_a_full_disk_under_the_log_ends_the_run_at_a_step_boundary_and_keeps_the_agent(tmp_path):
+    """The log on a 1 MiB filesystem, the agent and the plot on a healthy one: the run stops
+    when the log's disk is full, saves the agent and the plot for the steps done, prints the
+    summary, and names the file that failed (exit status 1)."""
+    import warnings
+
+    from testbed import logs
+
+    small, save, plot = tmp_path / "small", tmp_path / "a.npz", tmp_path / "p.png"
+    record = small / "run.mcap"
+    argv = [sys.executable, "-m", "testbed.cli", "run", "grid_2D", "--steps", "200000", "--seed"]
+    argv += ["0", "--quiet", "--record", str(record), "--save", str(save), "--plot", str(plot)]
+    done = _on_a_small_disk(argv, small, 2**20)
+    assert done.returncode == 1, done.stderr
+    (line,) = [line for line in done.stdout.splitlines() if line.strip().startswith("steps")]
+    steps = int(
+        re.fullmatch(r"\s*steps\s+(\d+) of 200000 \(interrupted by a failed output\)", line)[1]
+    )
+    assert 1000 < steps < 200000
+    assert re.fullmatch(
+        rf"becca: error: --record '{re.escape(str(record))}': {_FULL} \(after step {steps}; "
+        r"the run stopped there, the file unfinished\)",
+        done.stderr.splitlines()[-1],
+    ), done.stderr
+    assert done.stderr.count("\n") == 1, done.stderr
+    assert Agent.load(save).steps == steps and plot.stat().st_size > 0
+    assert "saved agent     " + str(save) in done.stdout
+    if record.exists():  # the tmpfs went with its namespace; under the file limit, the log stays
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            assert len(logs.read(record)) <= steps
+
+
+def test_a_full_disk_under_the_save_keeps_the_log_and_names_the_file(tmp_path):
+    from testbed import logs
+
+    small, record = tmp_path / "small", tmp_path / "run.mcap"
+    save = small / "a.npz"
+    argv = [sys.executable, "-m", "testbed.cli", "run", "grid_2D", "--steps", "3000", "--seed"]
+    argv += ["0", "--quiet", "--save", str(save)]
+    mount = _can_mount()  # else a file size limit, which would stop the log too: no log
+    done = _on_a_small_disk([*argv, "--record", str(record)] if mount else argv, small, 4096)
+    assert done.returncode == 1, done.stderr
+    assert "  steps           3000\n" in done.stdout
+    assert "saved agent     not saved: see the error below" in done.stdout
+    (line,) = done.stderr.splitlines()
+    assert re.fullmatch(
+        rf"becca: error: --save '{re.escape(str(save))}': {_FULL} \(not saved; a file there "
+        r"keeps what it had\)",
+        line,
+    ), line
+    if mount:
+        episode = logs.read(record)
+        assert episode.complete and len(episode) == 3000
 
 
 # --- Exact resume ----------------------------------------------------------------------------------

@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+EXIT_FAILED = 1
+"""An output failed while the command ran (a full disk); one line on stderr names it."""
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 

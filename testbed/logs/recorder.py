@@ -286,6 +286,17 @@ class Recorder(Callback):
             self._stream.close()
             self._stream = None
 
+    def abandon(self) -> None:
+        """Close the file without finishing it, after writing to it failed (a full disk): it
+        reads up to its last complete chunk, as the log of a killed run does."""
+        self._writer = None
+        if self._stream is not None:
+            stream, self._stream = self._stream, None
+            try:
+                stream.close()
+            except OSError:  # what was still buffered cannot be written either
+                pass
+
     # Internals ----------------------------------------------------------------------------------
 
     def _start(self, agent, world, observation, steps, seed) -> None:

@@ -12,6 +12,7 @@ import argparse
 
 from ..common import EXIT_INTERRUPTED, seed_value
 from . import build, execute, report
+from .signals import RunSignals
 
 
 def add_parser(commands) -> None:
@@ -55,17 +56,18 @@ def add_parser(commands) -> None:
 
 def command(args: argparse.Namespace) -> int:
     """``becca run``. SIGINT and SIGTERM end it at a step boundary; what it writes then covers
-    the same completed steps (see :class:`becca.runner.StepBoundary`)."""
-    from becca.runner import StepBoundary
-
-    with StepBoundary() as boundary:
-        status = _run(args)
+    the same completed steps, and signals during the final save are noted, not obeyed
+    (see :mod:`.signals`)."""
+    with RunSignals() as boundary:
+        status = _run(args, boundary)
+    if boundary.failures:
+        return status
     if boundary.received == "SIGTERM":
         return 128 + 15
     return EXIT_INTERRUPTED if boundary.received else status
 
 
-def _run(args: argparse.Namespace) -> int:
+def _run(args: argparse.Namespace, boundary: RunSignals) -> int:
     plan = build.prepare(args)
-    outcome = execute.run_loop(plan, args)
+    outcome = execute.run_loop(plan, args, boundary)
     return report.finish(plan, outcome, args)

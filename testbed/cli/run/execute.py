@@ -8,26 +8,31 @@ from dataclasses import dataclass
 from typing import Any
 
 from .build import RunPlan
+from .signals import RunSignals
 
 
 @dataclass
 class RunOutcome:
-    """A finished (or interrupted) run: ``becca.run``'s result and the world's state to save
-    beside the agent (None when not saving or the world cannot snapshot)."""
+    """A finished (or interrupted) run: ``becca.run``'s result, the world's state to save
+    beside the agent (None when not saving or the world cannot snapshot), and a line for each
+    output that failed (the same list as :attr:`RunSignals.failures`)."""
 
     result: Any
     world_state: dict[str, Any] | None
+    failures: list[str]
 
 
-def run_loop(plan: RunPlan, args: argparse.Namespace) -> RunOutcome:
-    """Run ``plan``'s agent in its world for ``args.steps`` steps; the world is closed after."""
+def run_loop(plan: RunPlan, args: argparse.Namespace, signals: RunSignals) -> RunOutcome:
+    """Run ``plan``'s agent in its world for ``args.steps`` steps; the world is closed after.
+    ``signals`` holds SIGINT and SIGTERM for the whole command (its callback goes last)."""
     import numpy as np
 
     import becca
 
     world = plan.world
     try:
-        callbacks = []
+        first, last = signals.callbacks()
+        callbacks = [first]
         if plan.record is not None:
             from testbed.logs import Recorder
 
@@ -38,7 +43,9 @@ def run_loop(plan: RunPlan, args: argparse.Namespace) -> RunOutcome:
                 "run_seed_drawn": getattr(args, "seed_drawn", False),
                 "resumed_from": args.resume,
             }
-            callbacks.append(Recorder(plan.record, force=args.force, metadata=metadata))
+            recorder = Recorder(plan.record, force=args.force, metadata=metadata)
+            callbacks.append(signals.output(recorder, "--record", plan.record))
+        callbacks.append(last)
         result = becca.run(
             plan.agent,
             world,
@@ -57,4 +64,4 @@ def run_loop(plan: RunPlan, args: argparse.Namespace) -> RunOutcome:
             }
     finally:
         world.close()
-    return RunOutcome(result, world_state)
+    return RunOutcome(result, world_state, signals.failures)

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
-from ..common import EXIT_INTERRUPTED
+from ..common import EXIT_FAILED, EXIT_INTERRUPTED
 from .build import RunPlan
 from .execute import RunOutcome
+from .signals import describe
 
 
 def plot_rewards(rewards, path: Path, title: str) -> None:
@@ -38,19 +40,46 @@ _STAT_NAMES = {"pairs": "model pairs"}
 
 
 def finish(plan: RunPlan, outcome: RunOutcome, args: argparse.Namespace) -> int:
-    """Write the plot and the saved agent, print the summary; the exit status (130 if interrupted)."""
+    """Write the plot and the saved agent, print the summary; the exit status (130 if
+    interrupted, 1 if an output failed: each failure is one line on stderr after the summary)."""
     from ...bench import agent_stats
 
-    result, world_state = outcome.result, outcome.world_state
+    result, world_state, failures = outcome.result, outcome.world_state, outcome.failures
     plot, save, record = plan.plot, plan.save, plan.record
     stats = agent_stats(plan.agent)
     drawn = getattr(args, "seed_drawn", False)
-    # The work first, so that nothing is lost when stdout goes away while printing.
+    # The work first, so that nothing is lost when stdout goes away while printing; an output
+    # that fails (a full disk) does not keep the others from being written.
     if plot is not None and result.steps:
-        plot_rewards(result.rewards, plot, f"{args.world}, {args.agent}, seed {args.seed}")
+        try:
+            plot_rewards(result.rewards, plot, f"{args.world}, {args.agent}, seed {args.seed}")
+        except OSError as error:
+            failures.append(f"--plot {str(plot)!r}: {describe(error)} (not written)")
+            plot = None
     saved = save is not None and not result.torn  # a run stopped inside a step saves nothing
     if saved:
-        plan.agent.save(save, world_state=world_state)
+        try:
+            plan.agent.save(save, world_state=world_state)
+        except OSError as error:
+            failures.append(
+                f"--save {str(save)!r}: {describe(error)} (not saved; a file there keeps what it had)"
+            )
+            saved = False
+    try:
+        return _summary(
+            args, result, stats, drawn, plot, save, saved, record, world_state, failures
+        )
+    finally:
+        for failure in failures:
+            print(f"becca: error: {failure}", file=sys.stderr)
+
+
+def _summary(args, result, stats, drawn, plot, save, saved, record, world_state, failures) -> int:
+    """Print the summary (text or JSON); the exit status."""
+    if failures:
+        status = EXIT_FAILED
+    else:
+        status = EXIT_INTERRUPTED if result.interrupted else 0
     if args.json:
         summary = {
             "world": args.world,
@@ -69,9 +98,10 @@ def finish(plan: RunPlan, outcome: RunOutcome, args: argparse.Namespace) -> int:
             "recording": None if record is None else str(record),
             "saved_agent": str(save) if saved else None,
             "world_state_saved": bool(saved and world_state),
+            "errors": failures,
         }
         print(json.dumps(summary))
-        return EXIT_INTERRUPTED if result.interrupted else 0
+        return status
     done = (
         f"{result.steps}"
         if not result.interrupted
@@ -100,15 +130,20 @@ def finish(plan: RunPlan, outcome: RunOutcome, args: argparse.Namespace) -> int:
     if plot is not None and result.steps:
         print(f"  plot            {plot}")
     if record is not None:
-        print(f"  recording       {record}")
+        failed = any(f.startswith("--record ") for f in failures)
+        print(
+            f"  recording       {record}" + (" (unfinished: see the error below)" if failed else "")
+        )
     if save is not None and result.torn:
         print(f"  saved agent     not saved: stopped inside a step ({save} keeps what it had)")
-        return EXIT_INTERRUPTED
-    if save is not None:
+        return EXIT_FAILED if failures else EXIT_INTERRUPTED
+    if save is not None and not saved:
+        print(f"  saved agent     not saved: see the error below ({save} keeps what it had)")
+    elif save is not None:
         print(f"  saved agent     {save}")
         print(
             "  world state     saved with it: --resume continues exactly"
             if world_state
             else f"  world state     not saved: world {args.world!r} restarts on --resume"
         )
-    return EXIT_INTERRUPTED if result.interrupted else 0
+    return status
