@@ -20,6 +20,7 @@ so it is handed only the tag and score columns.
 
 from __future__ import annotations
 
+import logging
 import math
 import warnings
 from pathlib import Path
@@ -27,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .bsuite_sweep import CSV_DIR
+from .bsuite_sweep import CSV_DIR, read_runs
 
 SCORES, SUMMARY, RADAR, BAR = "scores.csv", "summary.md", "radar.png", "bar.png"
 _PATCHED = False
@@ -184,10 +185,14 @@ def write_report(out: str | Path, title: str = "bsuite") -> dict[str, Path]:
         f"# {title}\n\nbsuite scores (1 is solved), median over agent seeds {seeds} "
         "(min-max in brackets).\n\n## By capability\n\n" + markdown(tag_rows, "tag", agents)
         + "\n\n## By experiment\n\n" + markdown(experiment_rows, "bsuite_env", agents)
-        + "\n\n## By id\n\n" + markdown(ids_rows, "bsuite_id", agents) + "\n"
+        + "\n\n## By id\n\n" + markdown(ids_rows, "bsuite_id", agents)
+        + "\n\n## Cost\n\n" + cost_markdown(out, agents) + "\n"
     )  # fmt: skip
     (out / SUMMARY).write_text(text)
     paths = {"scores": out / SCORES, "summary": out / SUMMARY}
+    fonts = logging.getLogger("matplotlib.font_manager")  # the radar asks for a serif font
+    level = fonts.level
+    fonts.setLevel(logging.ERROR)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         median_tags = pd.DataFrame(
@@ -212,7 +217,60 @@ def write_report(out: str | Path, title: str = "bsuite") -> dict[str, Path]:
         plot = sa.bsuite_bar_plot_compare(median_experiments, ["agent"])
         plot.save(out / BAR, verbose=False, dpi=60)
         paths["bar"] = out / BAR
+    fonts.setLevel(level)
     return paths
+
+
+def doc_markdown(out: str | Path, command: str) -> str:
+    """The section of docs/benchmarks.md for the sweep in ``out`` (its ``summary.md``, which
+    :func:`write_report` wrote): the command, the revisions and dates its runs had, the tables."""
+    runs = read_runs(out)
+    revisions = sorted({r["revision"] for r in runs if r["revision"]})
+    dates = sorted(r["date"] for r in runs if r["date"])
+    body = (Path(out) / SUMMARY).read_text().split("\n", 2)[2].replace("\n## ", "\n### ")
+    when = f"runs ended {dates[0]} to {dates[-1]}" if dates else "no runs recorded"
+    return (
+        f"## bsuite\n\n`{command}`: revision {', '.join(revisions) or 'unknown'}; {when}; "
+        "each run on one core under `nice -n 10`, beside other work. How the bsuite: worlds "
+        "encode observations, choose actions and scale rewards, and the DQN and PPO settings: "
+        "[ecosystem.md](ecosystem.md#bsuite). Radar: [figures/bsuite-radar.png]"
+        "(figures/bsuite-radar.png).\n\n" + body
+    )
+
+
+def cost_markdown(out: str | Path, agents: list[str]) -> str:
+    """Each id's median steps and wall seconds over the complete runs of each agent (``runs.csv``),
+    each agent's cost of a step over all of them, and what bsuite's whole sweep would cost it."""
+    from worlds.bsuite_adapter import _sweep, max_steps
+
+    runs = [r for r in read_runs(out) if r["complete"] == "True" and not r["error"]]
+    lines = ["| bsuite_id | " + " | ".join(f"{a} steps, s" for a in agents) + " |"]
+    lines.append("|---" * (len(agents) + 1) + "|")
+    ids = list(dict.fromkeys(r["bsuite_id"] for r in runs))
+    for bsuite_id in ids:
+        cells = []
+        for agent in agents:
+            mine = [r for r in runs if r["bsuite_id"] == bsuite_id and r["agent"] == agent]
+            if not mine:
+                cells.append("-")
+                continue
+            steps = np.median([int(r["steps"]) for r in mine])
+            wall = np.median([float(r["wall_seconds"]) for r in mine])
+            cells.append(f"{steps:,.0f}, {wall:,.0f}")
+        lines.append(f"| {bsuite_id} | " + " | ".join(cells) + " |")
+    bound = sum(max_steps(i) for i in _sweep().SWEEP)
+    notes = []
+    for agent in agents:
+        mine = [r for r in runs if r["agent"] == agent]
+        steps = sum(int(r["steps"]) for r in mine)
+        if steps:
+            per_step = sum(float(r["wall_seconds"]) for r in mine) / steps
+            notes.append(
+                f"- {agent}: {per_step * 1e3:.3f} ms a step (wall time over steps, {len(mine)} "
+                f"runs); the full set's {bound:,} steps at most (bsuite's episodes x the longest "
+                f"episode) would take at most {bound * per_step / 3600:,.1f} h a seed on one core."
+            )
+    return "\n".join(lines) + ("\n\n" + "\n".join(notes) if notes else "")
 
 
 def _agent_order(agent: str) -> tuple[int, str]:

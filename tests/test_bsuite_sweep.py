@@ -67,6 +67,10 @@ def test_bsuites_analysis_scores_the_runs_into_a_table_and_plots(swept):
     text = paths["summary"].read_text()
     assert "| memory_len/0 |" in text and "seeds [0, 1]" in text
     assert paths["radar"].stat().st_size > 10_000 and paths["bar"].stat().st_size > 10_000
+    assert "| memory_len/0 | 20,000, " in text  # steps and wall seconds of each id
+    section = bsuite_score.doc_markdown(out, "becca bsuite bandit/0 memory_len/0")
+    assert section.startswith("## bsuite\n\n`becca bsuite bandit/0 memory_len/0`: revision ")
+    assert "### By capability" in section and "### Cost" in section
 
 
 def test_deep_seas_analysis_runs_under_pandas_2(tmp_path):

@@ -50,6 +50,11 @@ def add_parser(commands) -> None:
     p.add_argument(
         "--report-only", action="store_true", help="score what is in --out without running anything"
     )
+    p.add_argument(
+        "--doc",
+        action="store_true",
+        help="write the tables into docs/benchmarks.md (section bsuite) and the radar into docs/figures/",
+    )
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
     p.set_defaults(func=command)
 
@@ -82,6 +87,18 @@ def command(args: argparse.Namespace) -> int:
             )
     paths = bsuite_score.write_report(args.out)
     print(paths["summary"].read_text())
+    if args.doc:
+        import shutil
+
+        from .. import benchdoc
+
+        command = (
+            " ".join(["becca", *sys.argv[1:]]) if sys.argv[1:2] == ["bsuite"] else "becca bsuite"
+        )
+        benchdoc.update_section("bsuite", bsuite_score.doc_markdown(args.out, command))
+        if "radar" in paths:
+            shutil.copyfile(paths["radar"], benchdoc.docs_dir() / "figures" / "bsuite-radar.png")
+        print(f"docs: {benchdoc.DOC}", file=sys.stderr)
     if result is not None:
         print(
             f"{len(ids)} ids: {result['ran']} runs ended, {result['skipped']} already complete, "
