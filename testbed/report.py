@@ -1,4 +1,6 @@
-"""A one-page report of a recorded run (a BECCA log, :mod:`testbed.logs`), as a PNG.
+"""A one-page report of a recorded run (a BECCA log, :mod:`testbed.logs`): a matplotlib Figure
+(:func:`report_figure`, for a notebook or any format the caller saves it in), or a PNG
+(:func:`write_report`, what ``becca report`` writes).
 
 Left column, against the step: the reward and its moving average; the world's
 numeric state (gaze, joint angles, ...) with the rewarded band shaded where the
@@ -26,7 +28,7 @@ from matplotlib.figure import Figure
 
 from testbed.logs import Episode, load_snapshot, read
 
-__all__ = ["write_report", "moving_average", "feature_images"]
+__all__ = ["feature_images", "moving_average", "report_figure", "write_report"]
 
 MAX_STATE_LINES = 6
 
@@ -171,21 +173,23 @@ def report_title(episode) -> str:
     return f"{meta['world']}  (seed {seed}, {len(episode)} steps{cut})"
 
 
-def write_report(
-    log_path: str | Path, out_png: str | Path, *, window: int | None = None, max_features: int = 36
-) -> Path:
-    """Plot the log at ``log_path`` to the PNG ``out_png`` (overwritten; its directory is created) and return its path.
+def report_figure(
+    log_path: str | Path, *, window: int | None = None, max_features: int = 36
+) -> Figure:
+    """The report of the log at ``log_path`` as a matplotlib Figure (13 x 8.5 in at 100 dpi).
 
     ``window`` is the moving-average window in steps (default: a twentieth of the
     run, 1 to 1000); ``max_features`` caps the feature images drawn (1 to 400). The
     page has six panels, each drawn by its own function: reward, world state and
     agent model down the left; learned features, relevance and a summary on the right.
+    The figure is not registered with pyplot (no window, nothing kept open): a notebook
+    shows it as a cell's value, and ``fig.savefig(path)`` writes it in any format.
     """
     if window is not None and (not isinstance(window, (int, np.integer)) or window < 1):
-        raise ValueError(f"write_report: window must be an integer >= 1 (steps), got {window!r}")
+        raise ValueError(f"report: window must be an integer >= 1 (steps), got {window!r}")
     if not isinstance(max_features, (int, np.integer)) or not 1 <= max_features <= 400:
         raise ValueError(
-            f"write_report: max_features must be an integer in [1, 400], got {max_features!r}"
+            f"report: max_features must be an integer in [1, 400], got {max_features!r}"
         )
     episode = read(log_path)
     T = len(episode)
@@ -205,7 +209,15 @@ def write_report(
     _features_panel(fig, grid[0:2, 1:3], episode, log_path, max_features)
     relevance_panel(fig, grid[2, 1], episode, log_path)
     _summary_panel(fig.add_subplot(grid[2, 2]), episode)
+    return fig
 
+
+def write_report(
+    log_path: str | Path, out_png: str | Path, *, window: int | None = None, max_features: int = 36
+) -> Path:
+    """Write :func:`report_figure` of the log at ``log_path`` to the PNG ``out_png`` (overwritten;
+    its directory is created) and return its path."""
+    fig = report_figure(log_path, window=window, max_features=max_features)
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, format="png")

@@ -11,7 +11,7 @@ import becca
 import worlds
 from testbed import logs
 from testbed.replay import CAPTION, replay_video
-from testbed.report import _bands, feature_images, moving_average, write_report
+from testbed.report import _bands, feature_images, moving_average, report_figure, write_report
 
 STEPS = 400
 
@@ -139,6 +139,21 @@ def test_report_of_a_world_without_pixels(fruit_log, tmp_path):
     assert cv2.imread(str(out)) is not None
     with pytest.raises(ValueError, match="window must be an integer >= 1"):
         write_report(fruit_log, tmp_path / "bad.png", window=0)
+
+
+def test_report_figure_is_a_figure_the_caller_saves(fruit_log, tmp_path):
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    fig = report_figure(fruit_log, window=10)
+    assert isinstance(fig, Figure) and not plt.get_fignums()  # nothing left open in pyplot
+    assert fig.get_size_inches().tolist() == [13.0, 8.5]
+    titles = [ax.get_title(loc="left") for ax in fig.axes]
+    assert any("reward" in title.lower() for title in titles), titles
+    assert fig._suptitle.get_text().startswith("fruit")
+    assert not list(tmp_path.iterdir())  # nothing written until the caller saves it
+    fig.savefig(tmp_path / "fruit.svg")
+    assert (tmp_path / "fruit.svg").read_text().lstrip().startswith("<?xml")
 
 
 def test_moving_average_and_reward_bands():
