@@ -167,8 +167,8 @@ def feature_images(
 def report_title(episode) -> str:
     """The report's title: world, the run's seed as the user gave it (or as ``becca run`` drew it), steps."""
     meta = episode.metadata
-    # The run seed, not the world's seed derived from it (the log's "seed").
-    seed = meta.get("run_seed", meta["seed"])
+    # The run seed, not the world's seed derived from it.
+    seed = meta.get("run_seed", meta["world_seed"])
     cut = "" if episode.complete else ", log cut off"
     return f"{meta['world']}  (seed {seed}, {len(episode)} steps{cut})"
 

@@ -45,7 +45,7 @@ def test_a_run_without_seed_records_and_prints_the_seed_it_drew(capsys, tmp_path
     a, b = logs.read(first), logs.read(again)
     np.testing.assert_array_equal(a.actions, b.actions)
     np.testing.assert_array_equal(a.rewards, b.rewards)
-    assert a.seed is not None and a.seed == b.seed
+    assert a.world_seed is not None and a.world_seed == b.world_seed and a.run_seed == seed
     assert report_title(b).startswith(f"grid_1D  (seed {seed}, 150 steps")
 
 
@@ -56,7 +56,9 @@ def test_report_title_shows_the_seed_given_not_the_derived_one(capsys, tmp_path)
         == 0
     )
     episode = logs.read(log)
-    assert episode.seed != 7  # the world's seed is derived from the run's
+    assert (
+        episode.world_seed != 7 and episode.run_seed == 7
+    )  # the world's is derived from the run's
     assert report_title(episode) == "grid_1D  (seed 7, 20 steps)"
 
 

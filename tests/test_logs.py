@@ -219,7 +219,8 @@ def test_recorded_run_reads_back_bit_for_bit(slider_log):
     assert episode.agent["attended_feature"][-1] == expected_attended
 
     meta = episode.metadata
-    assert meta["world"] == "slider" and meta["seed"] == 4 and meta["steps_requested"] == 300
+    assert meta["world"] == "slider" and meta["world_seed"] == 4 and meta["steps_requested"] == 300
+    assert "seed" not in meta and episode.world_seed == 4 and episode.run_seed is None
     assert meta["agent_config"] == agent.config.to_dict()
     assert meta["reward_band"] == [-0.2, 0.2] and meta["time_base"] == "simulation"
     assert meta["argv"] == sys.argv and {"numpy", "mcap", "protobuf", "python"} <= set(
@@ -601,3 +602,26 @@ def test_a_failed_final_snapshot_still_finishes_the_log(tmp_path):
         )
     episode = logs.read(tmp_path / "f.mcap")
     assert episode.complete and len(episode) == 30 and episode.snapshots == []
+
+
+def test_a_version_1_log_reads_its_seed_as_world_seed(tmp_path, monkeypatch):
+    """Version 1 logs named the seed world.reset got ``seed``; the reader calls it world_seed."""
+    import worlds
+    from testbed.logs import recorder
+
+    class Version1Writer(Writer):
+        def add_metadata(self, name, data):
+            if name == "becca":
+                data = {("seed" if k == "world_seed" else k): v for k, v in data.items()}
+                data["format_version"] = "1"
+            super().add_metadata(name, data)
+
+    monkeypatch.setattr(recorder, "Writer", Version1Writer)
+    path = tmp_path / "v1.mcap"
+    with worlds.make("grid_1D") as world:
+        agent = becca.Agent(world.n_observations, world.n_actions, seed=0)
+        becca.run(agent, world, 20, seed=5, callbacks=[logs.Recorder(str(path))])
+    monkeypatch.undo()
+    episode = logs.read(path)
+    assert episode.metadata["format_version"] == 1 and "seed" not in episode.metadata
+    assert episode.world_seed == 5 and len(episode) == 20

@@ -88,8 +88,15 @@ class Episode:
         return self.metadata["world"]
 
     @property
-    def seed(self) -> int | None:
-        return self.metadata["seed"]
+    def world_seed(self) -> int | None:
+        """The seed ``world.reset`` got (None: unseeded)."""
+        return self.metadata["world_seed"]
+
+    @property
+    def run_seed(self) -> int | None:
+        """The run's seed as its caller gave it (``becca run --seed``, a sweep's cell), from which
+        the world's and the agent's were derived; None when the caller recorded none."""
+        return self.metadata.get("run_seed")
 
     @property
     def initial_observation(self) -> np.ndarray:

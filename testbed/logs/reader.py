@@ -128,6 +128,8 @@ class _Scanner:
             raise ValueError(
                 f"{name!r} is a BECCA log of format version {meta['format_version']}; this reader knows versions up to {FORMAT_VERSION}"
             )
+        if int(meta.get("format_version", 0)) < 2 and "world_seed" not in meta and "seed" in meta:
+            meta["world_seed"] = meta.pop("seed")  # version 1's name for it
         _check_metadata(name, meta)
         return meta
 
@@ -209,7 +211,7 @@ def _is_int(value: Any, low: int = 0) -> bool:
 # What the reader, report and replay take from the start record: key -> (check, expected).
 _METADATA = {
     "world": (lambda v: isinstance(v, str), "a world name"),
-    "seed": (lambda v: v is None or _is_int(v), "null or an integer >= 0"),
+    "world_seed": (lambda v: v is None or _is_int(v), "null or an integer >= 0"),
     "n_observations": (lambda v: _is_int(v, 1), "an integer >= 1"),
     "n_actions": (lambda v: _is_int(v, 1), "an integer >= 1"),
     "step_ns": (lambda v: _is_int(v, 1), "an integer >= 1"),
@@ -332,7 +334,7 @@ def iter_steps(path: str | Path, *, images: bool = True) -> Iterator[StepRecord]
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:
-    """The ``becca`` metadata record of the log at ``path`` (world, options, seed, config, versions, ...)."""
+    """The ``becca`` metadata record of the log at ``path`` (world, options, world_seed, config, versions, ...)."""
     scanner = _Scanner(path, messages=False)
     scanner._file.close()
     return scanner.metadata

@@ -87,6 +87,7 @@ MAX_CHUNK_BYTES = 4 << 20
 """A chunk is also closed when it holds this many uncompressed bytes (bounds memory for big frames)."""
 
 _RESERVED = {
+    "world_seed",
     "format",
     "format_version",
     "state_fields",
@@ -357,7 +358,9 @@ class Recorder(Callback):
             "world": world.name,
             "world_class": f"{type(world).__module__}.{type(world).__qualname__}",
             "world_options": dict(world.options),
-            "seed": seed,
+            # The seed world.reset got; a caller that derived it from a run's seed (becca run,
+            # sweeps) records that one as run_seed.
+            "world_seed": seed,
             "steps_requested": steps,
             "n_observations": int(world.n_observations),
             "n_actions": int(world.n_actions),

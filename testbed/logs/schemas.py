@@ -49,9 +49,11 @@ __all__ = [
 ]
 
 FORMAT = "becca-log"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 """The log format's name and version, in the ``becca`` metadata record as ``format`` and
-``format_version``; a reader refuses any other."""
+``format_version``; a reader refuses a later version. Version 2 names the seed ``world.reset``
+got ``world_seed`` (version 1: ``seed``, beside the caller's ``run_seed``); the reader reads
+version 1 logs with their ``seed`` as ``world_seed``."""
 
 _F = descriptor_pb2.FieldDescriptorProto
 _TIMESTAMP_FILE = timestamp_pb2.DESCRIPTOR.name  # "google/protobuf/timestamp.proto"
