@@ -89,3 +89,40 @@ def test_worlds_without_a_camera_have_no_tf_and_default_names(tmp_path):
     meta = logs.read_metadata(path)
     assert meta["observation_names"] == [f"observation[{i}]" for i in range(world.n_observations)]
     assert json.dumps(meta["action_names"])  # plain JSON for any reader
+
+
+def _panels(node) -> list[str]:
+    """The panel ids of a Foxglove layout tree (a panel id, or a split with first and second)."""
+    if isinstance(node, str):
+        return [node]
+    return _panels(node["first"]) + _panels(node["second"])
+
+
+def test_the_foxglove_layout_shows_what_a_mural_log_holds(tmp_path):
+    layout = json.loads(logs.FOXGLOVE_LAYOUT.read_text())
+    config = layout["configById"]
+    assert sorted(_panels(layout["layout"])) == sorted(config)  # every panel placed, none missing
+    path = tmp_path / "mural.mcap"
+    with worlds.make("mural") as world:
+        agent = becca.Agent(world.n_observations, world.n_actions, seed=0)
+        becca.run(agent, world, 5, seed=0, callbacks=[logs.Recorder(str(path))])
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        schemas = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+        messages = {}
+        for _, channel, _, message in reader.iter_decoded_messages():
+            messages.setdefault(channel.topic, message)
+    images = {p["imageMode"]["imageTopic"] for k, p in config.items() if k.startswith("Image!")}
+    assert images == {"/camera", "/view"}
+    assert all(schemas[topic] == "foxglove.RawImage" for topic in images)
+    (plot,) = [p for k, p in config.items() if k.startswith("Plot!")]
+    for entry in plot["paths"]:
+        topic, _, field = entry["value"].partition(".")
+        assert hasattr(messages[topic], field), entry["value"]  # /reward.value
+    (three_d,) = [p for k, p in config.items() if k.startswith("3D!")]
+    assert schemas["/tf"] == "foxglove.FrameTransform" and three_d["topics"]["/tf"]["visible"]
+    frames = {messages["/tf"].parent_frame_id, messages["/tf"].child_frame_id}
+    assert three_d["followTf"] in frames and {f"frame:{f}" for f in frames} == set(
+        three_d["transforms"]
+    )

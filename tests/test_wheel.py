@@ -135,6 +135,7 @@ def test_the_sdist_and_the_wheel_hold_the_assets_and_the_type_markers(installed)
         "worlds/assets/scenes/mural.xml",
         "testbed/templates/mural.py.tmpl",
         "testbed/guides/authoring-worlds.md",
+        "testbed/logs/foxglove_layout.json",
         "becca/py.typed",
         "worlds/py.typed",
         "testbed/py.typed",

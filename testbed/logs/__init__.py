@@ -7,7 +7,9 @@
 - :func:`load_snapshot` extracts an attached agent snapshot for ``becca.Agent.load``.
 
 The files open in Foxglove: every topic is protobuf with its schema embedded, and
-the camera and pixel-view topics are ``foxglove.RawImage``.
+the camera and pixel-view topics are ``foxglove.RawImage``. :data:`FOXGLOVE_LAYOUT` is a
+Foxglove layout (Layouts > Import from file) with the camera, the 5x5 view, the head's
+frame in 3D and the reward.
 
 This is the one import path for logs (``from testbed import logs``; ``logs.read(path)``);
 the agent package (``becca``) imports numpy alone and never the testbed. Its modules, one job
@@ -16,6 +18,8 @@ the messages built on them), :mod:`~testbed.logs.recorder` (writing; its docstri
 topics and the time base), :mod:`~testbed.logs.reader` (reading) and
 :mod:`~testbed.logs.episodes` (what reading gives: episodes, steps, snapshots).
 """
+
+from pathlib import Path
 
 from . import reader
 from .reader import (  # noqa: F401 (re-exported: reader.__all__ names them)
@@ -29,4 +33,7 @@ from .reader import (  # noqa: F401 (re-exported: reader.__all__ names them)
 )
 from .recorder import Recorder
 
-__all__ = ["Recorder", *reader.__all__]
+#: A Foxglove layout for BECCA logs: the camera, the 5x5 view, the head's frame and the reward.
+FOXGLOVE_LAYOUT = Path(__file__).resolve().parent / "foxglove_layout.json"
+
+__all__ = ["FOXGLOVE_LAYOUT", "Recorder", *reader.__all__]
