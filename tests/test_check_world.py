@@ -156,6 +156,29 @@ def test_check_by_name_makes_and_closes_the_world():
     assert report.ok, report.format() and report.world == "grid_1D"
 
 
+def test_a_world_made_by_name_must_refuse_step_and_render_after_close(monkeypatch):
+    """Line keeps stepping after close(): the checker says so and what it expected; the same
+    world with worlds.Closable passes."""
+    from worlds import registry
+    from worlds.closing import Closable
+
+    class ClosableLine(Closable, Line):
+        pass
+
+    registry._load()
+    for name, factory in (("line", Line), ("closable_line", ClosableLine)):
+        monkeypatch.setitem(
+            registry._REGISTRY, name, registry.Entry(name, factory, "test", "tests")
+        )
+    report = worlds.check("line", steps=STEPS, bar_ms=50)
+    assert report.checks_failed() == {"close"}
+    assert (
+        "step after close() returned, expected ValueError: world 'line': step after close(); "
+        "make a new world" in report.format()
+    )
+    assert worlds.check("closable_line", steps=STEPS, bar_ms=50).ok
+
+
 def test_random_actions_mix_one_hot_and_graded():
     actions = random_actions(4, 500, seed=0)
     assert actions.shape == (500, 4) and actions.min() >= 0 and actions.max() <= 1

@@ -309,6 +309,34 @@ def test_arm_worlds_refuse_bad_actions_seeds_and_steps_after_close(name):
         world.step(np.zeros(world.n_actions))
 
 
+_CLOSED = [name for name in worlds.available() if not name.endswith(">")] + [
+    "gym:CartPole-v1",
+    "dmc:reacher-easy",
+    "distracted:mural",
+    "family:joint",
+]
+
+
+@pytest.mark.parametrize("name", _CLOSED)
+def test_every_world_refuses_step_render_and_reset_after_close_with_one_line(name):
+    world = worlds.make(name)
+    world.reset(seed=0)
+    world.step(np.zeros(world.n_actions))
+    world.close()
+    world.close()  # safe twice
+    for call, do in [
+        ("step", lambda: world.step(np.zeros(world.n_actions))),
+        ("render", world.render),
+        ("reset", lambda: world.reset(seed=0)),
+    ]:
+        if call == "render" and type(world).render is becca.World.render:
+            assert world.render() is None  # no frame to give
+            continue
+        with pytest.raises(ValueError) as error:
+            do()
+        assert str(error.value) == f"world {name!r}: {call} after close(); make a new world"
+
+
 def test_seed_minus_one_names_the_option():
     done = subprocess.run(
         [sys.executable, "-m", "testbed.cli", "run", "grid_1D", "--seed", "-1"],

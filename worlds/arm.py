@@ -24,6 +24,8 @@ from worlds.encoders import PopulationCode, StepActions
 from worlds.options import check_option
 from worlds.snapshots import Snapshots
 
+from .closing import Closable
+
 __all__ = ["ArmPhysics", "ArmWorld"]
 
 
@@ -123,7 +125,7 @@ class ArmPhysics:
         return np.array([shoulder, elbow])
 
 
-class ArmWorld(Snapshots, World):
+class ArmWorld(Closable, Snapshots, World):
     """What the arm worlds share: the arm, its step actions, their energy cost, the target schedule, rendering.
 
     Subclasses set :attr:`name` and :attr:`render_camera` (the camera :meth:`render`
@@ -177,15 +179,9 @@ class ArmWorld(Snapshots, World):
         self.code = PopulationCode(0.0, 1.0, self.bins)
         self._max_step = max(options["magnitudes"])
         self._renderer = None
-        self._closed = False
         self.steps = 0
 
-    def _check_open(self, call: str) -> None:
-        if self._closed:
-            raise ValueError(f"world {self.name!r}: {call} after close(); make a new world")
-
     def reset(self, seed: int | None = None) -> np.ndarray:
-        self._check_open("reset")
         self.rng = np.random.default_rng(check_seed(seed, what=f"{self.name}.reset seed"))
         low, high = self.physics.ranges.T
         self.physics.reset(self.rng.uniform(low, high))
@@ -194,7 +190,6 @@ class ArmWorld(Snapshots, World):
         return self._observe()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float]:
-        self._check_open("step")
         action = check_vector(action, self.n_actions, what=f"action for world {self.name!r}")
         displacement = self.actions.decode(action)
         self.physics.move_command(displacement)
@@ -234,7 +229,6 @@ class ArmWorld(Snapshots, World):
         }
 
     def close(self) -> None:
-        self._closed = True
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

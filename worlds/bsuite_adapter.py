@@ -62,6 +62,8 @@ from worlds.continuous import BoxCode
 from worlds.options import check_option
 from worlds.registry import register_prefix
 
+from .closing import Closable
+
 #: Where bsuite keeps the MNIST files (``bsuite.utils.datasets.load_mnist``'s default).
 MNIST_DIR = "/tmp/mnist"
 # The level sets of ``levels`` elements.
@@ -252,7 +254,7 @@ def _load(experiment: str, setting: dict, seed: int | None):
 
 
 @register_prefix("bsuite", "a bsuite experiment id 'experiment/index', e.g. bsuite:deep_sea/0")
-class BsuiteWorld(World):
+class BsuiteWorld(Closable, World):
     """A bsuite experiment as a BECCA world; see the module docstring.
 
     Options (validated; the error names the allowed range):

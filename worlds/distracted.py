@@ -27,11 +27,13 @@ from becca.world import World
 from worlds import make, register_prefix
 from worlds.options import check_option
 
+from .closing import Closable
+
 
 @register_prefix(
     "distracted", "any world with coin-flip and drifting sensors added, e.g. distracted:mural"
 )
-class DistractedWorld(World):
+class DistractedWorld(Closable, World):
     """The world ``rest`` with distractor sensors; see the module docstring.
 
     Options:

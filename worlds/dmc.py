@@ -59,6 +59,8 @@ from worlds import register_prefix
 from worlds.continuous import BoxCode, CommandActions, check_magnitudes, check_mode, map_reward
 from worlds.options import check_option
 
+from .closing import Closable
+
 # Longest warm-up episode, steps: short episodes show the task's spread of initial states.
 WARMUP_EPISODE = 100
 
@@ -144,7 +146,7 @@ UNBOUNDED = 1e6
 @register_prefix(
     "dmc", "a dm_control suite task 'domain-task', e.g. dmc:reacher-easy, dmc:cartpole-balance"
 )
-class DmcWorld(World):
+class DmcWorld(Closable, World):
     """A dm_control suite task as a BECCA world; see the module docstring.
 
     Options (validated; the error names the allowed range):

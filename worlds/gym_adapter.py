@@ -73,6 +73,8 @@ from worlds.extras import missing_dependency
 from worlds.options import check_option
 from worlds.registry import register_prefix
 
+from .closing import Closable
+
 NAMESPACE = "becca"
 MAX_EPISODE_STEPS = 1000
 ACTION_TYPES = ("discrete", "multibinary", "box")
@@ -233,7 +235,7 @@ def reward_defaults_for(env: str) -> dict[str, float]:
 @register_prefix(
     "gym", "a Gymnasium env with Box or Discrete spaces, e.g. gym:CartPole-v1, gym:Pendulum-v1"
 )
-class GymWorld(World):
+class GymWorld(Closable, World):
     """A Gymnasium env as a BECCA world; see the module docstring.
 
     Options (validated; the error names the allowed range):

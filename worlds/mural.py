@@ -40,6 +40,8 @@ from worlds.render import ensure_backend
 from worlds.snapshots import Snapshots
 from worlds.textures import TEXTURE_DIR, resolve_texture, textures
 
+from .closing import Closable
+
 __all__ = [
     "Mural",
     "MuralPhysics",
@@ -58,7 +60,7 @@ __all__ = [
 STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
 
 
-class Mural(Snapshots, World):
+class Mural(Closable, Snapshots, World):
     """Visual servoing on a wall: move the gaze of a camera head until the rewarded region is centred.
 
     One world for both tasks; ``axes=1`` is the paper's ``mural`` (pan only) and

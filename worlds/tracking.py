@@ -51,6 +51,8 @@ from worlds.options import accepts_renamed_options, check_option
 from worlds.render import ensure_backend
 from worlds.snapshots import Snapshots
 
+from .closing import Closable
+
 # The wall's face is at x = WALL_DISTANCE, metres; the disc stays in |y| <= AREA[0], |z| <= AREA[1].
 WALL_DISTANCE = 2.0
 AREA = (0.8, 0.5)
@@ -171,7 +173,7 @@ class TrackingPhysics:
     "tracking",
     "a camera head keeps a wandering black disc centred in its 5x5 view (50 sensors, 8 actions)",
 )
-class Tracking(Snapshots, World):
+class Tracking(Closable, Snapshots, World):
     """The tracking world; see the module docstring for the task.
 
     Options (validated; the error names the allowed range):

@@ -20,6 +20,9 @@ value that broke it:
 - ``expert``: a world with an expert earns more per step with it than with random actions;
 - ``snapshot``: a world that can snapshot (:meth:`becca.World.snapshot`) continues from
   ``restore(snapshot())`` exactly as it did the first time, step for step;
+- ``close``: ``close()`` may be called twice, and after it ``step`` and ``render`` raise a
+  ``ValueError`` of one line, ``world 'NAME': step after close(); make a new world`` (see
+  :mod:`worlds.closing`), checked on a world the checker makes by name;
 - ``speed``: the median wall-clock cost of ``world.step`` is within the bar
   (:data:`SPEED_BAR_MS`, 1 ms: what keeps 10,000-step runs of every world quick).
   This is a measurement on the machine at hand: a busy machine inflates it, so the
@@ -103,12 +106,7 @@ def check_world(
             _run_checks(rules, report, world, int(steps), int(seed), float(bar_ms))
     finally:
         if owned:
-            for attempt in ("close()", "a second close()"):
-                try:
-                    world.close()
-                except Exception as error:
-                    rules.add("close", f"{attempt} raised {type(error).__name__}: {error}")
-                    break
+            checks.after_close(rules, world, seed)
     rules.finish()
     return report
 

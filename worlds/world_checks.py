@@ -295,3 +295,35 @@ def refuses_bad_action(rules: Rules, world: World, seed: int) -> None:
         "action",
         f"step() accepted an action of length {wrong.size}; expected a ValueError saying the length should be {world.n_actions} (becca.checks.check_vector)",
     )
+
+
+def after_close(rules: Rules, world: World, seed: int) -> None:
+    """``close()`` twice, then ``step`` and ``render`` must raise :func:`worlds.closing.closed_error`."""
+    from .closing import closed_error
+
+    for attempt in ("close()", "a second close()"):
+        try:
+            world.close()
+        except Exception as error:
+            rules.add("close", f"{attempt} raised {type(error).__name__}: {error}")
+            return
+    name = str(getattr(world, "name", type(world).__name__))
+    for call, do in (
+        ("step", lambda: world.step(np.zeros(world.n_actions))),
+        ("render", world.render),
+    ):
+        expected = str(closed_error(name, call))
+        try:
+            value = do()
+        except ValueError as error:
+            if str(error) != expected:
+                rules.add("close", f"{call} after close() raised {error!r}, expected {expected!r}")
+            continue
+        except Exception as error:
+            rules.add(
+                "close",
+                f"{call} after close() raised {type(error).__name__}: {error}, expected ValueError: {expected}",
+            )
+            continue
+        if call == "step" or value is not None:
+            rules.add("close", f"{call} after close() returned, expected ValueError: {expected}")

@@ -12,8 +12,10 @@ from worlds import register
 from worlds.options import check_option
 from worlds.snapshots import Snapshots
 
+from ..closing import Closable
 
-class FruitWorld(Snapshots, World):
+
+class FruitWorld(Closable, Snapshots, World):
     """A fruit is presented; the agent eats it or discards it.
 
     Sensors (4, each 0 or 1): [large, small, yellow, purple]. A large yellow fruit

@@ -20,12 +20,14 @@ from worlds.encoders import StepActions
 from worlds.options import check_option
 from worlds.snapshots import Snapshots
 
+from ..closing import Closable
+
 # Discount of the expert's value iteration: long enough a horizon that a few cheap
 # steps towards a distant reward beat standing still.
 _PLANNING_DISCOUNT = 0.95
 
 
-class GridWorld(Snapshots, World):
+class GridWorld(Closable, Snapshots, World):
     """A point on a grid of cells that wraps around at its edges (a ring in 1D, a torus in 2D).
 
     Each step the action moves the point by whole cells; then, with probability

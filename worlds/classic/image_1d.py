@@ -17,6 +17,8 @@ from worlds.encoders import StepActions, pixelize, with_complements
 from worlds.options import accepts_renamed_options, check_option
 from worlds.snapshots import Snapshots
 
+from ..closing import Closable
+
 # Step sizes as fractions of the mural's half-width, largest first (the original's four steps).
 _STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
 
@@ -25,7 +27,7 @@ _STEP_FRACTIONS = (1 / 2, 1 / 4, 1 / 8, 1 / 16)
     "image_1D",
     "the paper's mural task: centre a black bar in a 5x5-pixel view (50 sensors, 8 actions)",
 )
-class Image1DWorld(Snapshots, World):
+class Image1DWorld(Closable, Snapshots, World):
     """Visual servoing: pan a square field of view along a mural to centre a black bar.
 
     Building many pixel sensors into a few features: the reward depends on where the

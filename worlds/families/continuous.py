@@ -15,10 +15,11 @@ from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds.snapshots import Snapshots
 
+from ..closing import Closable
 from .base import Range, command, draw_parameters, variant_generator
 
 
-class PointWorld(Snapshots, World):
+class PointWorld(Closable, Snapshots, World):
     """Drive a point in [0, 1]^``dimension`` into a target box and keep it there.
 
     Actions (``2 * dimension``): per axis, a step of ``step`` up, then down (the first

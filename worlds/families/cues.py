@@ -22,6 +22,7 @@ from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds.snapshots import Snapshots
 
+from ..closing import Closable
 from .base import Range, command, draw_parameters
 
 IDLE_PENALTY = 0.1
@@ -33,7 +34,7 @@ def _choice_reward(choice: int | None, right: int, n_choices: int) -> float:
     return 1.0 if choice == right else -1.0 / (n_choices - 1)
 
 
-class JointCuesWorld(Snapshots, World):
+class JointCuesWorld(Closable, Snapshots, World):
     """Choose between two actions by the parity of ``n_cues`` binary cues; see the module docstring.
 
     Each step shows a fresh draw of the cues (fair coins) and of ``n_distractors`` coin
@@ -97,7 +98,7 @@ class JointCuesWorld(Snapshots, World):
         return np.concatenate([shown, self.rng.integers(0, 2, self.n_distractors)]).astype(float)
 
 
-class MemoryWorld(Snapshots, World):
+class MemoryWorld(Closable, Snapshots, World):
     """Remember which of ``n_options`` cues was shown ``delay`` steps ago and choose it; see the module docstring.
 
     A trial is ``delay + 1`` steps: the cue step shows one of the ``n_options`` cue

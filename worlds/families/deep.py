@@ -15,10 +15,11 @@ from becca.checks import check_seed, check_vector
 from becca.world import World
 from worlds.snapshots import Snapshots
 
+from ..closing import Closable
 from .base import Range, command, draw_parameters, variant_generator
 
 
-class DeepChainWorld(Snapshots, World):
+class DeepChainWorld(Closable, Snapshots, World):
     """A chain of ``length`` states; ``length`` right moves in a row pay +1.
 
     In state s (0 to ``length - 1``, seen one-hot) one of the two actions is the right
