@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from testbed.progress import flat_reward
+
 CURVE_POINTS = 100
 
 
@@ -133,8 +135,9 @@ class CellResult:
     and ``cpu_seconds`` what the whole cell took in its process (building the world and
     agent included); ``curve`` and ``curve_steps`` the learning curve
     (:func:`learning_curve`); ``stats`` the agent's counts (:func:`agent_stats`);
-    ``interrupted`` whether Ctrl-C cut the run short; ``error`` the message of a failed
-    cell (whose other results are NaN or empty), else None.
+    ``interrupted`` whether Ctrl-C cut the run short; ``flat_reward`` the reward when it did not
+    change over the first :data:`testbed.progress.FLAT_STEPS` steps, else None; ``error`` the
+    message of a failed cell (whose other results are NaN or empty), else None.
     """
 
     world: str
@@ -155,6 +158,7 @@ class CellResult:
     curve: list[float] = field(default_factory=list)
     curve_steps: list[int] = field(default_factory=list)
     stats: dict[str, int] = field(default_factory=dict)
+    flat_reward: float | None = None
     error: str | None = None
 
     def as_dict(self) -> dict[str, Any]:
@@ -252,6 +256,7 @@ def finished_cell(
         curve=means.tolist(),
         curve_steps=ends.tolist(),
         stats=stats,
+        flat_reward=flat_reward(rewards),
     )
 
 

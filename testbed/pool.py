@@ -58,9 +58,9 @@ def run_cells(
         raise ValueError(f"jobs must be a positive integer, got {jobs}")
     bar = None
     if progress:
-        from tqdm import tqdm
+        from testbed.progress import cell_progress
 
-        bar = tqdm(total=len(specs), desc="bench", unit="cell", dynamic_ncols=True, file=sys.stderr)
+        bar = cell_progress(len(specs), "bench")
     results: dict[int, CellResult] = {}
     interrupted = False
 

@@ -96,6 +96,14 @@ def test_worlds_lists_names_descriptions_and_sources(capsys):
 # becca run -------------------------------------------------------------------------------------
 
 
+def test_run_draws_a_bar_where_stderr_is_a_terminal(capsys, monkeypatch):
+    from testbed import progress
+
+    monkeypatch.setattr(progress, "is_terminal", lambda stream=None: True)
+    status, _, err = run_cli(capsys, "run", "grid_1D", "--steps", "300", "--agent", "random")
+    assert status == 0 and "300/300" in err and "mean_reward" in err
+
+
 def test_run_prints_summary_matching_the_benchmark_cell(capsys, tmp_path):
     plot = tmp_path / "reward.png"
     status, out, err = run_cli(
@@ -113,8 +121,8 @@ def test_run_prints_summary_matching_the_benchmark_cell(capsys, tmp_path):
     )
     assert status == 0
     assert summary_value(out, "steps") == "300"
-    # the progress bar went to stderr
-    assert "300/300" in err and "mean_reward" in err
+    # progress went to stderr: as lines, since stderr is not a terminal here
+    assert err.startswith("grid_1D: step 300 of 300 (100%), ") and "mean reward" in err
     # the same world, agent kind and seed give the same run as the benchmark's cell
     cell = bench.run_cell("grid_1D", "random", 4, 300)
     assert float(summary_value(out, "mean reward")) == pytest.approx(cell.mean, abs=1e-4)

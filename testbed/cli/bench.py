@@ -74,6 +74,10 @@ def command(args: argparse.Namespace) -> int:
             progress=not args.quiet,
         )
     print(bench.table_markdown(results["cells"]))
+    from ..progress import flat_reward_lines
+
+    for line in flat_reward_lines(results["cells"]):
+        print(f"becca: {line}", file=sys.stderr)
     paths = bench.write_outputs(results, out)
     print(
         f"\nresults: {paths['json']}\ntable:   {paths['table']}\nplot:    {paths['plot']}",

@@ -67,6 +67,10 @@ def command(args: argparse.Namespace) -> int:
             progress=not args.quiet,
         )
     print(sweep.summary_markdown(result.rows))
+    from ..progress import flat_reward_lines
+
+    for line in flat_reward_lines(result.rows):
+        print(f"becca: {line}", file=sys.stderr)
     done = f"{len(spec)} cells: {result.ran} run, {result.skipped} already done, {result.failed} failed"
     if result.interrupted:
         done += f", {len(spec) - result.skipped - result.ran} not run (interrupted: rerun to go on)"

@@ -169,15 +169,9 @@ def _run_locked(sweep, out, backend, address, jobs, progress, started) -> SweepR
     fresh: dict[str, dict[str, Any]] = {}  # rows of the cells run now
     bar = None
     if progress and todo:
-        from tqdm import tqdm
+        from testbed.progress import cell_progress
 
-        bar = tqdm(
-            total=len(todo),
-            desc=f"sweep {sweep.name}",
-            unit="cell",
-            dynamic_ncols=True,
-            file=sys.stderr,
-        )
+        bar = cell_progress(len(todo), f"sweep {sweep.name}")
         if skipped:
             bar.write(
                 f"sweep: {skipped} of {len(sweep.cells)} cells already done in {table_path}",

@@ -26,7 +26,7 @@ FINAL_FRACTION = 0.1
 
 HEAD_COLUMNS = ("key", "world", "agent", "seed", "steps", "reference")
 TAIL_COLUMNS = (
-    "last_half_mean", "mean", "final", "normalized", "ms_per_step", "agent_ms_per_step", "world_ms_per_step",
+    "last_half_mean", "mean", "final", "normalized", "flat_reward", "ms_per_step", "agent_ms_per_step", "world_ms_per_step",
     "wall_seconds", "cpu_seconds", "stats", "options", "config", "log", "error", "finished", "revision",
 )  # fmt: skip
 FLOAT_COLUMNS = (
@@ -34,6 +34,7 @@ FLOAT_COLUMNS = (
     "mean",
     "final",
     "normalized",
+    "flat_reward",
     "ms_per_step",
     "agent_ms_per_step",
     "world_ms_per_step",
@@ -63,7 +64,8 @@ def _cell_row(
         "finished": datetime.datetime.now().isoformat(timespec="seconds"),
     }  # fmt: skip
     for name in FLOAT_COLUMNS:
-        row[name] = math.nan if failed else float(getattr(result, name, math.nan))
+        value = getattr(result, name, math.nan)
+        row[name] = math.nan if failed or value is None else float(value)
     if not failed:
         row["final"] = _final(result.curve, result.curve_steps)
     return row

@@ -24,10 +24,15 @@ class RunOutcome:
 
 def run_loop(plan: RunPlan, args: argparse.Namespace, signals: RunSignals) -> RunOutcome:
     """Run ``plan``'s agent in its world for ``args.steps`` steps; the world is closed after.
-    ``signals`` holds SIGINT and SIGTERM for the whole command (its callback goes last)."""
+    ``signals`` holds SIGINT and SIGTERM for the whole command (its callback goes last).
+
+    Progress: a bar when stderr is a terminal, else a line every few seconds
+    (:class:`testbed.progress.StepLines`), nothing with ``--quiet``; a reward unchanged over
+    the first 2,000 steps is reported on stderr when the run reaches them."""
     import numpy as np
 
     import becca
+    from testbed.progress import FlatRewardWatch, StepLines, is_terminal
 
     world = plan.world
     try:
@@ -45,13 +50,17 @@ def run_loop(plan: RunPlan, args: argparse.Namespace, signals: RunSignals) -> Ru
             }
             recorder = Recorder(plan.record, force=args.force, metadata=metadata)
             callbacks.append(signals.output(recorder, "--record", plan.record))
+        bar = not args.quiet and is_terminal()
+        if not args.quiet and not bar:
+            callbacks.append(StepLines())
+        callbacks.append(FlatRewardWatch())
         callbacks.append(last)
         result = becca.run(
             plan.agent,
             world,
             args.steps,
             seed=plan.world_seed,
-            progress=not args.quiet,
+            progress=bar,
             callbacks=callbacks,
             start=plan.start,
         )

@@ -76,6 +76,8 @@ def finish(plan: RunPlan, outcome: RunOutcome, args: argparse.Namespace) -> int:
 
 def _summary(args, result, stats, drawn, plot, save, saved, record, world_state, failures) -> int:
     """Print the summary (text or JSON); the exit status."""
+    from ...progress import flat_reward
+
     if failures:
         status = EXIT_FAILED
     else:
@@ -94,6 +96,7 @@ def _summary(args, result, stats, drawn, plot, save, saved, record, world_state,
             "ms_per_step": result.ms_per_step if result.steps else None,
             "agent_stats": stats,
             "episodes": result.extra.get("episodes"),
+            "flat_reward": flat_reward(result.rewards),
             "plot": None if plot is None or not result.steps else str(plot),
             "recording": None if record is None else str(record),
             "saved_agent": str(save) if saved else None,
