@@ -265,10 +265,12 @@ def cost_markdown(out: str | Path, agents: list[str]) -> str:
         steps = sum(int(r["steps"]) for r in mine)
         if steps:
             per_step = sum(float(r["wall_seconds"]) for r in mine) / steps
+            cpu = sum(float(r["cpu_seconds"]) for r in mine) / steps
             notes.append(
-                f"- {agent}: {per_step * 1e3:.3f} ms a step (wall time over steps, {len(mine)} "
-                f"runs); the full set's {bound:,} steps at most (bsuite's episodes x the longest "
-                f"episode) would take at most {bound * per_step / 3600:,.1f} h a seed on one core."
+                f"- {agent}: {per_step * 1e3:.3f} ms wall and {cpu * 1e3:.3f} ms CPU a step (over "
+                f"{len(mine)} runs, {steps:,} steps); the full set's {bound:,} steps at most "
+                f"(bsuite's episodes x the longest episode) would take at most "
+                f"{bound * per_step / 3600:,.1f} h a seed on one core at that wall time."
             )
     return "\n".join(lines) + ("\n\n" + "\n".join(notes) if notes else "")
 
