@@ -7,10 +7,10 @@ model-based reinforcement learner (:mod:`becca.learner`). It depends on numpy
 alone and meets every world through :class:`World` and :func:`run`.
 """
 
-from .config import Config
 from .agent import Agent
-from .world import World
+from .config import Config
 from .runner import Callback, RunResult, Step, run
+from .world import World
 
 __all__ = ["Agent", "Config", "World", "run", "Callback", "RunResult", "Step"]
 __version__ = "0.1.0"

@@ -3,7 +3,9 @@
 At each step the agent senses the observation concatenated with its own previous
 action (for the mural task 50 + 8 = 58 elements), the feature creator turns that
 into feature activity, and the reinforcement learner turns feature activity and
-reward into the next action.
+reward into the next action. The general learner also sees each observation element as a
+primitive feature, beside the created ones, so it can act before any group has formed; the
+paper's learner sees created features only.
 """
 
 from __future__ import annotations
@@ -17,7 +19,18 @@ from . import persistence
 from .checks import check_scalar, check_vector
 from .config import Config
 from .feature_creator import FeatureCreator
-from .learner import IDLE, ReinforcementLearner
+from .general_learner import GeneralLearner
+from .learner import IDLE, Learner
+from .paper_learner import PaperLearner
+
+
+def make_learner(
+    n_features: int, n_actions: int, config: Config, rng: np.random.Generator
+) -> Learner:
+    """The learner ``config.learner`` names: ``"general"`` (:class:`GeneralLearner`) or
+    ``"paper"`` (:class:`PaperLearner`), made once."""
+    kind = {"general": GeneralLearner, "paper": PaperLearner}[config.learner]
+    return kind(n_features, n_actions, config, rng)
 
 
 def agent_generator(seed: int | None) -> np.random.Generator:
@@ -63,11 +76,11 @@ class Agent:
         self.seed = seed
         self.rng = agent_generator(seed)
         self.feature_creator = FeatureCreator(self.n_observations + self.n_actions, self.config)
-        primitive = (
-            self.n_observations if self.config.learner_inputs == "observation+features" else 0
-        )
+        general = self.config.learner == "general"
+        primitive = self.n_observations if general else 0
         self._primitive = primitive
-        self.learner = ReinforcementLearner(
+        self._attends_to_action_features = not general
+        self.learner = make_learner(
             primitive + self.config.max_features, self.n_actions, self.config, self.rng
         )
         self.learner.set_primitive(primitive)
@@ -90,8 +103,6 @@ class Agent:
         reward = check_scalar(reward, what="Agent.step reward")
         sensed = np.concatenate([observation, self.action])
         activity = self.feature_creator.step(sensed)
-        if self.config.learner_activity == "graded":
-            activity = self.feature_creator.activity
         features = np.concatenate([observation, activity]) if self._primitive else activity
         choice = self.learner.step(features, reward, self._attendable())
         self.action = np.zeros(self.n_actions)
@@ -101,31 +112,24 @@ class Agent:
         return self.action.copy()
 
     def _attendable(self) -> np.ndarray | None:
-        """Which of the learner's features attention may pick (None: all of them).
+        """Which of the learner's features attention may pick (None: all of them, the paper).
 
-        Unless ``attend_action_features``: a created feature is left out when its group
-        takes in the agent's previous action, directly or through a lower feature (within
-        such a group winner-take-all makes every feature's activity depend on that
-        action); and, unless ``attend_grouped_inputs``, an input that belongs to a group
-        that is kept is left out too, since that group's features stand for it.
+        The general learner leaves out a created feature whose group takes in the agent's
+        previous action, directly or through a lower feature: within such a group
+        winner-take-all makes every feature's activity depend on that action, so attending to
+        it would split each world state by the action that led there.
         """
-        if self.config.attend_action_features:
+        if self._attends_to_action_features:
             return None
         fc = self.feature_creator
         key = (fc.n_groups, fc.n_features)
         if getattr(self, "_attendable_key", None) != key:
             action_inputs = np.zeros(fc.n_inputs, dtype=bool)
             action_inputs[self.n_observations : fc.n_sensed] = True
-            represented = np.zeros(fc.n_inputs, dtype=bool)
-            for g, members in enumerate(
-                fc.groups
-            ):  # a group's member features belong to earlier groups
-                involves = action_inputs[members].any()
+            for g, members in enumerate(fc.groups):  # a group's members are in earlier groups
                 own = np.flatnonzero(fc.feature_group[: fc.n_features] == g)
-                action_inputs[fc.n_sensed + own] = involves
-                if not involves and not self.config.attend_grouped_inputs:
-                    represented[members] = True
-            keep = ~(action_inputs | represented)
+                action_inputs[fc.n_sensed + own] = action_inputs[members].any()
+            keep = ~action_inputs
             primitive = keep[: self.n_observations] if self._primitive else np.zeros(0, dtype=bool)
             self._attendable_mask = np.concatenate([primitive, keep[fc.n_sensed :]])
             self._attendable_key = key
@@ -184,26 +188,34 @@ class Agent:
     def model_pairs(self) -> dict[str, np.ndarray]:
         """The model: per pair its cause's action (-1 for none), the cause's working-memory part,
         its effect (index into the learner's features), its count and (value planner) value."""
-        n, width = self.learner.n_pairs, self._primitive + self.n_features
+        model = self.learner.model
+        n, width = model.n_pairs, self._primitive + self.n_features
         return {
-            "action": self.learner.cause_action[:n].copy(),
-            "cause": self.learner.cause_working_memory[:width, :n].T.astype(np.float64),
-            "effect": self.learner.effect[:n].copy(),
-            "count": self.learner.count[:n].copy(),
-            "value": self.learner.value[:n].copy(),
+            "action": model.cause_action[:n].copy(),
+            "cause": model.cause_working_memory[:width, :n].T.astype(np.float64),
+            "effect": model.effect[:n].copy(),
+            "count": model.count[:n].copy(),
+            "value": model.value[:n].copy(),
         }
 
     def relevance(self) -> dict[str, np.ndarray]:
         """How much each input counts in the learner's contexts, and why.
 
         Returns a dict of arrays: ``observation`` (n_observations,) and ``features``
-        (n_features,), each weight in [0, 1] (with ``context="working_memory"`` every
-        weight is 1: the paper's contexts count everything alike; an observation the
-        learner does not see, ``learner_inputs="features"``, has weight 0); and
-        ``controllable`` and ``predictive``, the z-scores of the two tests behind the
-        weights (:mod:`becca.relevance`), for observations then features.
+        (n_features,), each weight in [0, 1]; and ``controllable`` and ``predictive``, the
+        z-scores of the two tests behind the weights (:mod:`becca.relevance`), for observations
+        then features. The paper's learner counts every feature alike (weight 1) and sees no
+        observation element (weight 0), and runs no tests (z-scores 0).
         """
         rl, p, nf = self.learner, self._primitive, self.n_features
+        if not isinstance(rl, GeneralLearner):
+            zeros = np.zeros(nf)
+            return {
+                "observation": np.zeros(self.n_observations),
+                "features": np.ones(nf),
+                "controllable": zeros,
+                "predictive": zeros.copy(),
+            }
         weights = rl.context_weights[: p + nf]
         observation = np.zeros(self.n_observations)
         observation[:p] = weights[:p]

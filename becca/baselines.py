@@ -10,13 +10,14 @@ interface.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from .agent import Agent, agent_generator
-from .config import Config
 from .checks import check_scalar, check_vector
+from .config import Config
 from .world import World
 
 AgentFactory = Callable[[World, "int | None", Any], Any]

@@ -17,7 +17,7 @@ accumulating eligibility traces (TD(lambda), Sutton and Barto, section 12.7; lam
 ``coarse_trace``): each error also moves the codes of earlier steps, decayed by
 discount x lambda a step.
 The learner blends it into each action's value as ``coarse_weight`` pairs' worth of
-evidence (:meth:`becca.learner.ReinforcementLearner._coarse_values`). Its optimism: every
+evidence (:meth:`becca.general_learner.GeneralLearner._coarse_values`). Its optimism: every
 value starts at 0 and rises by (r - r_best) / (1 - discount) whenever a reward r above the
 best seen so far (r_best, starting at 0) arrives, the R-max bound with the bound learned.
 Values are in reward units (discounted sums of rewards in [-1, 1]).

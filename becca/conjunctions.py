@@ -1,6 +1,6 @@
 """What each action does to the predicted reward, learned over sparse conjunctions of the context.
 
-The pairs' lookahead (:meth:`becca.learner.ReinforcementLearner._lookahead_of`) rates an
+The pairs' lookahead (:mod:`becca.lookahead`) rates an
 action by the change of the predicted reward r_hat that its pairs' transitions brought. A pair
 holds what followed one context, so where the best move depends on several inputs at once (an
 arm: which way a joint should turn depends on both joint angles and on the direction to the

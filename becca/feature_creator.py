@@ -290,11 +290,11 @@ class FeatureCreator:
         return made
 
     def feature_activity(self, projection: np.ndarray, cosine: np.ndarray) -> np.ndarray:
-        """Steps 13-14: feature activity = feature . input (``projection``), or divided by the
-        group input's norm (``cosine``) for ``feature_activity="cosine"``, both from
-        :meth:`feature_projection`; negative activity is 0."""
-        activity = cosine if self.config.feature_activity == "cosine" else projection
-        return np.maximum(activity, 0.0)
+        """Steps 13-14: feature activity = feature . input divided by the group input's norm
+        (``cosine``, from :meth:`feature_projection`), so that activity stays in [0, 1] and can be
+        fed back as an input (the paper's feature . input is ``projection``; it leaves the range
+        open); negative activity is 0."""
+        return np.maximum(cosine, 0.0)
 
     def winner_take_all(self, activity: np.ndarray) -> np.ndarray:
         """Step 15: in each group only the most active feature keeps its activity (lowest index on ties)."""

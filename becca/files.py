@@ -13,8 +13,9 @@ import contextlib
 import os
 import stat
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import BinaryIO, Iterator
+from typing import BinaryIO
 
 
 def check_replaceable(path: str | os.PathLike, what: str = "output") -> Path:

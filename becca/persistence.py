@@ -7,8 +7,8 @@ the state arrays of :data:`_ARRAYS`, and optionally ``world.*`` (the world's sna
 zip directory and each member's .npy header first and checks them against the metadata, so a
 file cannot make the loader allocate more than the agent it describes needs (capped by
 :data:`LIMITS` and :data:`MAX_STATE_BYTES`), then checks every value (finite, indices in range).
-Files of older versions upgrade in one place: the config fields each version lacked
-(:data:`_ADDED_IN`) and the arrays each first carried (:data:`_SINCE`).
+Files of older versions upgrade in one place: their configs in :mod:`becca.upgrade`, and here
+the arrays each version first carried (:data:`_SINCE`) or no longer carries.
 """
 
 from __future__ import annotations
@@ -22,73 +22,17 @@ from typing import Any, Self, TypeVar
 
 import numpy as np
 
+from . import upgrade
 from .coarse_value import CoarseValue
 from .config import Config
 from .conjunctions import BUCKETS
 from .files import atomic_write
-from .learner import uses_coarse_value
 
 A = TypeVar("A")  # becca.Agent (not imported here: the agent imports this module)
 
 FORMAT = "becca-agent"
-FORMAT_VERSION = 19
-# Config fields added since a file version, with the values that version's agents ran with:
-# a file saved before a field existed loads with the behaviour it was saved with.
-_ADDED_IN = {  # version -> the fields every file before it lacks
-    9: {"relevance_predictive": "level"},
-    10: {"value_target": "best", "coarse_target": "best"},
-    11: {"effect_lookahead": 0.0},
-    12: {"reward_persistence": "kept"},
-    13: {"reward_fit_floor": 0.0},
-    14: {"lookahead_similarity": None},
-    15: {"conjunction_effect": 0.0},
-    16: {"conjunction_hold": 0.0},
-    17: {"lookahead_pool_count": None},
-    18: {"conjunction_baseline": False},
-    19: {"conjunction_coverage": False},
-}
-_CONFIG_BEFORE = {
-    version: {
-        **fields,
-        **{k: v for since, added in _ADDED_IN.items() if version < since for k, v in added.items()},
-    }
-    for version, fields in {
-        1: {
-            "cause_action": "summed",
-            "attend_grouped_inputs": False,
-            "context": "working_memory",
-            "coarse_weight": 0.0,
-            "coarse_counts": False,
-            "reward_potential": 0.0,
-        },
-        2: {
-            "context": "working_memory",
-            "coarse_weight": 0.0,
-            "coarse_counts": False,
-            "reward_potential": 0.0,
-        },
-        3: {"coarse_weight": 0.0, "coarse_counts": False, "reward_potential": 0.0},
-        4: {"coarse_trace": 0.0, "coarse_counts": False, "reward_potential": 0.0},
-        5: {"coarse_counts": False, "reward_potential": 0.0},
-        6: {"reward_potential": 0.0},
-        7: {},
-        8: {},
-        9: {},
-        10: {},
-        11: {},
-        12: {},
-        13: {},
-        14: {},
-        15: {},
-        16: {},
-        17: {},
-        18: {},
-        19: {},
-    }.items()
-}
-# Before version 8 one bar served both relevance tests: such a file's reward-predictive bar is
-# its relevance_z (see _checked_meta).
-_ONE_RELEVANCE_BAR_BEFORE = 8
+FORMAT_VERSION = 20
+_VERSIONS = list(range(1, FORMAT_VERSION + 1))
 
 
 def save(
@@ -227,9 +171,6 @@ _ARRAYS: dict[str, tuple[str, tuple, Any]] = {
     "rl.relevance.input_reward": ("f", ("a+1", "L"), None),
     "rl.relevance.reward_mean": ("f", ("a+1",), None),
     "rl.relevance.reward_square": ("f", ("a+1",), None),
-    "rl.relevance.change_moments": ("f", (5, "L"), None),  # file version 9 on
-    "rl.relevance.reward_change_moments": ("f", (4,), None),
-    "rl.relevance.reward_change_mean": ("f", ("a+1",), None),
     "rl.relevance.weights": ("f", ("L",), lambda z: (0, 1)),
     "rl.relevance.controllable": ("f", ("L",), lambda z: (0, np.inf)),
     "rl.relevance.predictive": ("f", ("L",), lambda z: (0, np.inf)),
@@ -264,9 +205,6 @@ _SINCE = {
         "rl.coarse.reward_weights": 7,
         "rl.coarse.reward_moments": 7,
         "rl.coarse.persistence_moments": 12,
-        "rl.relevance.change_moments": 9,
-        "rl.relevance.reward_change_moments": 9,
-        "rl.relevance.reward_change_mean": 9,
     }.get(name, 4 if name.startswith("rl.coarse.") else 3)
     for name in _ARRAYS
     if name.startswith(
@@ -274,18 +212,46 @@ _SINCE = {
     )
 } | {"rl.reward_effect": 11, "rl.one_time_reward": 11, "rl.conjunctions.theta": 15}
 """The file version each array first appears in (arrays not named here are in every version)."""
+_RETIRED_ARRAYS = {
+    "rl.relevance.change_moments",
+    "rl.relevance.reward_change_moments",
+    "rl.relevance.reward_change_mean",
+}
+"""Arrays of files of versions 9-19 (the reward-predictive test on changes) that this version
+neither writes nor reads: allowed in a file, left unread."""
+_GENERAL_ONLY_ARRAYS = {
+    name
+    for name in _ARRAYS
+    if name.startswith(("rl.relevance.", "rl.coarse.", "rl.conjunctions.", "rl.context"))
+    or name in ("rl.previous_features", "rl.action_values", "rl.one_time_reward")
+}
+"""Arrays that the paper's learner, which has none of these parts, has not written since
+version 20 (older files hold them, zeros, and they are read and left unused)."""
+
+
+def _parts(n_observations: int, n_actions: int, config: Config) -> dict[str, int]:
+    """The sizes of an agent's learner: q primitive inputs (the observation for the general
+    learner, none for the paper's), C coarse-value slots and D its code length, E conjunction
+    slots and B buckets (each 0 where the part is not made)."""
+    general = config.learner == "general"
+    q = n_observations if general else 0
+    coarse = general and config.coarse_weight > 0 and q > 0
+    conjunctions = coarse and config.effect_lookahead > 0 and config.conjunction_effect > 0
+    return {
+        "q": q,
+        "C": n_actions + 1 if coarse else 0,
+        "D": CoarseValue.size(q) if coarse else 0,
+        "E": n_actions + 2 if conjunctions else 0,  # the slots and the shared baseline
+        "B": BUCKETS if conjunctions else 0,
+    }
 
 
 def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
     """The memory (bytes) an agent's arrays take when made: they are allocated at their caps."""
     sensed = n_observations + n_actions
     inputs = sensed + config.max_features
-    learner = (n_observations if config.learner_inputs == "observation+features" else 0) + (
-        config.max_features
-    )
-    has_coarse = uses_coarse_value(config, n_observations)
-    coarse = CoarseValue.size(n_observations) if has_coarse else 0
-    conjunctions = BUCKETS if has_coarse and config.conjunction_effect > 0 else 0
+    z = _parts(n_observations, n_actions, config)
+    learner = z["q"] + config.max_features
     return (
         4
         * (
@@ -295,8 +261,8 @@ def _state_bytes(n_observations: int, n_actions: int, config: Config) -> int:
             + learner * 256  # the learner's causes, first allocation
         )
         + 8 * (4 * inputs + 4 * learner + 2 * config.max_features)
-        + 8 * (4 * (n_actions + 1) + 2) * coarse  # the coarse value: weights, traces, visits, codes
-        + 8 * (n_actions + 1 + config.conjunction_baseline) * conjunctions  # the model's weights
+        + 8 * (4 * z["C"] + 2) * z["D"]  # the coarse value: weights, traces, visits, codes
+        + 8 * z["E"] * z["B"]  # the conjunction model's weights
     )
 
 
@@ -307,9 +273,9 @@ def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:
         return ValueError(f"{path}: agent file field {field!r} {problem}")
 
     version = meta.get("version")
-    if version not in _CONFIG_BEFORE:
+    if version not in _VERSIONS:
         raise ValueError(
-            f"{path}: BECCA agent file version {version!r}, this code reads versions {sorted(_CONFIG_BEFORE)}"
+            f"{path}: BECCA agent file version {version!r}, this code reads versions {_VERSIONS}"
         )
     sizes = {}
     for field in ("n_observations", "n_actions", "steps"):
@@ -328,9 +294,9 @@ def _checked_meta(path: Path, meta: dict[str, Any]) -> tuple[Config, int, int]:
         value = meta["config"].get(field)
         if isinstance(value, int) and not isinstance(value, bool) and value > limit:
             raise bad(f"config.{field}", f"is {value}, more than the format's limit {limit}")
-    values = {**_CONFIG_BEFORE[version], **meta["config"]}
-    if version < _ONE_RELEVANCE_BAR_BEFORE:
-        values["relevance_predictive_z"] = values.get("relevance_z", Config().relevance_z)
+    values = meta["config"]
+    if version < FORMAT_VERSION:
+        values = upgrade.config(version, values, bad)
     try:
         config = Config.from_dict(values)
     except (TypeError, ValueError) as error:
@@ -447,16 +413,17 @@ class _Archive:
     ) -> dict[str, np.ndarray]:
         """The state arrays of a file of ``version``, each checked against :data:`_ARRAYS`
         before and after reading."""
-        table = {name: spec for name, spec in _ARRAYS.items() if _SINCE.get(name, 1) <= version}
-        q = n_observations if config.learner_inputs == "observation+features" else 0
-        z = {"o": n_observations, "a": n_actions, "s": n_observations + n_actions, "q": q}
-        z.update(L=q + config.max_features, steps=steps)
+        general = config.learner == "general"
+        table = {
+            name: spec
+            for name, spec in _ARRAYS.items()
+            if _SINCE.get(name, 1) <= version
+            and (general or version < 20 or name not in _GENERAL_ONLY_ARRAYS)
+        }
+        z = _parts(n_observations, n_actions, config)
+        z.update(o=n_observations, a=n_actions, s=n_observations + n_actions, steps=steps)
+        z.update(L=z["q"] + config.max_features)
         z["a+1"] = n_actions + 1
-        coarse = uses_coarse_value(config, q)
-        z.update(C=n_actions + 1 if coarse else 0, D=CoarseValue.size(q) if coarse else 0)
-        conjunctions = coarse and config.conjunction_effect > 0
-        slots = n_actions + 1 + config.conjunction_baseline
-        z.update(E=slots if conjunctions else 0, B=BUCKETS if conjunctions else 0)
         headers = {name: self.header(name) for name in table}
         for size, (name, bounds) in _FREE_SIZES.items():
             shape = headers[name][0]
@@ -465,7 +432,7 @@ class _Archive:
             if not low <= value <= high:
                 raise self.bad(name, f"has length {value}, expected {low} to {high}")
             z[size] = value
-            z.update(n=z["s"] + z.get("f", 0), l=q + z.get("f", 0))
+            z.update(n=z["s"] + z.get("f", 0), l=z["q"] + z.get("f", 0))
         expected = {
             name: tuple(d if isinstance(d, int) else z[d] for d in dims)
             for name, (_, dims, _) in table.items()
@@ -524,7 +491,7 @@ class _Archive:
                 raise self.bad(name, f"is {array.dtype}, expected numbers or text")
             left -= array.nbytes
             state[name[len("world.") :]] = array
-        unknown = set(self.members) - set(_ARRAYS) - set(names) - {"meta"}
+        unknown = set(self.members) - set(_ARRAYS) - _RETIRED_ARRAYS - set(names) - {"meta"}
         if unknown:
             raise self.bad(min(unknown), "is not part of a BECCA agent file")
         return state or None

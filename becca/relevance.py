@@ -19,26 +19,9 @@ each input here earns a relevance weight in [0, 1] from two tests on the stream:
   lag-1 autocorrelations of the input and of the reward (the effective sample size of
   two AR(1) series).
 
-With ``predictive="change"`` (``Config.relevance_predictive``) the reward-predictive test
-reads changes instead of levels: the correlation of an input's change over one step,
-x_i(t-1) - x_i(t-2), with the reward's change over the next, r(t) - r(t-1), over all steps,
-the reward's change taken about its mean after the action taken at t-1. (Without that, an
-input the agent has begun to act on would confirm itself: the action it chose moves the
-reward, so the input's change would foretell the reward's. Measured on grid_1D_noise with 64
-coin flips, where one flip took weight that way and the reward fell from 0.9 to under
-0.3.)
-This is the econometrician's cure for spurious regression (Granger and Newbold): a random
-walk's changes are independent of everything before them, so a drifting sensor's changes
-foretell the reward's no better than chance, however slowly the reward moves, while an input
-whose change moves the reward passes. The samples are counted with the same AR(1) form,
-applied to the changes. Its power is lower for an input that moves slowly under a noisy
-reward: its steps are small against the noise's.
-
 Each test's statistic is a z-score (the effect over its standard error). An input's
-weight rises linearly from 0 at the test's bar to 1 at twice that, the larger of the two
-tests' weights: ``relevance_z`` for controllability and ``relevance_predictive_z`` for
-reward prediction (the same by default), which takes the largest of one correlation per
-action and is the test that slowly drifting sensors pass by chance. Inputs that never
+weight rises linearly from 0 at the bar (``Config.relevance_z``) to 1 at twice that, the
+larger of the two tests' weights. Inputs that never
 vary have weight 0. The learner multiplies working memory by these weights before it
 compares contexts, so irrelevant inputs drop out of every similarity.
 
@@ -64,28 +47,11 @@ class Relevance:
         z: the z-score at which the controllability test starts to count (``Config.relevance_z``).
         rate: the smallest update rate of the moving averages (``Config.relevance_rate``).
         interval: steps between recomputations of the weights.
-        predictive_z: the reward-predictive test's bar (``Config.relevance_predictive_z``);
-            None is ``z``.
-        predictive: ``"level"`` or ``"change"``, what the reward-predictive test correlates
-            (``Config.relevance_predictive``).
     """
 
-    def __init__(
-        self,
-        n_inputs: int,
-        n_slots: int,
-        z: float,
-        rate: float,
-        interval: int,
-        predictive_z: float | None = None,
-        predictive: str = "level",
-    ) -> None:
+    def __init__(self, n_inputs: int, n_slots: int, z: float, rate: float, interval: int) -> None:
         self.n_inputs, self.n_slots = int(n_inputs), int(n_slots)
         self.z, self.rate, self.interval = float(z), float(rate), int(interval)
-        self.predictive_z = self.z if predictive_z is None else float(predictive_z)
-        if predictive not in ("level", "change"):
-            raise ValueError(f"predictive must be 'level' or 'change', got {predictive!r}")
-        self.by_change = predictive == "change"
         self.steps = 0
         shape = (self.n_slots, self.n_inputs)
         self.count = np.zeros(self.n_slots)  # samples per action slot (capped at 1 / rate)
@@ -99,8 +65,8 @@ class Relevance:
         # Controllability: the change of each input after each action.
         self.change_mean = np.zeros(shape)
         self.reward_moments = np.zeros(4)  # mean r, r^2, r(t) r(t-1), and the last reward
-        # Reward prediction by levels (predictive="level"): moments of (input before the action,
-        # reward after it) per action, likewise stacked.
+        # Reward prediction: moments of (input before the action, reward after it) per action,
+        # likewise stacked.
         self._level_moments = np.zeros(shape + (3,))
         self.input_mean, self.input_square, self.input_reward = np.moveaxis(
             self._level_moments, 2, 0
@@ -108,13 +74,6 @@ class Relevance:
         self._level_sample = np.zeros((self.n_inputs, 3))  # scratch, as _sample
         self._reward_level = np.zeros((2, self.n_slots))
         self.reward_mean, self.reward_square = self._reward_level
-        # Reward prediction by changes (predictive="change"), over all steps: the means of d, d^2,
-        # d(t-1) e(t) and d(t) d(t-1), and the last d, for each input's change d and the reward's
-        # change e about its mean after the action taken; the means of e, e^2 and e(t) e(t-1), and
-        # the last e; and the reward change's mean after each action.
-        self.change_moments = np.zeros((5, self.n_inputs))
-        self.reward_change_moments = np.zeros(4)
-        self.reward_change_mean = np.zeros(self.n_slots)
         self.weights = np.zeros(self.n_inputs)
         self.controllable = np.zeros(self.n_inputs)  # last z-scores, for introspection
         self.predictive = np.zeros(self.n_inputs)
@@ -141,24 +100,17 @@ class Relevance:
         moments += rate_all * (sample - moments)
         self.change_mean[slot, :n] += rate * (change - self.change_mean[slot, :n])
         m = self.reward_moments
-        if self.by_change:
-            reward_change = reward - m[3] if self.steps else 0.0
-            self.reward_change_mean[slot] += rate * (reward_change - self.reward_change_mean[slot])
-            self._update_changes(
-                current - previous, reward_change - self.reward_change_mean[slot], rate_all
-            )
-        else:  # the level test's moments, per action
-            before, before_square, before_reward = level_rows
-            before[:] = previous
-            np.multiply(previous, previous, out=before_square)
-            np.multiply(previous, reward, out=before_reward)
-            moments = self._level_moments[slot, :n]
-            moments += rate * (level_sample - moments)
-            mean, square = self._reward_level[:, slot].tolist()
-            self._reward_level[:, slot] = (
-                mean + rate * (reward - mean),
-                square + rate * (reward * reward - square),
-            )
+        before, before_square, before_reward = level_rows  # the level test's moments, per action
+        before[:] = previous
+        np.multiply(previous, previous, out=before_square)
+        np.multiply(previous, reward, out=before_reward)
+        moments = self._level_moments[slot, :n]
+        moments += rate * (level_sample - moments)
+        mean, square = self._reward_level[:, slot].tolist()
+        self._reward_level[:, slot] = (
+            mean + rate * (reward - mean),
+            square + rate * (reward * reward - square),
+        )
         r, r2, r_lag, last = m.tolist()
         m[:] = (
             r + rate_all * (reward - r),
@@ -182,10 +134,8 @@ class Relevance:
         variance = np.maximum(self.change_square - self.change_all**2, 1e-12)
         spread = np.abs(self.change_mean[tested] - self.change_all)
         self.controllable = np.max(spread / np.sqrt(variance / count), axis=0)
-        self.predictive = (
-            self.change_statistic() if self.by_change else self.level_statistic(tested, count)
-        )
-        statistic = np.maximum(self.controllable / self.z, self.predictive / self.predictive_z)
+        self.predictive = self.level_statistic(tested, count)
+        statistic = np.maximum(self.controllable, self.predictive) / self.z
         self.weights = np.clip(statistic - 1.0, 0.0, 1.0)
         return self.weights
 
@@ -205,40 +155,6 @@ class Relevance:
         )
         return np.max(np.abs(correlation) * np.sqrt(count * self.independence()), axis=0)
 
-    def _update_changes(self, change: np.ndarray, reward_change: float, rate: float) -> None:
-        """Take one step's change of the inputs and of the reward (about its mean after the action
-        taken) into the change test's moments; the reward's change is paired with the inputs'
-        change of the step before."""
-        n, d, e = change.size, self.change_moments, self.reward_change_moments
-        d[0, :n] += rate * (change - d[0, :n])
-        d[1, :n] += rate * (change * change - d[1, :n])
-        d[2, :n] += rate * (d[4, :n] * reward_change - d[2, :n])
-        d[3, :n] += rate * (change * d[4, :n] - d[3, :n])
-        d[4, :n] = change
-        e[:3] += rate * (np.array([reward_change, reward_change**2, reward_change * e[3]]) - e[:3])
-        e[3] = reward_change
-
-    def change_statistic(self) -> np.ndarray:
-        """Per input, the z-score of the correlation of its change over a step with the reward's
-        change over the next (``predictive="change"``), its samples counted as in
-        :meth:`independence`."""
-        d, e = self.change_moments, self.reward_change_moments
-        change_var = d[1] - d[0] ** 2
-        reward_var = e[1] - e[0] ** 2
-        if reward_var <= 1e-12:
-            return np.zeros(self.n_inputs)
-        scale = np.sqrt(np.maximum(change_var * reward_var, 0.0))
-        covariance = d[2] - d[0] * e[0]
-        correlation = np.divide(
-            covariance, scale, out=np.zeros_like(covariance), where=scale > 1e-9
-        )
-        a = np.divide(
-            d[3] - d[0] ** 2, change_var, out=np.zeros_like(change_var), where=change_var > 1e-9
-        )
-        return np.abs(correlation) * np.sqrt(
-            self.total * _ar1_independence(a, (e[2] - e[0] ** 2) / reward_var)
-        )
-
     def independence(self) -> np.ndarray:
         """Per input, the fraction of its samples that count as independent in the reward test:
         (1 - a b) / (1 + a b) for lag-1 autocorrelations a (input) and b (reward), in (0, 1]."""
@@ -251,9 +167,6 @@ class Relevance:
         return _ar1_independence(a, b)
 
     # --- Saving -----------------------------------------------------------------------------------
-
-    SINCE_VERSION_9 = ("change_moments", "reward_change_moments", "reward_change_mean")
-    """The arrays of the change test, which agent files have from version 9 on."""
 
     _ARRAYS = (
         "count",
@@ -269,9 +182,6 @@ class Relevance:
         "input_reward",
         "reward_mean",
         "reward_square",
-        "change_moments",
-        "reward_change_moments",
-        "reward_change_mean",
         "weights",
         "controllable",
         "predictive",
@@ -283,12 +193,8 @@ class Relevance:
         return arrays
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        """Restore :meth:`state_arrays`; the change test's moments may be missing (files before
-        version 9, whose agents had no change test), and then start at zero."""
+        """Restore :meth:`state_arrays`."""
         for name in self._ARRAYS:
-            if name not in arrays and name in self.SINCE_VERSION_9:
-                getattr(self, name)[...] = 0.0
-                continue
             value = np.asarray(arrays[name], dtype=np.float64)
             if value.shape != getattr(self, name).shape:
                 raise ValueError(

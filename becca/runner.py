@@ -12,8 +12,9 @@ import multiprocessing
 import signal
 import threading
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -55,7 +56,7 @@ class Callback:
     def on_step(self, step: Step, agent: StepAgent, world: World) -> None:
         """Called after every step."""
 
-    def on_end(self, result: "RunResult", agent: StepAgent, world: World) -> None:
+    def on_end(self, result: RunResult, agent: StepAgent, world: World) -> None:
         """Called once when the run ends, normally, by Ctrl-C or by an exception."""
 
 

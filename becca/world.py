@@ -149,7 +149,7 @@ class World:
             ) from None
         self.rng = rng
 
-    def __enter__(self) -> "World":
+    def __enter__(self) -> World:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -22,29 +22,20 @@ DEFAULT = Config()
 VARIANTS = {
     "default": DEFAULT,
     "paper (Config.paper())": Config.paper(),
-    "cause is normalize(action + working memory) (the paper's summed cause)": DEFAULT.replace(
-        cause_action="summed"
-    ),
-    "grouped inputs are left to their group's features": DEFAULT.replace(
-        attend_grouped_inputs=False
-    ),
-    "learner attends to created features only": DEFAULT.replace(learner_inputs="features"),
-    "working memory adds the attended feature only": DEFAULT.replace(
-        working_memory_input="attended"
-    ),
-    "paper's planner (pair with highest expected reward)": DEFAULT.replace(planner="pair"),
-    "features involving the action are attended": DEFAULT.replace(attend_action_features=True),
-    "no coarse-coded value (coarse_weight 0: untried actions worth unknown_value, learned)": DEFAULT.replace(
-        coarse_weight=0.0
+    # The general learner with one part taken out, each by its weight.
+    "no coarse-coded value (coarse_weight 0: untried actions worth unknown_value, learned)": (
+        DEFAULT.replace(coarse_weight=0.0)
     ),
     "no eligibility traces (coarse_trace 0: the coarse value learns from the last step only)": (
         DEFAULT.replace(coarse_trace=0.0)
     ),
-    "optimism fades with the near pairs' counts only (coarse_counts False)": DEFAULT.replace(
-        coarse_counts=False
+    "no reward potential (reward_potential 0)": DEFAULT.replace(reward_potential=0.0),
+    "no lookahead (effect_lookahead 0)": DEFAULT.replace(effect_lookahead=0.0),
+    "no conjunction model in the lookahead (conjunction_effect 0)": DEFAULT.replace(
+        conjunction_effect=0.0
     ),
-    "value targets from the best estimate (value_target best: Q-learning, the default before 2026-12-21)": (
-        DEFAULT.replace(value_target="best")
+    "created features count in the contexts (feature_context_weight 1)": DEFAULT.replace(
+        feature_context_weight=1.0
     ),
     "no optimism for untried actions (unknown_value 0)": DEFAULT.replace(unknown_value=0.0),
     "working memory keeps a trace (the paper's decay 0.4)": DEFAULT.replace(
@@ -52,15 +43,12 @@ VARIANTS = {
     ),
     "random exploration on 2% of steps (alpha 0.02)": DEFAULT.replace(exploration=0.02),
     "paper's exploration (alpha 0.2)": DEFAULT.replace(exploration=0.2),
-    # The readings Config.paper() replaced (docs/paper.md), one at a time.
-    "paper preset, steps 4.3-5.2 read per pair (its reading before 2026-12-15)": Config.paper().replace(
-        expected_reward="per_pair"
-    ),
+    # A reading Config.paper() replaced (docs/paper.md).
     "paper preset, threshold2 0.2 (its value before 2026-12-15)": Config.paper().replace(
         growth_threshold=0.2
     ),
 }
-PAPER_ROWS = 2  # the last rows change the paper preset, not the default
+PAPER_ROWS = 1  # the last rows change the paper preset, not the default
 WORLDS = ("grid_1D", "grid_1D_ms", "grid_2D", "grid_2D_dc", "fruit", "image_1D", "mural")
 
 

@@ -76,8 +76,8 @@ def test_the_optimism_bonus_fades_with_experience_and_is_not_learned():
     assert (rl._bonus[[0, 2, 3]] <= rl.config.unknown_value / 2).all()
     # Values are learned from the estimates without the bonus: the return of 1 per step
     # is 1 / (1 - 0.9) = 10, and a bootstrapped bonus would push values past it.
-    paying = rl.cause_action[: rl.n_pairs] == 0
-    assert 9.0 < rl.value[: rl.n_pairs][paying].max() < 10.2
+    paying = rl.model.cause_action[: rl.n_pairs] == 0
+    assert 9.0 < rl.model.value[: rl.n_pairs][paying].max() < 10.2
 
 
 def test_a_coarse_value_agent_round_trips_through_a_file(tmp_path):
@@ -99,7 +99,7 @@ def test_a_coarse_value_agent_round_trips_through_a_file(tmp_path):
 
 def test_without_the_coarse_value_the_learner_keeps_none():
     assert Agent(3, 3, seed=0, config=Config(coarse_weight=0.0)).learner.coarse is None
-    assert Agent(3, 3, seed=0, config=Config.paper()).learner.coarse is None
+    assert not hasattr(Agent(3, 3, seed=0, config=Config.paper()).learner, "coarse")
 
 
 def test_traces_carry_a_reward_back_along_the_contexts_that_led_to_it():
@@ -206,46 +206,15 @@ def _bonus_after_counted_experience(config, neighbours):
     return rl._bonus.copy()
 
 
-def test_experience_near_a_context_fades_its_bonus_only_with_coarse_counts():
-    """An action taken many times at neighbouring contexts and never at this one: with
-    ``coarse_counts`` its bonus is small here; without, no pair is near enough to count it,
-    and it keeps the bonus of an action never tried. In the conjunctions the count is local:
-    neighbours that share the context's tile (its two active bins) fade the bonus, the wider
-    neighbourhood (0.3-0.7 without 0.44-0.56) that fades it in the whole code does not."""
+def test_experience_near_a_context_fades_its_bonus():
+    """An action taken many times at neighbouring contexts and never at this one: its bonus is
+    small here, counted in the coarse code (no pair is near enough to count it), while an
+    action never tried near here keeps its optimism."""
     u = Config().unknown_value
     wide = [x for x in np.linspace(0.3, 0.7, 41) if abs(x - 0.5) > 0.06]
-    close = [x for x in np.linspace(0.46, 0.54, 41) if abs(x - 0.5) > 0.015]
-    whole = _bonus_after_counted_experience(Config(coarse_count_code="code"), wide)
+    whole = _bonus_after_counted_experience(Config(), wide)
     assert whole[1] < u / 10
     assert whole[2] >= u / 2  # action 1, never tried near here, keeps its optimism
-    none = _bonus_after_counted_experience(Config(coarse_counts=False), wide)
-    assert none[1] >= u / 2  # at most the one step the agent took counts
-    conj = Config(coarse_count_code="conjunctions")
-    assert _bonus_after_counted_experience(conj, wide)[1] >= u / 2
-    assert _bonus_after_counted_experience(conj, close)[1] < u / 10
-
-
-def test_the_optimism_fades_as_the_count_to_the_power_optimism_power():
-    """The same experience (an action counted many times at this very context) leaves a bonus
-    of unknown_value / (1 + n)^p: for p = 1 and p = 0.5 the count n read back from the one is
-    the count of the other, and the slower power leaves the larger bonus."""
-    bonuses = {}
-    for power in (1.0, 0.5):
-        config = Config(optimism_power=power)
-        bonuses[power] = _bonus_after_counted_experience(config, [0.5] * 30)
-    u = Config().unknown_value
-    n = u / bonuses[1.0] - 1.0  # each slot's count, from the p = 1 bonus
-    assert n[1] >= 30  # action 0 (slot 1): the 30 visits, and the agent's own steps if it took it
-    np.testing.assert_allclose(bonuses[0.5], u / np.sqrt(1.0 + n), rtol=1e-12)
-    assert bonuses[0.5][1] > 2 * bonuses[1.0][1]
-
-
-def test_an_optimism_power_out_of_range_is_refused():
-    for bad in (0.0, -1.0, 5.0, True):
-        with pytest.raises(
-            ValueError, match=r"Config.optimism_power must be a number in \(0.0, 4.0\]"
-        ):
-            Config(optimism_power=bad)
 
 
 def test_the_reward_potential_is_the_worth_of_a_reward_the_inputs_predict():
@@ -347,11 +316,10 @@ def test_with_both_options_off_the_reward_potential_learns_nothing():
     assert agent.learner.coarse.potential_of(agent.learner._phi) == 0.0
 
 
-@pytest.mark.parametrize("field, bad", [("reward_potential", -0.1), ("reward_potential", 1.5),
-                                        ("reward_potential_rate", 0.0), ("reward_potential_rate", 2.0)])  # fmt: skip
-def test_a_reward_potential_out_of_range_is_refused(field, bad):
-    with pytest.raises(ValueError, match=rf"Config.{field} must be a number in"):
-        Config(**{field: bad})
+@pytest.mark.parametrize("bad", [-0.1, 1.5])
+def test_a_reward_potential_out_of_range_is_refused(bad):
+    with pytest.raises(ValueError, match=r"Config.reward_potential must be a number in"):
+        Config(reward_potential=bad)
 
 
 def _fitted(floor, noise, seed=7):

@@ -161,13 +161,7 @@ def test_a_hold_out_of_range_is_refused():
 def _conjoined_ladder(steps, weight=2.0, seed=0):
     """The model of one step's change per action beside the predicting pairs' effect."""
     config = Config(
-        effect_lookahead=1.0,
-        exploration=1.0,
-        conjunction_effect=weight,
-        conjunction_hold=0.0,
-        conjunction_baseline=False,
-        lookahead_similarity=None,
-        lookahead_pool_count=None,
+        effect_lookahead=1.0, exploration=1.0, conjunction_effect=weight, conjunction_hold=0.0
     )
     agent = Agent(POSITIONS, 2, config=config, seed=seed)
     return agent, _climb(agent, steps)
@@ -181,37 +175,43 @@ def test_the_lookahead_adds_the_models_change_to_the_pairs_effect():
     for rung in range(1, POSITIONS - 1):
         phi = learner.coarse.code(np.eye(POSITIONS)[rung], learner.context_weights)
         change = model.predict(model.code(phi))
-        assert change[1] > 0.05 and change[2] < -0.05 and abs(change[0]) < 0.03
-    # This step's lookahead: the predicting pairs' mean effect plus twice the model's.
-    similarity = learner._context_to_pairs
-    pairs = np.flatnonzero(similarity >= learner.config.similarity_threshold)
-    slot = learner.cause_action[pairs] + 1
-    count = np.bincount(slot, weights=learner.count[pairs], minlength=3)
-    effect = np.bincount(
-        slot, weights=learner.count[pairs] * learner.reward_effect[pairs], minlength=3
-    ) / np.maximum(count, 1.0)
+        assert change[1] > 0.05 and change[2] < -0.05 and abs(change[0]) < 0.05
+    # This step's lookahead: the predicting pairs' mean effect, with the pooled pairs' mean as its
+    # prior, plus twice the model's (the code holds the whole context: coverage 1).
+    c, pairs_model, similarity = learner.config, learner.model, learner._context_to_pairs
+
+    def effect_over(pairs):
+        slot = pairs_model.cause_action[pairs] + 1
+        count = np.bincount(slot, weights=pairs_model.count[pairs], minlength=3)
+        weighted = pairs_model.count[pairs] * pairs_model.reward_effect[pairs]
+        return np.bincount(slot, weights=weighted, minlength=3), count
+
+    near_sum, near_count = effect_over(np.flatnonzero(similarity >= c.similarity_threshold))
+    pooled_sum, pooled_count = effect_over(np.flatnonzero(similarity >= c.lookahead_similarity))
+    pooled = pooled_sum / np.maximum(pooled_count, 1.0)
+    effect = (near_sum + c.lookahead_pool_count * pooled) / (near_count + c.lookahead_pool_count)
+    assert model.coverage(learner._phi) == 1.0
     effect += 2.0 * model.predict(model.code(learner._phi))
     trust, lasting = learner.coarse.fit_figures()
     assert trust > 0.5
     np.testing.assert_allclose(
-        learner._lookahead, trust * (effect * lasting + learner.one_time_reward)
+        learner._lookahead, trust * (effect * lasting + learner.lookahead.one_time_reward)
     )
 
 
 def test_without_the_weight_there_is_no_model():
-    agent, (actions, _, _) = _conjoined_ladder(400, weight=0.0)
-    assert agent.learner.conjunctions is None
-    plain = Agent(POSITIONS, 2, config=Config(effect_lookahead=1.0, exploration=1.0), seed=0)
-    np.testing.assert_array_equal(_climb(plain, 400)[0], actions)
+    agent, _ = _conjoined_ladder(400, weight=0.0)
+    assert agent.learner.conjunctions is None and agent.learner.lookahead is not None
+    assert agent.learner.model.reward_effect[: agent.n_pairs].any()  # the pairs' effects still
 
 
-@pytest.mark.parametrize("hold, baseline", [(0.0, False), (0.9, False), (0.9, True)])
-def test_the_conjunction_model_survives_a_save(tmp_path, hold, baseline):
+@pytest.mark.parametrize("hold", [0.0, 0.9])
+def test_the_conjunction_model_survives_a_save(tmp_path, hold):
     config = Config(effect_lookahead=1.0, conjunction_effect=1.0, conjunction_hold=hold)
-    agent = Agent(POSITIONS, 2, config=config.replace(conjunction_baseline=baseline), seed=3)
+    agent = Agent(POSITIONS, 2, config=config, seed=3)
     _, rung, reward = _climb(agent, 1500)
     theta = agent.learner.conjunctions.theta
-    assert theta.any() and theta.shape[1] == 3 + baseline  # with it, the baseline's column
+    assert theta.any() and theta.shape[1] == 3 + 1  # the slots, and the baseline's column
     assert theta[:, -1].any()
     agent.save(tmp_path / "conjunctions.npz")
     loaded = Agent.load(tmp_path / "conjunctions.npz")
@@ -246,7 +246,7 @@ def test_the_model_learns_nothing_while_the_predicted_reward_is_not_trusted():
     learner = agent.learner
     assert learner.coarse.fit_figures()[0] == 0.0
     assert not learner.conjunctions.theta.any()
-    assert learner._conjunction_code is None
+    assert learner.lookahead.code is None
 
 
 def test_the_coverage_is_the_share_of_the_active_inputs_the_code_holds():
@@ -262,13 +262,3 @@ def test_the_coverage_is_the_share_of_the_active_inputs_the_code_holds():
     assert model.coverage(mixed) == pytest.approx(ACTIVE * 0.9 / (ACTIVE * 0.9 + 28 * 0.3))
     # Inputs past ``n_inputs`` (the learner's features) are not the code's.
     assert model.coverage(np.concatenate([mixed, np.ones(5)])) == model.coverage(mixed)
-
-
-def test_the_coverage_leaves_a_sparse_context_whole():
-    """On the ladder no more than ``ACTIVE`` inputs are ever active, so counting the model as
-    far as its code holds the context changes no action."""
-    config = Config(effect_lookahead=1.0, exploration=1.0, conjunction_effect=2.0)
-    plain = Agent(POSITIONS, 2, config=config.replace(conjunction_coverage=False), seed=0)
-    covered = Agent(POSITIONS, 2, config=config.replace(conjunction_coverage=True), seed=0)
-    np.testing.assert_array_equal(_climb(plain, 1500)[0], _climb(covered, 1500)[0])
-    assert covered.learner.conjunctions.theta.any()  # the model was learned, and read

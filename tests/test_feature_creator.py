@@ -136,14 +136,15 @@ def test_the_correlation_estimate_stops_once_no_group_can_nucleate():
     assert after["steps"] == frozen["steps"] + 100
 
 
-def test_feature_activity_is_cosine_or_dot():
+def test_feature_activity_is_the_cosine_of_feature_and_input():
+    """The paper's feature . input divided by the group input's norm: 1 for a feature that the
+    input matches, however strong (the dot product here would be sqrt(3))."""
     x = np.array([1.0, 1.0, 1.0, 0.0])
-    for kind, expected in (("cosine", 1.0), ("dot", np.sqrt(3))):
-        fc = FeatureCreator(4, FAST.replace(feature_activity=kind))
-        for s in correlated_stream(np.random.default_rng(6), 300):
-            fc.step(s)
-        fc.step(x)
-        assert fc.activity[0] == pytest.approx(expected, rel=1e-5)
+    fc = FeatureCreator(4, FAST)
+    for s in correlated_stream(np.random.default_rng(6), 300):
+        fc.step(s)
+    fc.step(x)
+    assert fc.activity[0] == pytest.approx(1.0, rel=1e-5)
 
 
 def test_higher_level_feature_forms_from_coactive_lower_features():

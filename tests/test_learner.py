@@ -4,13 +4,14 @@ import numpy as np
 import pytest
 
 from becca import Config
-from becca.learner import IDLE, ReinforcementLearner
+from becca.agent import make_learner
+from becca.learner import IDLE
 
 PAPER = Config.paper()
 
 
 def learner(config=PAPER, n_features=4, n_actions=3, seed=0):
-    rl = ReinforcementLearner(n_features, n_actions, config, np.random.default_rng(seed))
+    rl = make_learner(n_features, n_actions, config, np.random.default_rng(seed))
     rl.width = n_features  # as if feature vectors of full length had been seen
     return rl
 
@@ -38,39 +39,42 @@ def test_active_working_memory_adds_every_active_feature():
     np.testing.assert_allclose(rl.working_memory, [1, 0, 0.5, 0])
 
 
-@pytest.mark.parametrize("cause_action", ["summed", "separate"])
-def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added(cause_action):
-    rl = learner(Config(cause_action=cause_action, context="working_memory"))
+@pytest.mark.parametrize("kind", ["paper", "general"])
+def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added(kind):
+    rl = learner(PAPER if kind == "paper" else Config())
+    if kind == "general":  # every input counts in the contexts
+        rl.contexts.weights[:] = 1.0
+        rl.contexts.refresh(4)
     wm = np.array([1.0, 0.0, 0.0, 0.0])
+    model = rl.model
     first = rl.update_model(0, wm, effect=2)
-    assert rl.n_pairs == 1 and rl.count[first] == 1
+    assert rl.n_pairs == 1 and model.count[first] == 1
     again = rl.update_model(0, wm * 0.99 + np.array([0, 0.01, 0, 0]), effect=2)  # similarity > 0.9
-    assert again == first and rl.count[first] == 2 and rl.n_pairs == 1
+    assert again == first and model.count[first] == 2 and rl.n_pairs == 1
     other_effect = rl.update_model(0, wm, effect=3)
     other_action = rl.update_model(1, wm, effect=2)
     other_cause = rl.update_model(0, np.array([0.0, 1.0, 0.0, 0.0]), effect=2)
     assert len({first, other_effect, other_action, other_cause}) == 4 and rl.n_pairs == 4
-    np.testing.assert_array_equal(rl.count[:4], [2, 1, 1, 1])
-    if cause_action == "summed":  # the stored cause is normalize(action + working memory)
-        assert rl.cause_action_weight[first] == pytest.approx(1 / np.sqrt(2))
-        np.testing.assert_allclose(rl.cause_working_memory[:, first], wm / np.sqrt(2), rtol=1e-6)
-    else:  # the action is kept apart and the working memory normalized alone
-        assert rl.cause_action_weight[first] == 0.0
-        np.testing.assert_allclose(rl.cause_working_memory[:, first], wm, rtol=1e-6)
+    np.testing.assert_array_equal(model.count[:4], [2, 1, 1, 1])
+    if kind == "paper":  # the stored cause is normalize(action + working memory)
+        assert model.cause_action_weight[first] == pytest.approx(1 / np.sqrt(2))
+        np.testing.assert_allclose(model.cause_working_memory[:, first], wm / np.sqrt(2), rtol=1e-6)
+    else:  # the action is a key of its own, and the raw working memory is kept
+        assert model.cause_action_weight[first] == 0.0
+        np.testing.assert_allclose(model.cause_working_memory[:, first], wm, rtol=1e-6)
 
 
-@pytest.mark.parametrize("cause_action, merged", [("summed", True), ("separate", False)])
-def test_with_a_large_working_memory_a_summed_cause_hardly_tells_actions_apart(
-    cause_action, merged
-):
+def test_with_a_large_working_memory_a_summed_cause_hardly_tells_actions_apart():
     """normalize(action + working memory) gives the action a weight of 1/sqrt(1 + |w|^2): with 9
-    features active, two causes alike but for the action are 0.9 similar and merge into one pair."""
-    rl = learner(Config(cause_action=cause_action, context="working_memory"), n_features=12)
+    features active, two causes alike but for the action are 0.9 similar and merge into one pair
+    (the paper's cause); the general learner keeps the action apart."""
     wm = np.r_[np.ones(9), np.zeros(3)]
-    first = rl.update_model(0, wm, effect=10)
-    other_action = rl.update_model(1, wm, effect=10)
-    assert (other_action == first) == merged
-    assert rl.n_pairs == (1 if merged else 2)
+    for config, merged in ((PAPER, True), (Config(), False)):
+        rl = learner(config, n_features=12)
+        first = rl.update_model(0, wm, effect=10)
+        other_action = rl.update_model(1, wm, effect=10)
+        assert (other_action == first) == merged
+        assert rl.n_pairs == (1 if merged else 2)
 
 
 def test_the_model_is_capped_and_replaces_its_least_counted_pair():
@@ -81,8 +85,8 @@ def test_the_model_is_capped_and_replaces_its_least_counted_pair():
     rl.update_model(0, wm[1], 1)
     rl.update_model(0, wm[2], 1)  # full: replaces the pair counted once
     assert rl.n_pairs == 2
-    np.testing.assert_array_equal(rl.count[:2], [2, 1])
-    assert rl.cause_working_memory[2, 1] > 0
+    np.testing.assert_array_equal(rl.model.count[:2], [2, 1])
+    assert rl.model.cause_working_memory[2, 1] > 0
 
 
 def test_paper_prediction_chooses_the_action_of_the_pair_with_highest_expected_reward():
@@ -112,28 +116,16 @@ def _rare_rich_and_common_modest(config):
 
 
 def test_expected_reward_per_action_normalizes_each_actions_prediction():
-    # per pair: log(6) x 0.5 = 0.90 for action 0 beats log(2) x 0.8 = 0.55 for action 2, since
-    # the weights are divided by one total; per action each prediction is normalized on its own,
-    # so action 2's expected reward is 0.8 against action 0's 0.5.
-    assert (
-        _rare_rich_and_common_modest(PAPER.replace(expected_reward="per_pair")).select_by_pair()
-        == 0
-    )
-    assert (
-        _rare_rich_and_common_modest(PAPER.replace(expected_reward="per_action")).select_by_pair()
-        == 2
-    )
-    assert PAPER.expected_reward == "per_action" and Config().expected_reward == "per_pair"
+    # Each action's prediction is normalized on its own: action 2's expected reward is 0.8
+    # against action 0's 0.5, though action 0's pairs weigh more (log(6) x 0.5 = 0.90 against
+    # log(2) x 0.8 = 0.55 were the weights divided by one total).
+    assert _rare_rich_and_common_modest(PAPER).select_by_pair() == 2
 
 
-def test_expected_reward_per_action_breaks_ties_at_random_and_per_pair_takes_the_first():
-    choices = {}
-    for reading in ("per_pair", "per_action"):
-        rl = _rare_rich_and_common_modest(PAPER.replace(expected_reward=reading))
-        rl.reward_map[:] = 0.0  # nothing promises reward: actions 0 and 2 tie
-        choices[reading] = {rl.select_by_pair() for _ in range(40)}
-    assert choices["per_pair"] == {0}
-    assert choices["per_action"] == {0, 2}
+def test_expected_reward_per_action_breaks_ties_at_random():
+    rl = _rare_rich_and_common_modest(PAPER)
+    rl.reward_map[:] = 0.0  # nothing promises reward: actions 0 and 2 tie
+    assert {rl.select_by_pair() for _ in range(40)} == {0, 2}
 
 
 def test_value_planner_learns_the_value_of_each_action_in_context():
@@ -155,10 +147,10 @@ def test_value_planner_learns_the_value_of_each_action_in_context():
 
 
 def test_exploration_replaces_a_fraction_alpha_of_actions():
-    for idle, kept in ((True, 1 / 6), (False, 1 / 5)):
-        rl = learner(PAPER.replace(exploration=0.3, idle_action=idle), n_actions=5)
+    for config, kept in ((Config(exploration=0.3), 1 / 6), (PAPER.replace(exploration=0.3), 1 / 5)):
+        rl = learner(config, n_actions=5)
         changed = sum(rl.explore(4) != 4 for _ in range(20000))
-        # A random choice among 5 actions (and idle) keeps action 4 one time in 5 (6).
+        # A random choice among 5 actions (and, general, idle) keeps action 4 one time in 5 (6).
         assert changed / 20000 == pytest.approx(0.3 * (1 - kept), abs=0.015)
 
 
@@ -175,60 +167,12 @@ def test_step_runs_the_whole_algorithm():
     assert rl.n_pairs > 0 and rl.attended == 49 % 4
 
 
-@pytest.mark.parametrize("cause_action", ["summed", "separate"])
-def test_predictions_match_the_cosine_definition_on_sparse_and_dense_memories(cause_action):
-    """The vectorized predictions equal the definition: a pair predicts for its action when
-    cos(its cause, action + working memory) >= threshold ("summed"), or cos(its cause's
-    working memory, working memory) >= threshold ("separate"); its action's value is the
-    count-weighted mean of the predicting pairs' values."""
-    rng = np.random.default_rng(5)
-    rl = learner(
-        Config(cause_action=cause_action, context="working_memory"), n_features=40, n_actions=3
-    )
-    contexts = (rng.random((6, 40)) < 0.15) * rng.random((6, 40))
-    for _ in range(300):
-        context = contexts[rng.integers(6)] * (rng.random(40) < 0.9)
-        pair = rl.update_model(int(rng.integers(-1, 3)), context, effect=int(rng.integers(40)))
-        rl.update_value(pair, float(rng.uniform(-1, 1)), 0.0)
-    n = rl.n_pairs
-    assert 10 < n < 300
-    causes = np.column_stack([rl.cause_action_weight[:n], rl.cause_working_memory[:, :n].T])
-    sparse = np.where(
-        contexts[1] >= np.sort(contexts[1])[-2], contexts[1], 0.0
-    )  # its two largest entries
-    known = 0
-    for w in (contexts[0], sparse, np.full(40, 0.5)):  # typical, sparse, dense
-        rl.working_memory = w.copy()
-        expected = np.full(4, Config().unknown_value)
-        for action in range(-1, 3):
-            acting = 0.0 if action == IDLE or cause_action == "separate" else 1.0
-            query = np.concatenate([[acting], w])
-            cosine = causes @ query / np.linalg.norm(query)
-            predicting = (rl.cause_action[:n] == action) & (
-                cosine >= Config().similarity_threshold - 1e-6
-            )
-            if predicting.any():
-                expected[action + 1] = np.average(
-                    rl.value[:n][predicting], weights=rl.count[:n][predicting]
-                )
-        np.testing.assert_allclose(rl.predict_values(), expected, rtol=1e-5)
-        known += int((expected != Config().unknown_value).sum())
-    assert known >= 2  # some predictions came from pairs, not only from optimism
-
-
-@pytest.mark.parametrize(
-    "value_target, worth",
-    [("best", (10.0, 9.0)), ("chosen", (3.25, 2.25)), ("chosen_known", (3.25, 2.25))],
-)
-def test_value_target_bootstraps_from_the_best_or_the_chosen_action(value_target, worth):
+def test_value_target_bootstraps_from_the_chosen_action():
     """One context; action 0 earns 1 and every other slot (idle and actions 1, 2) earns 0, and
-    every action is random (exploration 1). With discount 0.9, Q-learning's targets learn the
-    greedy values, Q(0) = 1 / (1 - 0.9) = 10 and 9 for the others; SARSA's learn those of the
-    random policy followed, whose worth is 0.25 / (1 - 0.9) = 2.5: Q(0) = 1 + 0.9 x 2.5 = 3.25
-    and 2.25 for the others. Once every action has its pair, "chosen_known" is "chosen"."""
-    config = Config(
-        context="working_memory", coarse_weight=0.0, exploration=1.0, value_target=value_target
-    )  # the pairs' values alone
+    every action is random (exploration 1). With discount 0.9, the targets of the action taken
+    next (SARSA) learn the values of the random policy followed, whose worth is 0.25 / (1 - 0.9)
+    = 2.5: Q(0) = 1 + 0.9 x 2.5 = 3.25 and 2.25 for the others (Q-learning's would be 10 and 9)."""
+    config = Config(coarse_weight=0.0, exploration=1.0)  # the pairs' values alone
     rl = learner(config, n_features=2, n_actions=3, seed=4)
     reward, values = 0.0, []
     for t in range(6000):
@@ -237,16 +181,15 @@ def test_value_target_bootstraps_from_the_best_or_the_chosen_action(value_target
         if t >= 3000:
             values.append(rl.action_values.copy())  # slots: idle, action 0, 1, 2
     mean = np.mean(values, axis=0)
-    assert mean[1] == pytest.approx(worth[0], rel=0.1)
-    np.testing.assert_allclose(mean[[0, 2, 3]], worth[1], rtol=0.1)
+    assert mean[1] == pytest.approx(3.25, rel=0.1)
+    np.testing.assert_allclose(mean[[0, 2, 3]], 2.25, rtol=0.1)
 
 
-@pytest.mark.parametrize("coarse_target", ["best", "chosen"])
-def test_the_coarse_value_bootstraps_from_its_own_target(coarse_target):
+def test_the_coarse_value_bootstraps_from_the_best_estimate():
     """Each step the coarse value moves the last step's code toward reward + discount x the
-    best estimate ("best") or the estimate of the action now chosen ("chosen")."""
+    best estimate (without the optimism and the lookahead)."""
     rng = np.random.default_rng(2)
-    config = Config(coarse_target=coarse_target, value_target="best")
+    config = Config()
     rl = learner(config, n_features=6, n_actions=3, seed=3)
     rl.set_primitive(6)  # all six inputs are observation elements: the coarse value codes them
     seen, update = [], rl.coarse.update
@@ -255,19 +198,21 @@ def test_the_coarse_value_bootstraps_from_its_own_target(coarse_target):
     rl.step((rng.random(6) < 0.5).astype(float), reward)  # no last step to update yet
     for _t in range(399):
         features = (rng.random(6) < 0.5).astype(float)
-        action = rl.step(features, reward)
-        estimates = rl.action_values - rl._bonus
-        following = estimates[action + 1] if coarse_target == "chosen" else estimates.max()
-        assert seen[-1] == pytest.approx(reward + config.discount * following)
+        rl.step(features, reward)
+        estimates = rl.action_values - rl._bonus - rl._lookahead
+        assert seen[-1] == pytest.approx(reward + config.discount * estimates.max())
         reward = float(rng.uniform(-1, 1))
     assert len(seen) == 399
 
 
-def test_chosen_known_bootstraps_from_the_chosen_action_only_where_pairs_predict_it():
-    rl = learner(Config(value_target="chosen_known"), n_features=2, n_actions=3)
-    estimates = np.array([1.0, 5.0, 2.0, 0.0])  # idle, actions 0, 1, 2
+@pytest.mark.parametrize("action, following", [(1, 2.0), (2, 5.0)])
+def test_a_pair_bootstraps_from_the_chosen_action_only_where_pairs_predict_it(action, following):
+    rl = learner(Config(coarse_weight=0.0), n_features=2, n_actions=3)
+    pair = rl.update_model(0, np.array([1.0, 0.0]), effect=0)
+    rl.update_model(0, np.array([1.0, 0.0]), effect=0)  # counted twice: a running update
+    rl.last_pair = pair
+    rl.action_values = np.array([1.0, 5.0, 2.0, 0.0])  # idle, actions 0, 1, 2
     rl._pair_weight = np.array([0.0, 3.0, 2.0, 0.0])  # pairs predict for actions 0 and 1
-    assert rl.bootstrap_value(estimates, 1, "chosen_known") == 2.0  # known: its own estimate
-    assert rl.bootstrap_value(estimates, 2, "chosen_known") == 5.0  # unknown: the best
-    assert rl.bootstrap_value(estimates, 2, "chosen") == 0.0
-    assert rl.bootstrap_value(estimates, 2, "best") == 5.0
+    rl.update_values(0.5, action)  # action 1 is known: its own estimate; action 2 the best
+    target = 0.5 + rl.config.discount * following
+    assert rl.model.value[pair] == pytest.approx(rl.config.value_rate * target)

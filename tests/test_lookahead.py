@@ -36,7 +36,7 @@ def test_climbing_pairs_raise_the_predicted_reward_and_moving_costs_once():
     learner = _ladder(Config(effect_lookahead=1.0, exploration=1.0), 4000).learner
     assert learner.coarse.reward_fit() > 0.8
     n = learner.n_pairs
-    effect, action = learner.reward_effect[:n], learner.cause_action[:n]
+    effect, action = learner.model.reward_effect[:n], learner.model.cause_action[:n]
     climbs, descents, idles = effect[action == 0], effect[action == 1], effect[action == -1]
     assert climbs.size and descents.size and idles.size
     # r_hat of a rung is the mean reward of the next step under random actions: the rung's
@@ -48,15 +48,15 @@ def test_climbing_pairs_raise_the_predicted_reward_and_moving_costs_once():
     assert np.abs(idles).max() < 1e-3
     # Beyond r_hat, idling brings back the mean cost of a step (2/3 COST), a climb the 1/7 it
     # gains less the third of COST it pays above that mean, a descent the 1/7 it loses more.
-    assert learner.one_time_reward[0] - learner.one_time_reward[1:] == pytest.approx(
-        [COST - 1 / 7, COST + 1 / 7], abs=0.05
-    )
+    assert learner.lookahead.one_time_reward[0] - learner.lookahead.one_time_reward[
+        1:
+    ] == pytest.approx([COST - 1 / 7, COST + 1 / 7], abs=0.05)
 
 
 def test_with_both_options_off_nothing_is_learned_for_it():
     learner = _ladder(Config(reward_potential=0.0, effect_lookahead=0.0), 1500).learner
-    assert not learner.reward_effect[: learner.n_pairs].any()
-    assert not learner.one_time_reward.any() and not learner._lookahead.any()
+    assert not learner.model.reward_effect[: learner.n_pairs].any()
+    assert learner.lookahead is None and not learner._lookahead.any()
     assert not learner.coarse.reward_weights.any()  # no reward regression without a use
     assert not learner.coarse.persistence_moments.any()
 
@@ -71,7 +71,7 @@ def test_without_the_coarse_value_the_lookahead_does_nothing():
         runs.append((agent, _climb(agent, 800)[0]))
     (on, on_actions), (_, off_actions) = runs
     assert on.learner.coarse is None
-    assert not on.learner.reward_effect[: on.learner.n_pairs].any()
+    assert not on.learner.model.reward_effect[: on.learner.n_pairs].any()
     np.testing.assert_array_equal(on_actions, off_actions)
 
 
@@ -83,11 +83,15 @@ def test_a_lookahead_out_of_range_is_refused():
 def test_the_lookahead_survives_a_save(tmp_path):
     agent = Agent(POSITIONS, 2, config=Config(effect_lookahead=1.0), seed=3)
     _, rung, reward = _climb(agent, 1500)
-    assert agent.learner.reward_effect[: agent.learner.n_pairs].any()
+    assert agent.learner.model.reward_effect[: agent.learner.n_pairs].any()
     agent.save(tmp_path / "lookahead.npz")
     loaded = Agent.load(tmp_path / "lookahead.npz")
-    np.testing.assert_array_equal(loaded.learner.reward_effect, agent.learner.reward_effect)
-    np.testing.assert_array_equal(loaded.learner.one_time_reward, agent.learner.one_time_reward)
+    np.testing.assert_array_equal(
+        loaded.learner.model.reward_effect, agent.learner.model.reward_effect
+    )
+    np.testing.assert_array_equal(
+        loaded.learner.lookahead.one_time_reward, agent.learner.lookahead.one_time_reward
+    )
     moments = agent.learner.coarse.persistence_moments
     assert moments.any()
     np.testing.assert_array_equal(loaded.learner.coarse.persistence_moments, moments)
@@ -132,20 +136,14 @@ def test_a_predicted_reward_lasts_as_long_as_it_has_been_seen_to():
     # cliff the -1 predicted at the top is left only while the agent idles there (a third of
     # the random actions); the other two thirds go down or fall back to the start, where
     # nothing is predicted.
-    kept = Config(effect_lookahead=1.0, exploration=1.0, reward_persistence="kept")
+    config = Config(effect_lookahead=1.0, exploration=1.0)
     for seed in range(3):
-        ladder = _ladder(kept.replace(reward_persistence="learned"), 4000, seed).learner.coarse
+        ladder = _ladder(config, 4000, seed).learner.coarse
         assert ladder.persistence() > 0.9 and ladder.lasting_horizon() > 6.0
-        cliff = Agent(POSITIONS, 2, config=kept.replace(reward_persistence="learned"), seed=seed)
+        cliff = Agent(POSITIONS, 2, config=config, seed=seed)
         _cliff(cliff, 4000)
         assert 0.1 < cliff.learner.coarse.persistence() < 0.5
         assert cliff.learner.coarse.lasting_horizon() < 2.0
-    # "kept" takes every predicted reward to last for ever and learns no moments for it.
-    held = Agent(POSITIONS, 2, config=kept, seed=0)
-    _cliff(held, 2000)
-    assert held.learner.coarse.persistence() == 1.0
-    assert held.learner.coarse.lasting_horizon() == pytest.approx(1 / (1 - 0.9))
-    assert not held.learner.coarse.persistence_moments.any()
 
 
 def _overlapping_rungs(config, steps=3000):
@@ -166,10 +164,10 @@ def _overlapping_rungs(config, steps=3000):
 
 def _effect_over(learner, pairs):
     """Per slot, the count-weighted sum of the ``pairs``' reward effects and their count."""
-    slot = learner.cause_action[pairs] + 1
-    count = np.bincount(slot, weights=learner.count[pairs], minlength=3)
+    slot = learner.model.cause_action[pairs] + 1
+    count = np.bincount(slot, weights=learner.model.count[pairs], minlength=3)
     effect_sum = np.bincount(
-        slot, weights=learner.count[pairs] * learner.reward_effect[pairs], minlength=3
+        slot, weights=learner.model.count[pairs] * learner.model.reward_effect[pairs], minlength=3
     )
     return effect_sum, count
 
@@ -184,27 +182,6 @@ def _pooled(pool_count):
         lookahead_pool_count=pool_count,
         conjunction_effect=0.0,
     )
-
-
-def test_a_lower_lookahead_similarity_pools_the_effects_of_nearer_pairs():
-    """With ``lookahead_similarity`` below ``similarity_threshold`` each action's effect is the
-    count-weighted mean reward effect of the pairs at least that similar to the context, a
-    wider set than the pairs that predict."""
-    config = _pooled(pool_count=None)
-    learner = _overlapping_rungs(config)
-    similarity = learner._context_to_pairs  # this step's, as its lookahead read it
-    trust, lasting = learner.coarse.fit_figures()
-    assert trust > 0.5
-
-    def lookahead_over(pairs):
-        effect_sum, count = _effect_over(learner, pairs)
-        return trust * (effect_sum / np.maximum(count, 1.0) * lasting + learner.one_time_reward)
-
-    pooled = np.flatnonzero(similarity >= 0.4)
-    predicting = np.flatnonzero(similarity >= config.similarity_threshold)
-    assert pooled.size > predicting.size
-    np.testing.assert_allclose(learner._lookahead, lookahead_over(pooled))
-    assert not np.allclose(lookahead_over(pooled), lookahead_over(predicting))
 
 
 @pytest.mark.parametrize("pool_count", [0.5, 3.0, 1000.0])
@@ -224,7 +201,7 @@ def test_a_pool_count_shrinks_the_predicting_pairs_mean_toward_the_pooled_one(po
     pooled_mean = pooled_sum / np.maximum(pooled_count, 1.0)
     effect = (near_sum + pool_count * pooled_mean) / (near_count + pool_count)
     np.testing.assert_allclose(
-        learner._lookahead, trust * (effect * lasting + learner.one_time_reward)
+        learner._lookahead, trust * (effect * lasting + learner.lookahead.one_time_reward)
     )
     moves = near_count[1:]  # the slots of climbing and descending, which the walk tried
     assert (moves > 0).all()
@@ -242,10 +219,10 @@ def test_a_pool_count_shrinks_the_predicting_pairs_mean_toward_the_pooled_one(po
 def test_a_lookahead_pool_count_out_of_range_is_refused():
     for bad in (0.0, -1.0, 2e6, float("nan"), True):
         with pytest.raises(ValueError, match="Config.lookahead_pool_count must be a number in"):
-            Config(lookahead_similarity=0.75, lookahead_pool_count=bad)
+            Config(lookahead_pool_count=bad)
 
 
 def test_a_lookahead_similarity_out_of_range_is_refused():
-    for bad in (0.0, 1.5, float("nan")):
+    for bad in (0.0, 1.5, float("nan"), None):
         with pytest.raises(ValueError, match="Config.lookahead_similarity must be a number in"):
             Config(lookahead_similarity=bad)

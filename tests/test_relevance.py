@@ -1,7 +1,6 @@
-"""Relevance (becca/relevance.py, Config.context="relevant"): hand-made streams whose answer is known."""
+"""Relevance (becca/relevance.py) and the general learner's contexts (becca/contexts.py): hand-made streams whose answer is known."""
 
 import numpy as np
-import pytest
 
 from becca import Agent, Config
 from becca.relevance import Relevance
@@ -51,99 +50,6 @@ def test_inputs_that_never_vary_have_no_weight():
     assert (relevance.recompute() == 0).all()
 
 
-def test_each_test_has_its_own_bar():
-    """An input that only predicts the reward and one that only the actions change: the
-    predictive bar (``relevance_predictive_z``) decides the first, ``relevance_z`` the second."""
-
-    def weights(predictive_z):
-        rng = np.random.default_rng(6)
-        relevance = Relevance(2, 3, z=3.0, rate=1e-3, interval=100, predictive_z=predictive_z)
-        previous = np.zeros(2)
-        for _ in range(3000):
-            slot = int(rng.integers(3))
-            cue = float(rng.integers(2))  # predicts the next reward, whatever the action
-            moved = float(slot == 1)  # action 1 sets it, the others clear it
-            current = np.array([cue, moved])
-            relevance.update(previous, current, slot, previous[0] + rng.normal(0, 0.5))
-            previous = current
-        return relevance.recompute()
-
-    one_bar = weights(3.0)
-    assert one_bar[0] == 1.0 and one_bar[1] == 1.0
-    strict = weights(1000.0)
-    assert strict[0] == 0.0 and strict[1] == 1.0  # the predictor needs z >= 1000: it is out
-
-
-def _drifting_sensors_against_a_slow_reward(**relevance):
-    """How often eight random-walk sensors pass the relevance tests against a reward with a slow
-    part of its own (a level that drifts, under noise), as a learning agent's reward is: of
-    1,440 chances (8 sensors at 180 recomputations after the first 2,000 steps)."""
-    rng = np.random.default_rng(0)
-    tests = Relevance(8, 3, z=3.0, rate=1e-3, interval=100, **relevance)
-    drift, level, count = np.full(8, 0.5), 0.0, 0
-    previous = drift.copy()
-    for t in range(20_000):
-        drift = np.abs(drift + rng.normal(0, 0.01, 8))
-        drift = np.where(drift > 1, 2 - drift, drift)  # reflected at 0 and 1
-        level = 0.999 * level + rng.normal(0, 0.005)
-        reward = float(np.clip(level + rng.normal(0, 0.5), -1, 1))
-        tests.update(previous, drift, int(rng.integers(3)), reward)
-        previous = drift.copy()
-        if t >= 2000 and t % 100 == 99:
-            count += int((tests.weights > 0).sum())
-    return count
-
-
-def test_a_higher_predictive_bar_keeps_most_drifting_sensors_out():
-    """The effective sample size of two AR(1) series undercounts how often such series correlate
-    by chance, so with one bar (3) the drifting sensors pass the level test again and again; a
-    predictive bar of 5 lets in less than a quarter as many."""
-    one_bar = _drifting_sensors_against_a_slow_reward(predictive_z=3.0)
-    assert one_bar > 100
-    assert _drifting_sensors_against_a_slow_reward(predictive_z=5.0) < one_bar / 4
-
-
-def test_the_change_test_keeps_drifting_sensors_out():
-    """A random walk's changes foretell nothing, so on the same stream the test on changes
-    (``predictive="change"``) lets the drifting sensors in at most 1% of the time."""
-    assert _drifting_sensors_against_a_slow_reward(predictive="change") <= 14
-
-
-def test_an_input_that_moves_with_inertia_and_moves_the_reward_passes_the_change_test():
-    """Two inputs that move with inertia (a velocity that persists), the reward following the
-    first: its change over a step foretells the reward's change over the next, so it passes
-    the change test at nearly every recomputation and the other input seldom. (The level test
-    misses the first here: both it and the reward are so persistent that their effective
-    sample size is small.)"""
-    rng = np.random.default_rng(1)
-    tests = {
-        kind: Relevance(2, 3, z=3.0, rate=1e-3, interval=100, predictive=kind)
-        for kind in ("change", "level")
-    }
-    position, velocity = np.full(2, 0.5), np.zeros(2)
-    previous, passes = position.copy(), {kind: np.zeros(2) for kind in tests}
-    for t in range(20_000):
-        velocity = 0.9 * velocity + rng.normal(0, 0.003, 2)
-        position = position + velocity
-        out = (position > 1) | (position < 0)
-        velocity[out] *= -1
-        position = np.clip(position, 0, 1)
-        reward = float(np.clip(2 * (position[0] - 0.5) + rng.normal(0, 0.02), -1, 1))
-        slot = int(rng.integers(3))
-        for kind, test in tests.items():
-            test.update(previous, position, slot, reward)
-            if t >= 2000 and t % 100 == 99:
-                passes[kind] += test.weights > 0
-        previous = position.copy()
-    assert passes["change"][0] >= 170 and passes["change"][1] <= 20, passes["change"]
-    assert passes["level"][0] <= 20, passes["level"]
-
-
-def test_the_test_kind_must_be_one_of_the_two():
-    with pytest.raises(ValueError, match="'level' or 'change'"):
-        Relevance(2, 3, z=3.0, rate=1e-3, interval=100, predictive="levels")
-
-
 def _noisy_grid(agent, steps, n_distractors, seed):
     """A 3-cell ring, +-1 steps, the middle cell pays, plus coin-flip sensors."""
     rng = np.random.default_rng(seed)
@@ -163,28 +69,24 @@ def test_an_agent_with_relevant_contexts_ignores_distractors_and_keeps_a_small_m
     weights = agent.relevance()
     assert weights["observation"][:3].min() > 0.5 and weights["observation"][3:].max() < 0.5
     assert agent.n_pairs < 200
-    # The paper's contexts alone (no coarse-coded value, which generalizes across them).
-    paper_context = Agent(
-        3 + 24, 2, seed=0, config=Config(context="working_memory", coarse_weight=0.0)
-    )
-    assert _noisy_grid(paper_context, 4000, 24, seed=0) < 0.5
-    assert paper_context.n_pairs > 1000
+    # The paper's learner, whose contexts are whole working memories.
+    paper = Agent(3 + 24, 2, seed=0, config=Config.paper())
+    assert _noisy_grid(paper, 4000, 24, seed=0) < 0.5
 
 
-@pytest.mark.parametrize("predictive", ["level", "change"])
-def test_relevance_state_round_trips_through_a_file(tmp_path, predictive):
-    agent = Agent(3 + 8, 2, config=Config(relevance_predictive=predictive), seed=3)
+def test_relevance_state_round_trips_through_a_file(tmp_path):
+    agent = Agent(3 + 8, 2, seed=3)
     _noisy_grid(agent, 700, 8, seed=1)
     agent.save(tmp_path / "a.npz")
     loaded = Agent.load(tmp_path / "a.npz")
     np.testing.assert_array_equal(agent.learner.context_weights, loaded.learner.context_weights)
-    for name in ("change_mean", *Relevance.SINCE_VERSION_9):
+    for name in ("change_mean", "input_reward", "lag"):
         np.testing.assert_array_equal(
             getattr(agent.learner.relevance, name), getattr(loaded.learner.relevance, name)
         )
-    assert agent.learner.relevance.change_moments.any() == (predictive == "change")
     np.testing.assert_array_equal(
-        agent.learner.cause_norm[: agent.n_pairs], loaded.learner.cause_norm[: loaded.n_pairs]
+        agent.learner.model.cause_norm[: agent.n_pairs],
+        loaded.learner.model.cause_norm[: loaded.n_pairs],
     )
     rng = np.random.default_rng(5)
     for _ in range(300):
@@ -213,17 +115,17 @@ def test_a_drifting_sensor_is_not_taken_for_a_predictor_of_a_slowly_varying_rewa
 
 
 def _relevant_learner(**changes):
-    from becca.learner import ReinforcementLearner
+    from becca.agent import make_learner
 
-    rl = ReinforcementLearner(6, 2, Config(**changes), np.random.default_rng(0))
+    rl = make_learner(6, 2, Config(**changes), np.random.default_rng(0))
     rl.width = 6
     rl.context_weights[:] = 1.0
     return rl
 
 
 def _centre(rl, centre):
-    rl.context_center[:] = centre
-    rl._refresh_causes()
+    rl.contexts.centre[:] = centre
+    rl.contexts.refresh(rl.width)
 
 
 def test_centring_tells_apart_two_views_that_raw_cosine_calls_the_same():
@@ -232,29 +134,11 @@ def test_centring_tells_apart_two_views_that_raw_cosine_calls_the_same():
     b = np.array([0.6, 0.9, 0.3, 0.4, 0.1, 0.7])
     assert a @ b / (np.linalg.norm(a) * np.linalg.norm(b)) > 0.9
     for centred, expected_pairs in ((True, 2), (False, 1)):
-        rl = _relevant_learner(context_center=centred)
-        _centre(rl, np.full(6, 0.5) if centred else np.zeros(6))
+        rl = _relevant_learner()
+        _centre(rl, np.full(6, 0.5) if centred else np.zeros(6))  # the mean, or raw cosines
         rl.update_model(0, a, effect=0)
         rl.update_model(0, b, effect=0)
         assert rl.n_pairs == expected_pairs, centred
-
-
-def test_the_kernel_lets_a_somewhat_similar_pair_predict_and_fades_optimism():
-    context = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    near = np.array([1.0, 0.75, 0.0, 0.0, 0.0, 0.0])  # cosine 0.8 with the context: below 0.9
-    for prediction in ("threshold", "kernel"):
-        rl = _relevant_learner(prediction=prediction, context_bias=0.0, context_center=False)
-        _centre(rl, np.zeros(6))
-        pair = rl.update_model(1, near, effect=0)
-        rl.value[pair], rl.count[pair] = 2.0, 50.0
-        rl.working_memory[:] = context
-        values = rl.predict_values()
-        if prediction == "threshold":
-            assert values[2] == Config().unknown_value  # action 1: no pair is similar enough
-        else:  # weight 50 x (0.8 - 0.5) / 0.4 against the optimistic prior's 0.1
-            expected = (37.5 * 2.0 + 0.1 * Config().unknown_value) / (37.5 + 0.1)
-            assert abs(values[2] - expected) < 1e-3
-        assert values[1] == Config().unknown_value  # action 0 was never tried anywhere
 
 
 def test_created_features_count_in_contexts_by_their_factor():
@@ -296,7 +180,7 @@ def test_the_model_update_reuses_the_predictions_similarities_and_does_what_a_fr
             action = agent.step(observation, 1.0 - 2.0 * abs(x - 0.7))
             actions.append(action.copy())
             x = float(np.clip(x + 0.07 * (action[0] - action[1]) + rng.normal(0, 0.02), 0, 1))
-        return np.array(actions), agent.learner.count[: agent.n_pairs].copy(), reused
+        return np.array(actions), agent.learner.model.count[: agent.n_pairs].copy(), reused
 
     actions, counts, reused = run(fresh=False)
     fresh_actions, fresh_counts, _ = run(fresh=True)
@@ -314,9 +198,9 @@ def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_cont
 
     def definition(rl):
         width = rl.width
-        w, m = rl.context_weights[:width], rl.context_center[:width]
+        w, m = rl.context_weights[:width], rl.contexts.centre[:width]
         x = rl.working_memory[:width]
-        causes = rl.cause_working_memory[:width, : rl.n_pairs].astype(np.float64)
+        causes = rl.model.cause_working_memory[:width, : rl.n_pairs].astype(np.float64)
         bias = rl.config.context_bias
         u = np.append(w * (x - m), bias)
         v = np.vstack([w[:, None] * (causes - m[:, None]), np.full(rl.n_pairs, bias)])
@@ -337,18 +221,18 @@ def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_cont
         x = float(np.clip(x + 0.07 * (action[0] - action[1]) + rng.normal(0, 0.02), 0, 1))
         if t % 97 == 0 and rl.n_pairs:
             np.testing.assert_allclose(
-                rl._context_similarity(rl.working_memory[: rl.width]), definition(rl), atol=1e-4
+                rl.contexts.similarity(rl.working_memory[: rl.width]), definition(rl), atol=1e-4
             )
             checked += 1
-            weighted.add(tuple(rl.weighted_rows))
+            weighted.add(tuple(rl.contexts.weighted_rows))
     assert checked > 50 and len(weighted) > 1  # checked under more than one set of weights
-    assert rl.n_pairs == 300 and rl.capacity > 256  # grew past the first allocation, then full
+    assert rl.n_pairs == 300 and rl.model.capacity > 256  # grew past the first allocation
     agent.save(tmp_path / "a.npz")
     loaded = Agent.load(tmp_path / "a.npz").learner
-    np.testing.assert_array_equal(loaded.weighted_rows, rl.weighted_rows)
+    np.testing.assert_array_equal(loaded.contexts.weighted_rows, rl.contexts.weighted_rows)
     np.testing.assert_array_equal(
-        loaded._context_similarity(loaded.working_memory[: loaded.width]),
-        rl._context_similarity(rl.working_memory[: rl.width]),
+        loaded.contexts.similarity(loaded.working_memory[: loaded.width]),
+        rl.contexts.similarity(rl.working_memory[: rl.width]),
     )
 
 

@@ -73,7 +73,7 @@ def test_file_expands_into_cells_with_reference_runs():
                     },
                 }
             ],
-            "config": {"exploration": [0.1, 0.2], "planner": "pair"},
+            "config": {"exploration": [0.1, 0.2], "learner": "paper"},
         }
     )
     cells = spec.cells
@@ -85,7 +85,7 @@ def test_file_expands_into_cells_with_reference_runs():
     } == {0.02}
     becca = [c for c in cells if c.agent == "becca"]
     assert {c.config["exploration"] for c in becca} == {0.1, 0.2} and all(
-        c.config["planner"] == "pair" for c in becca
+        c.config["learner"] == "paper" for c in becca
     )
     assert all(c.config is None for c in cells if c.agent != "becca")
     # random was asked for, so it is not a reference; expert was not, so it is one

@@ -20,7 +20,7 @@ A sweep file (``becca sweep FILE``; examples in ``examples/sweeps/``)::
 
     [config]                 # becca.Config overrides, for the becca agent only
     exploration = { start = 0.05, stop = 0.4, num = 8 }
-    planner = ["pair", "value"]
+    learner = ["general", "paper"]
 
 A list or a range is swept; any other value is fixed. A range is ``{start, stop, step}``
 (``start, start + step, ...`` while short of ``stop``, like Python's ``range``; ``step``
