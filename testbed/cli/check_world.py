@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .common import parse_options, seed_value
+from .common import parse_options, seed_value, world_names
 
 
 def add_parser(commands) -> None:
@@ -14,7 +14,7 @@ def add_parser(commands) -> None:
         "check-world",
         help="check a world's shapes, ranges, determinism, reset, state, rendering, expert and step cost",
     )
-    p.add_argument("world", help="world name (see 'becca worlds')")
+    p.add_argument("world", help="world name (see 'becca worlds')").completer = world_names
     p.add_argument(
         "--steps", type=int, default=300, help="random steps per run, at least 20 (default 300)"
     )

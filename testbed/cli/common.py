@@ -21,6 +21,14 @@ EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 
 
+def world_names(prefix: str = "", **_: object) -> list[str]:
+    """The registered world names starting with ``prefix``: shell completion of a WORLD argument
+    (``becca run mu<TAB>``); prefixes such as ``gym:`` complete as themselves."""
+    import worlds
+
+    return sorted(entry.name for entry in worlds.entries() if entry.name.startswith(prefix))
+
+
 class UsageError(Exception):
     """A mistake on the command line: reported on one line, exit status 2."""
 

@@ -4,6 +4,7 @@ turns a mistake into one line on stderr and exit status 2, and Ctrl-C into statu
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -55,10 +56,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stdout = stdout.stream
 
 
+def complete(parser: argparse.ArgumentParser) -> None:
+    """Shell completion: when the shell asks (argcomplete sets ``_ARGCOMPLETE``), print the
+    completions and exit; else return at once. Turned on by one line in the shell's rc file:
+    ``eval "$(register-python-argcomplete becca)"``."""
+    if "_ARGCOMPLETE" not in os.environ:
+        return
+    import argcomplete
+
+    argcomplete.autocomplete(parser)
+
+
 def _main(argv: Sequence[str] | None) -> int:
     args = None
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        complete(parser)
+        args = parser.parse_args(argv)
         return args.func(args)
     except UsageError as error:
         print(f"becca: error: {error}", file=sys.stderr)

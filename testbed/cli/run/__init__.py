@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..common import EXIT_INTERRUPTED, seed_value
+from ..common import EXIT_INTERRUPTED, seed_value, world_names
 from . import build, execute, report
 from .signals import RunSignals
 
@@ -20,7 +20,7 @@ def add_parser(commands) -> None:
     from ...bench import AGENTS
 
     p = commands.add_parser("run", help="run one agent in one world")
-    p.add_argument("world", help="world name (see 'becca worlds')")
+    p.add_argument("world", help="world name (see 'becca worlds')").completer = world_names
     p.add_argument("--steps", type=int, default=1000, help="steps to run (default 1000)")
     p.add_argument(
         "--seed",
