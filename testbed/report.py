@@ -18,7 +18,6 @@ numeric key); or a list of pairs, drawn on the ``gaze`` keys in order.
 from __future__ import annotations
 
 import math
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +26,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from testbed.logs import Episode, load_snapshot, read
+from testbed.scratch import scratch_dir
 
 __all__ = ["feature_images", "moving_average", "report_figure", "write_report"]
 
@@ -83,8 +83,14 @@ def snapshot_agent(episode: Episode, log_path: str | Path):
         return None, f"agent {meta.get('agent_class')} is not BECCA"
     import becca
 
-    with tempfile.TemporaryDirectory(prefix="becca-report-") as tmp:
-        return becca.Agent.load(load_snapshot(log_path, out=Path(tmp) / "agent")), None
+    name = episode.snapshots[-1].name
+    with scratch_dir("report") as tmp:
+        file = load_snapshot(log_path, out=Path(tmp) / "agent")
+        try:
+            return becca.Agent.load(file), None
+        except ValueError as error:  # named after the log and its attachment, not the copy
+            message = str(error).replace(str(file), f"{log_path}: agent snapshot {name!r}")
+            raise ValueError(message) from None
 
 
 def relevance_panel(fig: Figure, cell, episode: Episode, log_path: str | Path) -> None:

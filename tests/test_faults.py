@@ -268,6 +268,38 @@ def test_saving_over_a_special_file_is_refused_and_stale_temporaries_are_removed
     assert Agent.load(path).n_observations == 3
 
 
+def test_stale_snapshot_directories_of_killed_processes_are_removed(tmp_path):
+    """A kill during the recorder's final snapshot leaves becca-snapshot-PID-*; the next
+    recording removes those of processes that have gone, and leaves a running one's."""
+    import tempfile
+
+    from testbed import logs
+
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    root = Path(tempfile.gettempdir())
+    stale = root / f"becca-snapshot-{int(dead.stdout)}-abcdefgh"
+    live = root / f"becca-snapshot-{os.getppid()}-abcdefgh"
+    for directory in (stale, live):
+        directory.mkdir(exist_ok=True)
+        (directory / "agent").write_bytes(bytes(1000))
+    try:
+        world = worlds.make("grid_1D")
+        agent = Agent(world.n_observations, world.n_actions, seed=0)
+        becca.run(agent, world, 20, seed=0, callbacks=[logs.Recorder(tmp_path / "a.mcap")])
+        assert not stale.exists() and live.exists()
+        assert not list(root.glob(f"becca-snapshot-{os.getpid()}-*"))  # its own went at once
+    finally:
+        for directory in (stale, live):
+            if directory.exists():
+                (directory / "agent").unlink()
+                directory.rmdir()
+
+
 # --- Bad calls -------------------------------------------------------------------------------------
 
 
@@ -1065,6 +1097,61 @@ def test_report_and_replay_give_one_line_for_a_log_they_cannot_use(
         status = main(argv)
         err = capsys.readouterr().err
         assert status == 2 and err.count("\n") == 1 and message in err, (argv, err)
+
+
+def _record_offsets(path: Path) -> list[tuple[int, str]]:
+    """(byte offset, record type) of each top-level record of an MCAP file."""
+    from mcap.stream_reader import StreamReader
+
+    offsets = []
+    with open(path, "rb") as f:
+        records = StreamReader(f, emit_chunks=True).records
+        while True:
+            start = f.tell() or 8
+            try:
+                offsets.append((start, type(next(records)).__name__))
+            except StopIteration:
+                return offsets
+
+
+def _flipped(recorded: Path, path: Path, offset: int, value: int | None = None) -> Path:
+    data = bytearray(recorded.read_bytes())
+    data[offset] = data[offset] ^ 0x55 if value is None else value
+    path.write_bytes(bytes(data))
+    return path
+
+
+def test_a_flipped_byte_is_reported_as_corruption_where_it_is(tmp_path, capsys, recorded):
+    """Not as a recording cut off: in the metadata record, in a chunk, in the agent snapshot
+    (whose CRC the mcap reader skips), each message names the byte where the damaged record
+    starts, and the snapshot's names the log and the attachment."""
+    from testbed import logs
+    from testbed.cli import main
+
+    offsets = _record_offsets(recorded)
+    metadata = next(o for o, kind in offsets if kind == "Metadata")
+    chunk = next(o for o, kind in offsets if kind == "Chunk")
+    attachment = next(o for o, kind in offsets if kind == "Attachment")
+    start = _flipped(recorded, tmp_path / "start.mcap", metadata + 60, 0xFF)
+    with pytest.raises(
+        ValueError,
+        match=rf"'{re.escape(str(start))}' is corrupt at byte {metadata} \(UnicodeDecodeError",
+    ):
+        logs.read(start)
+    middle = _flipped(recorded, tmp_path / "middle.mcap", chunk + 100)
+    with pytest.warns(
+        RuntimeWarning,
+        match=rf"is corrupt at byte {chunk} \((CRCValidationError|ZstdError).*read the 0 complete steps before it",
+    ):
+        assert len(logs.read(middle)) == 0
+    snapshot = _flipped(recorded, tmp_path / "snapshot.mcap", attachment + 400)
+    assert logs.read(snapshot).complete  # the steps are whole
+    status = main(["report", str(snapshot), "--out", str(tmp_path / "r.png")])
+    err = capsys.readouterr().err
+    assert status == 2 and err == (
+        f"becca: error: '{snapshot}': agent snapshot 'snapshot/20/agent' is corrupt at byte "
+        f"{attachment} (its data fails its CRC)\n"
+    )
 
 
 def test_replay_refuses_a_video_it_cannot_write_before_reading_the_log(tmp_path, capsys, recorded):

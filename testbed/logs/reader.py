@@ -15,20 +15,21 @@ from __future__ import annotations
 
 import json
 import struct
-import tempfile
 import warnings
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mcap.exceptions import McapError
+from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap.writer import MCAP0_MAGIC
 from mcap_protobuf.decoder import DecoderFactory
 from zstandard import ZstdError
 
+from ..scratch import scratch_dir
 from .episodes import Episode, Snapshot, StepRecord
 from .schemas import FORMAT, FORMAT_VERSION, StateField
 
@@ -69,11 +70,17 @@ class _Scanner:
         ] = []  # snapshot records with their data, when ``attachments``
         self.keep_attachment_data = attachments
         self.truncated = False
+        self.damage: str | None = None
+        """Where and how the file is damaged when it is not merely cut off (see :meth:`_where`)."""
+        self._record_start = 0
+        self._previous_start = 0
+        self.corrupt_attachments: dict[str, int] = {}
+        """Attachments whose data fails their CRC, by name: the byte their record starts at."""
         self._file = open(self.path, "rb")
         try:
-            self._records = StreamReader(
-                self._file, emit_chunks=not messages, validate_crcs=True
-            ).records
+            self._records = self._tracked(
+                StreamReader(self._file, emit_chunks=not messages, validate_crcs=True).records
+            )
             self.metadata = self._read_start()
         except BaseException:
             self._file.close()
@@ -92,9 +99,7 @@ class _Scanner:
         try:
             first = next(self._records)
         except _STREAM_ERRORS as error:
-            raise ValueError(
-                f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start"
-            ) from None
+            raise self._start_error(error) from None
         if not isinstance(first, Header):
             raise ValueError(
                 f"{name!r} is not a valid MCAP file (no header after the magic bytes); expected a BECCA log"
@@ -113,9 +118,7 @@ class _Scanner:
                 if isinstance(record, (Schema, Channel, Message, Chunk, Footer)):
                     break
         except _STREAM_ERRORS as error:
-            raise ValueError(
-                f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start"
-            ) from None
+            raise self._start_error(error) from None
         if meta is None:
             raise ValueError(
                 f"{name!r} is an MCAP file but not a BECCA log (no 'becca' metadata record before its data)"
@@ -132,6 +135,60 @@ class _Scanner:
             meta["world_seed"] = meta.pop("seed")  # version 1's name for it
         _check_metadata(name, meta)
         return meta
+
+    def _tracked(self, records: Iterator[Any]) -> Iterator[Any]:
+        """``records``, noting the file offset each read starts at (a record's, or a chunk's)."""
+        while True:
+            start = self._file.tell() or len(MCAP0_MAGIC)  # the first read takes the magic too
+            self._previous_start, self._record_start = self._record_start, start
+            try:
+                record = next(records)
+            except StopIteration:
+                return
+            yield record
+
+    def _crc_holds(self, start: int) -> bool:
+        """Whether the record at byte ``start`` (an attachment, whose last 4 bytes are the CRC
+        of what precedes them after its opcode and length; 0: none) matches its CRC. The mcap
+        reader skips this CRC, so it is read here, from a second handle on the file."""
+        with open(self.path, "rb") as f:
+            f.seek(start + 1)
+            (length,) = struct.unpack("<Q", f.read(8))
+            body = f.read(length)
+        if len(body) < 4:
+            return False
+        (crc,) = struct.unpack("<I", body[-4:])
+        return crc == 0 or zlib.crc32(body[:-4]) == crc
+
+    def _where(self, error: BaseException) -> str | None:
+        """'corrupt at byte N (...)' when the stream broke before the file's end or in a file
+        that was finished (it ends with the MCAP magic); None when it was merely cut off."""
+        try:
+            size = self.path.stat().st_size
+            with open(self.path, "rb") as f:
+                f.seek(max(size - len(MCAP0_MAGIC), 0))
+                finished = f.read() == MCAP0_MAGIC
+            at_end = self._file.closed or self._file.tell() >= size
+        except (OSError, ValueError):
+            return None
+        if isinstance(error, (EndOfFile, struct.error)) and at_end:
+            if not finished:
+                return None  # cut off
+            # A finished file read past its end: the record read before claimed too much.
+            return (
+                f"corrupt at byte {self._previous_start} (the record there runs past the end "
+                "of the file)"
+            )
+        return f"corrupt at byte {self._record_start} ({type(error).__name__}: {error})"
+
+    def _start_error(self, error: BaseException) -> ValueError:
+        name = str(self.path)
+        damage = self._where(error)
+        if damage is not None:
+            return ValueError(f"{name!r} is {damage}, before its BECCA metadata record")
+        return ValueError(
+            f"{name!r} ends before its BECCA metadata record ({type(error).__name__}); the recording was cut off at its very start"
+        )
 
     def __iter__(self) -> Iterator[tuple[str, int, int, Any]]:
         """Each step message as (topic, step, log time, decoded message); a message that does not
@@ -166,6 +223,8 @@ class _Scanner:
                         record.message_encoding, schemas.get(record.schema_id)
                     )
                 elif isinstance(record, Attachment):
+                    if not self._crc_holds(self._record_start):
+                        self.corrupt_attachments[record.name] = self._record_start
                     if record.name.startswith("snapshot/"):
                         self.snapshots.append(
                             Snapshot(int(record.name.split("/")[1]), record.name, len(record.data))
@@ -179,8 +238,9 @@ class _Scanner:
                         raise ValueError(
                             f"{str(self.path)!r}: its end record ('becca.end') is not JSON"
                         ) from None
-        except _STREAM_ERRORS:
+        except _STREAM_ERRORS as error:
             self.truncated = True
+            self.damage = self._where(error)
         finally:
             self._file.close()
 
@@ -318,7 +378,9 @@ def _iter_steps(scanner: _Scanner) -> Iterator[StepRecord]:
         yield _step_record(current, messages, scanner.state_fields, scanner.step_ns)
     if scanner.truncated:
         warnings.warn(
-            f"{str(scanner.path)!r} ends early (the recording was killed or the file was cut); read {count} complete steps",
+            f"{str(scanner.path)!r} is {scanner.damage}; read the {count} complete steps before it"
+            if scanner.damage
+            else f"{str(scanner.path)!r} ends early (the recording was killed or the file was cut); read {count} complete steps",
             RuntimeWarning,
             stacklevel=3,
         )
@@ -417,7 +479,8 @@ def load_snapshot(path: str | Path, index: int = -1, *, out: str | Path | None =
 
     The file is what ``agent.save`` wrote, so ``becca.Agent.load(load_snapshot(log))``
     resumes the agent. ``out`` names the file to write; by default it goes to a new
-    temporary directory under the snapshot's own file name. Raises ``ValueError``
+    temporary directory under the snapshot's own file name (:func:`testbed.scratch.scratch_dir`:
+    removed after this process has gone, by the next one that makes such a directory). Raises ``ValueError``
     when the log has no snapshots or ``index`` is out of range.
     """
     scanner = _Scanner(path, messages=False, attachments=True)
@@ -433,10 +496,15 @@ def load_snapshot(path: str | Path, index: int = -1, *, out: str | Path | None =
             f"snapshot index {index} is out of range: {str(path)!r} has {len(found)} snapshots (index -{len(found)} to {len(found) - 1})"
         )
     attachment = found[index]
+    if attachment.name in scanner.corrupt_attachments:
+        raise ValueError(
+            f"{str(path)!r}: agent snapshot {attachment.name!r} is corrupt at byte "
+            f"{scanner.corrupt_attachments[attachment.name]} (its data fails its CRC)"
+        )
     target = (
         Path(out)
         if out is not None
-        else Path(tempfile.mkdtemp(prefix="becca-snapshot-")) / attachment.name.rsplit("/", 1)[-1]
+        else scratch_dir("snapshot", keep=True) / attachment.name.rsplit("/", 1)[-1]
     )
     target.write_bytes(attachment.data)
     return target

@@ -44,7 +44,6 @@ from __future__ import annotations
 import dataclasses
 import datetime
 import sys
-import tempfile
 import time
 import warnings
 from importlib import metadata as importlib_metadata
@@ -59,6 +58,7 @@ from mcap_protobuf.schema import register_schema
 from becca import Agent, __version__
 from becca.runner import Callback, RunResult, Step
 
+from ..scratch import scratch_dir
 from . import schemas
 from .schemas import (
     FORMAT,
@@ -479,7 +479,7 @@ class Recorder(Callback):
     def _snapshot(self, agent, done: int, log_time: int) -> None:
         if not self._snapshot_ok:
             return
-        with tempfile.TemporaryDirectory(prefix="becca-snapshot-") as tmp:
+        with scratch_dir("snapshot") as tmp:
             agent.save(Path(tmp) / "agent")
             files = [p for p in Path(tmp).rglob("*") if p.is_file()]
             if len(files) != 1:
