@@ -31,6 +31,45 @@ def check_replaceable(path: str | os.PathLike, what: str = "output") -> Path:
     return real
 
 
+_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def file_kind(mode: int) -> str:
+    """What a file of ``st_mode`` ``mode`` is, in words: 'a regular file', 'a FIFO', ..."""
+    return next((kind for test, kind in _KINDS if test(mode)), "a regular file")
+
+
+def open_regular(path: str | os.PathLike, what: str = "input") -> BinaryIO:
+    """Open ``path`` for binary reading; ``ValueError`` unless it is a regular file (after links).
+
+    A device (``/dev/zero``) would be read without end and a FIFO would block until written
+    to: it is opened without blocking and refused, from the open file's own status, with one
+    line naming the file. ``FileNotFoundError`` when there is nothing at ``path``.
+    """
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise
+    except OSError as error:
+        raise ValueError(f"{path}: cannot open the {what} ({error.strerror})") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        link = f" (a link to {os.path.realpath(path)})" if os.path.islink(path) else ""
+        raise ValueError(
+            f"{path}{link}: {file_kind(mode)}, not a regular file; the {what} must be a regular file"
+        )
+    if hasattr(os, "set_blocking"):
+        os.set_blocking(fd, True)
+    return os.fdopen(fd, "rb")
+
+
 def _temporary_prefix(path: Path) -> str:
     return f"{path.name}."
 

@@ -26,7 +26,7 @@ from . import upgrade
 from .coarse_value import CoarseValue
 from .config import Config
 from .conjunctions import BUCKETS
-from .files import atomic_write
+from .files import atomic_write, open_regular
 
 A = TypeVar("A")  # becca.Agent (not imported here: the agent imports this module)
 
@@ -322,11 +322,11 @@ class _Archive:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.file = open_regular(path, "agent file")
         try:
-            self.zip = zipfile.ZipFile(path)
-        except FileNotFoundError:
-            raise
+            self.zip = zipfile.ZipFile(self.file)
         except (zipfile.BadZipFile, OSError, EOFError, ValueError) as error:
+            self.file.close()
             raise ValueError(
                 f"{path}: not a BECCA agent file (expected an .npz archive, a zip of arrays; "
                 f"{'truncated or corrupt' if zipfile.is_zipfile(path) else 'this is not one'}: {error})"
@@ -345,6 +345,7 @@ class _Archive:
 
     def __exit__(self, *exc: object) -> None:
         self.zip.close()
+        self.file.close()
 
     def bad(self, field: str, problem: str) -> ValueError:
         return ValueError(f"{self.path}: agent file field {field!r} {problem}")

@@ -233,6 +233,33 @@ def test_a_file_that_is_not_an_npz_gets_our_message(tmp_path):
         Agent.load(pickled)
 
 
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize(
+    "target, kind",
+    [
+        ("/dev/zero", "a character device"),
+        ("/dev/urandom", "a character device"),
+        ("link", r"\(a link to /dev/zero\): a character device"),
+        ("fifo", "a FIFO"),
+        ("directory", "a directory"),
+    ],
+)
+def test_loading_a_device_fifo_or_directory_is_refused_without_reading_it(tmp_path, target, kind):
+    """/dev/zero would be read to no end (zipfile looks for the archive's end record) and a
+    FIFO would block: both are refused from the opened file's status, after links."""
+    path = {"link": tmp_path / "agent.npz", "fifo": tmp_path / "fifo", "directory": tmp_path}.get(
+        target, Path(target)
+    )
+    if target == "link":
+        path.symlink_to("/dev/zero")
+    elif target == "fifo":
+        os.mkfifo(path)
+    message = rf"{re.escape(str(path))}:? {kind}, not a regular file"
+    with pytest.raises(ValueError, match=message + "; the agent file must be a regular file"):
+        Agent.load(path)
+    assert _peak_bytes(lambda: Agent.load(path)) < 2**24
+
+
 def test_the_file_records_the_world_it_was_trained_in(agent_file):
     assert Agent.load(agent_file).trained_in == {
         "name": "grid_2D",
