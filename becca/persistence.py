@@ -368,6 +368,8 @@ class _Archive:
             raise self.bad(name, f"has no valid .npy header ({error})") from None
         if dtype.hasobject:
             raise self.bad(name, "holds Python objects (pickle), which this format never loads")
+        if any(n < 0 for n in shape):
+            raise self.bad(name, f"declares the shape {shape}, expected no negative dimension")
         declared = self.members[name].file_size
         if declared != offset + dtype.itemsize * math.prod(shape):
             raise self.bad(

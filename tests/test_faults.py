@@ -146,6 +146,21 @@ def test_a_header_declaring_a_vast_shape_is_refused_without_a_memory_error(agent
         ValueError, match=r"vast.npz: agent file field 'rl.count' declares \d+ bytes in the archive"
     ):
         Agent.load(vast)
+    for shape in [(-1, -1), (-2, -3), (-1, 0)]:
+        header = io.BytesIO()
+        np.lib.format.write_array_header_1_0(
+            header, {"descr": "<f4", "fortran_order": False, "shape": shape}
+        )
+        negative = _with(
+            agent_file,
+            tmp_path / "negative.npz",
+            rl__reward_map=header.getvalue() + bytes(4 * abs(np.prod(shape))),
+        )
+        with pytest.raises(
+            ValueError,
+            match=rf"negative.npz: agent file field 'rl.reward_map' declares the shape {re.escape(str(shape))}, expected no negative dimension",
+        ):
+            Agent.load(negative)
     meta_bomb = _with(agent_file, tmp_path / "meta.npz", meta={"pad": "x" * 2**21})
     with pytest.raises(
         ValueError, match=r"meta.npz: agent file field 'meta' declares \d+ bytes, more than"
