@@ -458,11 +458,8 @@ class _Archive:
                     f"{'floats' if kind == 'f' else 'integers'} of shape {expected[name]}",
                 )
             array = self.array(name, dtype.itemsize * math.prod(shape))
-            if kind == "f" and not np.isfinite(array).all():
-                i = int(np.flatnonzero(~np.isfinite(array.ravel()))[0])
-                raise self.bad(
-                    name, f"has a non-finite value ({array.ravel()[i]}) at flat index {i}"
-                )
+            if kind == "f":
+                self.check_finite(name, array)
             if values is not None and array.size:
                 self.check_range(name, array.ravel(), values(z))
             arrays[name] = array
@@ -474,6 +471,12 @@ class _Archive:
                 f"is {arrays['fc.group_sizes'].tolist()}, the inputs' groups count {counts.tolist()}",
             )
         return arrays
+
+    def check_finite(self, name: str, array: np.ndarray) -> None:
+        """``ValueError`` at the first NaN or infinity of the float array ``array``."""
+        if not np.isfinite(array).all():
+            i = int(np.flatnonzero(~np.isfinite(array.ravel()))[0])
+            raise self.bad(name, f"has a non-finite value ({array.ravel()[i]}) at flat index {i}")
 
     def check_range(self, name: str, flat: np.ndarray, ranges) -> None:
         """``ValueError`` at the first value outside its range (one range for all, or one per element)."""
@@ -492,6 +495,8 @@ class _Archive:
             array = self.array(name, left)
             if array.dtype.kind not in "biufU":
                 raise self.bad(name, f"is {array.dtype}, expected numbers or text")
+            if array.dtype.kind == "f":  # what the world restores must be as sound as the agent
+                self.check_finite(name, array)
             left -= array.nbytes
             state[name[len("world.") :]] = array
         unknown = set(self.members) - set(_ARRAYS) - _RETIRED_ARRAYS - set(names) - {"meta"}

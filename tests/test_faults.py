@@ -201,6 +201,14 @@ def test_a_header_declaring_a_vast_shape_is_refused_without_a_memory_error(agent
             r"'rl.value' is <U1 of shape \(\d+,\), expected floats",
         ),
         ({"world__x": np.ones(2)}, None),
+        (
+            {"world__attr.position": np.array(np.nan)},
+            r"'world.attr.position' has a non-finite value \(nan\)",
+        ),
+        (
+            {"world__physics": np.array([0.0, np.inf])},
+            r"'world.physics' has a non-finite value \(inf\) at flat index 1",
+        ),
         ({"stray": np.ones(2)}, r"'stray' is not part of a BECCA agent file"),
     ],
 )
