@@ -4,7 +4,10 @@ Builds the wheel (``pip wheel --no-deps --no-build-isolation``, with the dev ext
 setuptools), installs it into a new venv, and from a directory outside the checkout runs
 ``becca run mural``, ``becca new-world w --from mural`` with that world's test, and
 ``becca check-world mural``: all of them need the textures and scenes, which must come
-from the installed package, not from the repository.
+from the installed package, not from the repository. Then the ecosystem round trips of
+docs/ecosystem.md from the wheel: a MuJoCo Gymnasium task, the flat-reward warning and
+progress lines, a Minari export and its ``recover_environment()``, PPO after a render,
+world options through ``gymnasium.make``, the report as a Figure and the Foxglove layout.
 
 To stay within about a minute, the new venv does not download the dependencies again:
 it sees the dev environment's installed packages through a ``.pth`` path entry (so not
@@ -17,6 +20,7 @@ dependencies from the package index instead, as a user's would (a few minutes).
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -200,3 +204,55 @@ def test_installed_commands_run_outside_the_repository(installed):
     # A generous step-cost bar: this test is about the package, not about the machine's speed.
     checked = run([becca, "check-world", "mural", "--bar", "1000"], work, env)
     assert "OK: no problems found" in checked.stdout
+
+
+# Run in the wheel's venv: the round trips docs/ecosystem.md promises, on what the wheel installed.
+ROUND_TRIPS = """
+import json, sys
+import gymnasium
+import minari
+import numpy as np
+import worlds  # loads triton (torch's, from the ppo extra) before any world loads Mesa's LLVM
+from testbed import logs
+from testbed.report import report_figure
+
+env = gymnasium.make("becca/mural-v0", n_pixels=7, render_mode="rgb_array")  # options as keywords
+env.reset(seed=0)
+frame = env.render()
+from stable_baselines3 import PPO
+model = PPO("MlpPolicy", env, n_steps=128, batch_size=64, n_epochs=1, seed=0, verbose=0)
+model.learn(total_timesteps=256)  # segfaulted after a render before
+dataset = minari.load_dataset("becca/mural-v0")
+recovered = dataset.recover_environment()  # raised "env_spec is None" before
+(episode,) = list(dataset.iterate_episodes())
+print(json.dumps({
+    "observation_shape": env.observation_space.shape[0],
+    "frame_std": float(frame.std()),
+    "ppo_steps": int(model.num_timesteps),
+    "recovered_holds_steps": all(recovered.observation_space.contains(o) for o in episode.observations)
+    and all(recovered.action_space.contains(a) for a in episode.actions),
+    "encoding": dataset.storage.metadata["observation_encoding"],
+    "figure": type(report_figure(sys.argv[1])).__name__,
+    "layout": logs.FOXGLOVE_LAYOUT.is_file(),
+}))
+"""
+
+
+def test_ecosystem_round_trips_from_the_wheel(installed, tmp_path):
+    bin_dir, _, work, env = installed
+    becca = str(bin_dir / "becca")
+    env = {**env, "MINARI_DATASETS_PATH": str(tmp_path / "datasets")}
+    ran = run([becca, "run", "gym:InvertedPendulum-v5", "--steps", "100", "--quiet"], work, env)
+    assert "steps           100" in ran.stdout  # a MuJoCo Gymnasium task, from the worlds extra
+    flat = run([becca, "run", "dmc:finger-spin", "--steps", "2000", "--agent", "random"], work, env)
+    assert "the reward was 0 on each of the first 2,000 steps" in flat.stderr
+    assert "\r" not in flat.stderr and "step 2,000 of 2,000 (100%)" in flat.stderr
+    log = str(work / "mural.mcap")
+    run([becca, "run", "mural", "--steps", "60", "--quiet", "--record", log, "--force"], work, env)
+    run([becca, "export", log, "--minari", "becca/mural-v0"], work, env)
+    done = run([str(bin_dir / "python"), "-c", ROUND_TRIPS, log], work, env)
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result["observation_shape"] == 98 and result["frame_std"] > 1.0
+    assert result["ppo_steps"] == 256 and result["recovered_holds_steps"]
+    assert result["encoding"].startswith("the observation vector of the BECCA world 'mural'")
+    assert result["figure"] == "Figure" and result["layout"]
