@@ -17,6 +17,7 @@ import json
 import math
 import os
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any, Self, TypeVar
 
@@ -364,7 +365,14 @@ class _Archive:
                 )
                 shape, fortran, dtype = read(f)
                 offset = f.tell()
-        except (ValueError, OSError, EOFError, zipfile.BadZipFile, RuntimeError) as error:
+        except (
+            ValueError,
+            OSError,
+            EOFError,
+            zipfile.BadZipFile,
+            RuntimeError,
+            zlib.error,
+        ) as error:
             raise self.bad(name, f"has no valid .npy header ({error})") from None
         if dtype.hasobject:
             raise self.bad(name, "holds Python objects (pickle), which this format never loads")
@@ -390,7 +398,7 @@ class _Archive:
                 np.lib.format.read_magic(f)
                 f.read(self.members[name].file_size - nbytes - f.tell())
                 data = f.read(nbytes)
-        except (OSError, EOFError, zipfile.BadZipFile, ValueError) as error:
+        except (OSError, EOFError, zipfile.BadZipFile, ValueError, zlib.error) as error:
             raise self.bad(name, f"cannot be read (truncated or corrupt: {error})") from None
         if len(data) != nbytes:
             raise self.bad(name, f"is truncated: {len(data)} of {nbytes} bytes")

@@ -240,6 +240,25 @@ def test_the_state_is_checked_whole_at_load(agent_file, tmp_path, arrays, messag
         Agent.load(path)
 
 
+@pytest.mark.parametrize("member", ["meta", "rl.cause_working_memory"])
+def test_a_damaged_compressed_member_names_the_file_and_the_member(agent_file, tmp_path, member):
+    """A member whose deflate stream is broken: zlib's own error ('invalid block type', ...)
+    came out as a traceback."""
+    data = bytearray(agent_file.read_bytes())
+    with zipfile.ZipFile(agent_file) as archive:
+        info = archive.getinfo(member + ".npy")
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+    data[start : start + info.compress_size] = b"\xff" * info.compress_size
+    damaged = tmp_path / "damaged.npz"
+    damaged.write_bytes(bytes(data))
+    with pytest.raises(
+        ValueError,
+        match=rf"damaged.npz: agent file field '{re.escape(member)}' has no valid .npy header "
+        r"\(Error -3 while decompressing data",
+    ):
+        Agent.load(damaged)
+
+
 def test_a_file_that_is_not_an_npz_gets_our_message(tmp_path):
     text = tmp_path / "notes.npz"
     text.write_bytes(b"\x93NUMPY not really" + bytes(100))
