@@ -15,7 +15,8 @@ the dev environment's editable install of this project, whose import hook only a
 directory's own ``.pth`` files would start), the wheel is installed into it from the
 local file only (``--no-index``), and ``pip check`` verifies that every requirement the
 wheel declares is met. With ``BECCA_WHEEL_TEST_FULL_INSTALL=1`` the venv gets the
-dependencies from the package index instead, as a user's would (a few minutes).
+dependencies from the package index instead, as a user's would, with the minari and ppo
+extras the round trips need (a few minutes; torch is large).
 """
 
 from __future__ import annotations
@@ -104,7 +105,7 @@ def installed(tmp_path_factory):
     if os.environ.get(FULL_INSTALL) == "1":
         # Everything from the package index (pip's cache helps): minutes, not for every run.
         run(
-            pip + ["--python", str(python), "install", "-q", f"{wheel}[testbed]"],
+            pip + ["--python", str(python), "install", "-q", f"{wheel}[testbed,minari,ppo]"],
             tmp,
             env,
         )
