@@ -88,21 +88,6 @@ def site(tmp_path, monkeypatch):
     return site
 
 
-@pytest.fixture
-def registry(monkeypatch):
-    """A copy of the registry and its problems for the test, and no world variables from the caller's environment."""
-    worlds.available()
-    monkeypatch.setattr(worlds.registry, "_REGISTRY", dict(worlds.registry._REGISTRY))
-    monkeypatch.setattr(worlds.registry, "_PROBLEMS", list(worlds.registry._PROBLEMS))
-    monkeypatch.delenv(worlds.WORLDS_DIR_VARIABLE, raising=False)
-    monkeypatch.delenv(worlds.WORLD_MODULES_VARIABLE, raising=False)
-    before = set(sys.modules)
-    yield
-    for name in set(sys.modules) - before:
-        if name.endswith("_worlds") or name.startswith(worlds.registry.FILE_PACKAGE + "."):
-            del sys.modules[name]
-
-
 def test_plugins_are_found_and_broken_ones_skipped_with_a_message(
     site, registry, monkeypatch, caplog
 ):

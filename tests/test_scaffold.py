@@ -16,18 +16,6 @@ from testbed.scaffold import TEMPLATES, class_name
 BECCA = [sys.executable, "-m", "testbed.cli"]
 
 
-@pytest.fixture
-def registry(monkeypatch):
-    """A copy of the registry for the test: worlds it registers are gone afterwards."""
-    worlds.available()
-    monkeypatch.setattr(worlds.registry, "_REGISTRY", dict(worlds.registry._REGISTRY))
-    before = set(sys.modules)
-    yield
-    for name in set(sys.modules) - before:
-        if name.startswith(worlds.registry.FILE_PACKAGE + "."):
-            del sys.modules[name]
-
-
 def environment(**variables: str) -> dict[str, str]:
     env = {
         k: v
