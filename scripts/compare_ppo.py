@@ -185,6 +185,18 @@ def table(cells: list[dict], steps: int, seeds: int, n_steps: int) -> str:
     return "\n".join(lines)
 
 
+def doc_section(cells: list[dict], steps: int) -> tuple[str, str]:
+    """The default section of docs/benchmarks.md for a table of ``cells`` at ``steps`` steps,
+    and its title: BECCA alone, the peers alone (random, Q-learning, PPO, DQN), or both."""
+    agents = {cell["agent"] for cell in cells}
+    size = f"{steps // 1000}k" if steps % 1000 == 0 else str(steps)
+    if agents == {"becca"}:
+        return f"becca-{size}", f"BECCA at {steps:,} steps"
+    if "becca" not in agents:
+        return f"peers-{size}", f"The peers at {steps:,} steps"
+    return f"beside-{size}", f"Peers beside BECCA ({steps:,} steps)"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -211,7 +223,10 @@ def main(argv: list[str] | None = None) -> int:
         "--json", type=Path, default=None, help="also write the cells to this JSON file"
     )
     parser.add_argument(
-        "--section", default="ppo", help="the docs/benchmarks.md section to write (default: ppo)"
+        "--section",
+        default=None,
+        help="the docs/benchmarks.md section to write, one per table, replaced on every run "
+        "(default: becca-<K>k for BECCA alone, peers-<K>k for the others, beside-<K>k for both)",
     )
     parser.add_argument(
         "--algorithms",
@@ -275,13 +290,10 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(cells, indent=1))
     if not args.no_doc:
-        title = (
-            "PPO beside BECCA"
-            if args.section == "ppo"
-            else f"Peers beside BECCA ({args.steps:,} steps)"
-        )
-        benchdoc.update_section(args.section, f"## {title}\n\n" + markdown)
-        print(f"written to {benchdoc.DOC} (section {args.section!r})", file=sys.stderr)
+        section, title = doc_section(cells, args.steps)
+        section = args.section or section
+        benchdoc.update_section(section, f"## {title}\n\n" + markdown)
+        print(f"written to {benchdoc.DOC} (section {section!r})", file=sys.stderr)
     return 0
 
 

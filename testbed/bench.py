@@ -34,6 +34,7 @@ import numpy as np
 from becca.baselines import KINDS as AGENTS
 
 from . import benchdoc
+from .benchdoc import revision  # noqa: F401  (the benchmark's API: bench.revision())
 from .cell import (  # noqa: F401  (the benchmark's API: one cell, run and scored)
     CURVE_POINTS,
     CellResult,
@@ -60,7 +61,7 @@ CLASSIC_WORLDS = (
 )
 
 # Mean reward per step that BECCA 0.6.2 reported on its own versions of these worlds
-# (REFERENCE.md section 4): trained 1e4 steps, then tested 1e4 steps.
+# (its benchmark, brohrer/becca; docs/paper.md, "Sources"): trained 1e4 steps, then tested 1e4.
 PUBLISHED_0_6_2 = {
     "grid_1D": 0.890,
     "grid_1D_delay": 0.642,
@@ -73,26 +74,8 @@ PUBLISHED_0_6_2 = {
     "fruit": 0.998,
 }
 
-REPO = Path(__file__).resolve().parents[1]
 # Beside the benchmarks page: the checkout's docs/, or ./docs for an installed package.
 DOC_FIGURE = benchdoc.DOC.parent / "figures" / "bench_classic.png"
-
-
-def revision() -> str | None:
-    """The git commit the code ran from, with ``-dirty`` when the working tree has changes; None outside git."""
-    import subprocess
-
-    try:
-        done = subprocess.run(
-            ["git", "describe", "--always", "--dirty"],
-            cwd=REPO,
-            capture_output=True,
-            text=True,
-            timeout=10,
-        )
-    except (OSError, subprocess.TimeoutExpired):
-        return None
-    return done.stdout.strip() or None if done.returncode == 0 else None
 
 
 def run_bench(

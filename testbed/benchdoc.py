@@ -1,8 +1,9 @@
 """Write a benchmark's results into its own section of docs/benchmarks.md.
 
-Each benchmark script owns one section, delimited by HTML comments, and replaces
-only that section, so scripts can be rerun in any order. Every section is stamped
-with the date and the machine it was measured on.
+Each benchmark script owns one section (one table), delimited by HTML comments, and
+replaces only that section, so scripts can be rerun in any order and the file holds the
+current run of each table; older runs stay in git. Every section is stamped with the date,
+the commit (and whether the tree had uncommitted changes) and the machine it was measured on.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import datetime
 import os
 import platform
 import re
+import subprocess
 from pathlib import Path
 
 
@@ -27,7 +29,10 @@ def docs_dir() -> Path:
 
 
 DOC = docs_dir() / "benchmarks.md"
-HEADER = "# Benchmarks\n\nEvery figure here was produced by the script named in its section, on the machine and date stated there.\n"
+HEADER = (
+    "# Benchmarks\n\nEvery table here is the current run of the script named in its section, "
+    "stamped with the date, the commit and the machine it ran on; older runs are in git.\n"
+)
 
 
 def machine() -> str:
@@ -49,8 +54,35 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores{mem}, {platform.system()} {platform.release()}, Python {platform.python_version()}"
 
 
+def revision() -> str | None:
+    """The git commit the code ran from, with ``-dirty`` when the working tree has changes; None outside git."""
+    try:
+        done = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=Path(__file__).resolve().parents[1],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return done.stdout.strip() or None if done.returncode == 0 else None
+
+
+def commit_note() -> str:
+    """The commit as the stamp says it: ``commit c7b5b04``, ``commit c7b5b04 with uncommitted
+    changes``, or ``no git commit`` (an installed package)."""
+    found = revision()
+    if found is None:
+        return "no git commit"
+    if found.endswith("-dirty"):
+        return f"commit {found.removesuffix('-dirty')} with uncommitted changes"
+    return f"commit {found}"
+
+
 def stamp() -> str:
-    return f"Measured {datetime.date.today().isoformat()} on {machine()}."
+    """The line under every section: the date, the commit (:func:`commit_note`) and the machine."""
+    return f"Measured {datetime.date.today().isoformat()} at {commit_note()} on {machine()}."
 
 
 def update_section(name: str, markdown: str, doc: Path = DOC) -> None:

@@ -301,3 +301,28 @@ def test_cells_report_as_they_end_and_can_be_recorded(tmp_path):
     assert episode.metadata["sweep"] == "test" and episode.rewards.shape == (50,)
     # with 50 steps and 100 curve points the curve is the reward of every step
     np.testing.assert_allclose(episode.rewards, cells[0].curve)
+
+
+def test_the_stamp_names_the_date_the_commit_and_the_machine(monkeypatch):
+    from testbed import benchdoc
+
+    monkeypatch.setattr(benchdoc, "revision", lambda: "abc1234-dirty")
+    assert " at commit abc1234 with uncommitted changes on " in benchdoc.stamp()
+    monkeypatch.setattr(benchdoc, "revision", lambda: "abc1234")
+    line = benchdoc.stamp()
+    assert line.startswith("Measured 20") and " at commit abc1234 on " in line
+    assert benchdoc.machine() in line
+    monkeypatch.setattr(benchdoc, "revision", lambda: None)
+    assert " at no git commit on " in benchdoc.stamp()
+
+
+def test_the_revision_is_this_checkouts_head():
+    import subprocess
+
+    from testbed import benchdoc
+
+    head = subprocess.run(
+        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=benchdoc.DOC.parents[1]
+    ).stdout.strip()
+    described = benchdoc.revision().removesuffix("-dirty")
+    assert head.startswith(described.rsplit("-g", 1)[-1])  # a tag's name, then -N-g<hash>
