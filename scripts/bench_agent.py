@@ -190,7 +190,8 @@ def main() -> None:
         "",
         f"Peak memory (resident set, whole Python process) after 100,000 steps at 58 inputs, default config: "
         f"**{memory['peak_rss_mb']:.0f} MB** (target <= 1 GB; {memory['groups']} groups, {memory['features']} features, {memory['pairs']} pairs).",
-        "For comparison, REFERENCE.md: the last public BECCA release needs 2,600 us per step on a 9-sensor world.",
+        "For comparison, BECCA 10, the last public release (brohrer/becca), needs 2,600 us per step on grid_1D "
+        '(docs/paper.md, "Sources").',
         "",
         f"In real worlds, default config, seed 0, {WORLD_STEPS:,} steps: the agent's own time per step (the world's",
         f"rendering and physics not included), median of each block of {BLOCK:,} steps and of the last 2,000 (target",
