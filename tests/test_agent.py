@@ -35,6 +35,7 @@ def test_agent_senses_observation_and_previous_action():
     assert action.shape == (8,) and ((action == 0) | (action == 1)).all() and action.sum() <= 1
 
 
+@pytest.mark.slow
 def test_agent_learns_a_contextual_bandit_far_better_than_chance():
     """Over ten seeds every run is far better than chance, and most solve all three contexts.
     Not every one does: in 6 runs of 20 (docs/notebook/experiments.md, "a contextual bandit left on a
@@ -48,6 +49,7 @@ def test_agent_learns_a_contextual_bandit_far_better_than_chance():
     assert (last_half > 0.95).sum() >= 8, last_half
 
 
+@pytest.mark.slow
 def test_same_seed_same_actions_bit_for_bit():
     rng = np.random.default_rng(3)
     stream = rng.random((600, 6))
@@ -68,6 +70,7 @@ def _stream(seed, steps, n=6):
     ), rng.uniform(-1, 1, steps)
 
 
+@pytest.mark.slow
 def test_save_and_load_continue_exactly(tmp_path):
     stream, rewards = _stream(4, 1200)
     agent = Agent(6, 4, config=Config(correlation_rate=0.02), seed=9)
@@ -212,6 +215,7 @@ def test_bad_construction_arguments():
         Config(learner="magic")
 
 
+@pytest.mark.slow
 def test_state_stays_within_the_caps_in_a_long_run():
     config = Config.paper().replace(
         max_features=20, max_groups=5, max_pairs=300, correlation_rate=0.02

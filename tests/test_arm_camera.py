@@ -20,6 +20,7 @@ def arm():
     world.close()
 
 
+@pytest.mark.slow
 def test_shapes_and_ranges(arm):
     assert isinstance(arm, ArmCamera)
     assert arm.n_observations == 2 * 25 + 2 * 7 and arm.n_actions == 8
@@ -37,6 +38,7 @@ def test_shapes_and_ranges(arm):
     np.testing.assert_allclose(low + decoded * (high - low), arm.physics.joint_angles(), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_same_seed_same_run(arm):
     actions = random_one_hot_actions(arm.n_actions, 60, 3)
     first, second = rollout(arm, actions, seed=4), rollout(arm, actions, seed=4)
@@ -45,6 +47,7 @@ def test_same_seed_same_run(arm):
     assert not np.array_equal(first[0], rollout(arm, actions, seed=5)[0])
 
 
+@pytest.mark.slow
 def test_expert_centres_the_patch_and_beats_random(arm):
     arm.reset(seed=0)
     expert = [arm.step(arm.expert_action())[1] for _ in range(60)]

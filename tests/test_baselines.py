@@ -89,6 +89,7 @@ def test_q_learning_is_deterministic_under_a_seed():
     assert not np.array_equal(first.actions, other.actions)
 
 
+@pytest.mark.slow
 def test_q_learning_learns_a_contextual_bandit_better_than_random():
     random = becca.run(RandomAgent(3, seed=0), ContextualBandit(), 3000, seed=0)
     assert random.last_half_mean < 0.35  # 1 in 4 choices is right

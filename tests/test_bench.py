@@ -16,6 +16,7 @@ from testbed import bench
 from testbed.cli import main
 
 
+@pytest.mark.slow
 def test_bench_command_two_worlds_two_agents(capsys, tmp_path):
     out = tmp_path / "bench"
     status = main(
@@ -247,6 +248,7 @@ def test_write_doc_section_and_figure(tmp_path):
     assert matplotlib.image.imread(figure).shape[0] > 100
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_the_parent_stops_workers_and_keeps_their_steps():
     # Four cells far too long to finish; Ctrl-C reaches only this (the parent) process.
     steps = 2_000_000
@@ -265,6 +267,7 @@ def test_ctrl_c_in_the_parent_stops_workers_and_keeps_their_steps():
         assert 0 < c.steps < steps and len(c.curve) == 100
 
 
+@pytest.mark.slow
 def test_a_rendering_mujoco_world_runs_in_worker_processes():
     # arm_camera renders its 5x5 view with MuJoCo's offscreen OpenGL at every step
     specs = [
@@ -279,6 +282,7 @@ def test_a_rendering_mujoco_world_runs_in_worker_processes():
     assert here.curve == pytest.approx(cells[0].curve)
 
 
+@pytest.mark.slow
 def test_cells_report_as_they_end_and_can_be_recorded(tmp_path):
     from testbed.logs import read
 

@@ -133,6 +133,7 @@ def test_mountain_car_pays_the_goal_and_not_the_cost_in_the_settings_unit():
     assert set(rewards) == {0.0}  # random play does not reach the goal: no signal, no cost
 
 
+@pytest.mark.slow
 def test_after_bsuites_episodes_the_world_idles_without_touching_the_task(tmp_path):
     world = worlds.make("bsuite:bandit/0", results_dir=str(tmp_path))
     world.reset(seed=0)

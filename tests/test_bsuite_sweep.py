@@ -24,6 +24,7 @@ def swept(tmp_path_factory):
     return out, result
 
 
+@pytest.mark.slow
 def test_each_run_goes_to_bsuites_length_and_its_csv_is_complete(swept):
     out, result = swept
     assert (result["ran"], result["skipped"], result["failed"]) == (8, 0, 0)
@@ -37,6 +38,7 @@ def test_each_run_goes_to_bsuites_length_and_its_csv_is_complete(swept):
         assert float(row["wall_seconds"]) > 0 and float(row["ms_per_step"]) > 0
 
 
+@pytest.mark.slow
 def test_a_rerun_skips_complete_runs_and_reruns_a_cut_one(swept):
     out, _ = swept
     again = bsuite_sweep.run(["bandit/0", "memory_len/0"], ["random", "qlearning"], [0, 1], out)
@@ -54,6 +56,7 @@ def test_a_rerun_skips_complete_runs_and_reruns_a_cut_one(swept):
     assert bsuite_sweep.is_complete(out, "random", 1, "memory_len/0")
 
 
+@pytest.mark.slow
 def test_bsuites_analysis_scores_the_runs_into_a_table_and_plots(swept):
     out, _ = swept
     paths = bsuite_score.write_report(out)
@@ -73,6 +76,7 @@ def test_bsuites_analysis_scores_the_runs_into_a_table_and_plots(swept):
     assert "### By capability" in section and "### Cost" in section
 
 
+@pytest.mark.slow
 def test_deep_seas_analysis_runs_under_pandas_2(tmp_path):
     """bsuite's deep_sea score calls Series.append, gone in pandas 2 (patched in one place)."""
     world = worlds.make(
@@ -117,6 +121,7 @@ def test_the_command_refuses_a_bad_id_in_one_line(tmp_path, capsys):
     assert "unknown agent 'sarsa'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_dqn_learns_through_the_gymnasium_shim_on_bsuites_task(tmp_path):
     from stable_baselines3 import DQN
     from stable_baselines3.common.env_checker import check_env

@@ -131,6 +131,7 @@ def test_each_mistake_is_caught_and_named(broken, check, message):
     assert f"PROBLEM ({check})" in report.format()
 
 
+@pytest.mark.slow
 def test_slow_step_is_flagged_against_the_bar():
     report = worlds.check(Slow(), steps=25)  # the default 1 ms bar; each step sleeps 5 ms
     assert report.checks_failed() == {"speed"}, report.format()

@@ -69,6 +69,7 @@ def test_same_seed_same_actions_give_the_same_run(name):
     assert not (np.array_equal(first[0], other[0]) and np.array_equal(first[1], other[1]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CLASSIC)
 def test_expert_beats_random_and_is_near_the_best(name):
     best = CLASSIC[name][2]

@@ -81,6 +81,7 @@ def test_parse_options():
 # becca worlds ----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_worlds_lists_names_descriptions_and_sources(capsys):
     status, out, _ = run_cli(capsys, "worlds")
     assert status == 0
@@ -104,6 +105,7 @@ def test_run_draws_a_bar_where_stderr_is_a_terminal(capsys, monkeypatch):
     assert status == 0 and "300/300" in err and "mean_reward" in err
 
 
+@pytest.mark.slow
 def test_run_prints_summary_matching_the_benchmark_cell(capsys, tmp_path):
     plot = tmp_path / "reward.png"
     status, out, err = run_cli(
@@ -266,6 +268,7 @@ def test_ctrl_c_keeps_what_was_done(capsys, tmp_path, monkeypatch):
     assert_png(plot)
 
 
+@pytest.mark.slow
 def test_console_script_errors_without_traceback():
     done = subprocess.run(
         [str(BECCA), "run", "no_such_world", "--steps", "3"],
@@ -366,6 +369,7 @@ def test_record_writes_a_log_and_never_overwrites_without_force(capsys, tmp_path
     assert status == 0 and read(log).rewards.shape == (10,)
 
 
+@pytest.mark.slow
 def test_replay_and_report_a_recorded_run(capsys, tmp_path):
     import cv2
 

@@ -102,6 +102,7 @@ def test_version(capsys):
     assert done.value.code == 0 and capsys.readouterr().out.strip() == "becca 0.1.0"
 
 
+@pytest.mark.slow
 def test_a_closed_pipe_ends_output_quietly_and_loses_nothing(tmp_path):
     # `becca run ... | head -1`: the reader is gone before the summary is printed.
     save = tmp_path / "agent.npz"

@@ -62,6 +62,7 @@ def _one_state(agent, steps, paying=0):
     return np.array(rewards)
 
 
+@pytest.mark.slow
 def test_the_optimism_bonus_fades_with_experience_and_is_not_learned():
     agent = Agent(3, 3, seed=0)
     rl = agent.learner
@@ -232,6 +233,7 @@ def test_the_reward_potential_is_the_worth_of_a_reward_the_inputs_predict():
         np.testing.assert_allclose(value.values(phi), value.potential_of(phi))  # theta is 0
 
 
+@pytest.mark.slow
 def test_a_learned_persistence_values_a_departure_from_the_mean_for_as_long_as_it_lasts():
     """x drifts back to 0.5 by AR(1) with rho = 0.6 and the reward is x: r_hat fits x, its
     persistence is 0.6, and the potential is mu / (1 - discount) + (x - mu) / (1 - discount x
@@ -333,6 +335,7 @@ def _fitted(floor, noise, seed=7):
     return value, ones
 
 
+@pytest.mark.slow
 def test_below_the_fit_floor_r_hat_is_not_trusted_and_the_potential_is_0():
     """x plus noise of twice its spread: r_hat explains about a fifth of the reward. With no
     floor the potential is weighted by that R^2; with a floor of 0.5 it is not trusted at
@@ -359,6 +362,7 @@ def test_above_the_fit_floor_the_trust_is_the_part_of_r2_above_it():
     assert value.potential_of(phi) == pytest.approx(value.trust() * r_hat / (1 - 0.9))
 
 
+@pytest.mark.slow
 def test_a_floor_over_every_r2_turns_both_options_off():
     """The potential and the lookahead are weighted by the trust in r_hat: under a floor that
     the fit never reaches, an agent with both options chooses what an agent without them does

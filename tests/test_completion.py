@@ -32,6 +32,7 @@ def complete(line: str, cwd) -> list[str]:
     return [word.strip() for word in done.stdout.splitlines() if word.strip()]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("line", "expected"),
     [

@@ -121,6 +121,7 @@ def _hold_along_a_corridor(hold, baseline=False):
     return np.mean(seen, axis=0)
 
 
+@pytest.mark.slow
 def test_holding_a_move_that_pays_later_is_worth_starting():
     # G = change + hold x max(0, G after): from place 3, 1; from 2, -0.1 + 0.9 x 1 = 0.8; from
     # 1, 0.62; from 0, 0.458. Without the hold each place's one-step change.
@@ -137,6 +138,7 @@ def test_holding_a_move_that_pays_later_is_worth_starting():
     )
 
 
+@pytest.mark.slow
 def test_the_learner_learns_the_held_change_on_its_own_transitions():
     """On the ladder a climb raises r_hat at every rung: held, it is worth more than one step's
     change at the bottom, where the most rungs are left to climb."""
@@ -167,6 +169,7 @@ def _conjoined_ladder(steps, weight=2.0, seed=0):
     return agent, _climb(agent, steps)
 
 
+@pytest.mark.slow
 def test_the_lookahead_adds_the_models_change_to_the_pairs_effect():
     agent, _ = _conjoined_ladder(3000)
     learner = agent.learner
@@ -205,6 +208,7 @@ def test_without_the_weight_there_is_no_model():
     assert agent.learner.model.reward_effect[: agent.n_pairs].any()  # the pairs' effects still
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("hold", [0.0, 0.9])
 def test_the_conjunction_model_survives_a_save(tmp_path, hold):
     config = Config(effect_lookahead=1.0, conjunction_effect=1.0, conjunction_hold=hold)

@@ -42,6 +42,7 @@ def test_the_offset_drifts_within_its_bound_and_scores_are_the_wrapped_worlds():
     assert world.n_actions == worlds.make("grid_1D").n_actions and world.has_expert
 
 
+@pytest.mark.slow
 def test_same_seed_same_stream_and_a_real_mural_inside():
     a = _run("distracted:mural", 20, seed=1, n_noise=4, n_drift=2)
     b = _run("distracted:mural", 20, seed=1, n_noise=4, n_drift=2)

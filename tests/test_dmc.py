@@ -24,6 +24,7 @@ def reacher():
     world.close()
 
 
+@pytest.mark.slow
 def test_reacher_shapes_and_encoding(reacher):
     assert isinstance(reacher, DmcWorld)
     assert reacher.element_names == [
@@ -96,6 +97,7 @@ def test_reward_mapping_is_affine(reacher):
     np.testing.assert_allclose(mapped, 2 * native - 1)
 
 
+@pytest.mark.slow
 def test_render(reacher):
     reacher.reset(seed=0)
     frame = reacher.render()
@@ -129,6 +131,7 @@ def test_unknown_suite_task_lists_the_tasks():
         worlds.make("dmc:reacher")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "options, message",
     [

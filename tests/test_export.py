@@ -31,6 +31,7 @@ def record(name: str, steps: int, path, seed: int = 0, **options):
     return path
 
 
+@pytest.mark.slow
 def test_mural_log_round_trips_through_minari(tmp_path, capsys):
     log_path = record("mural", 60, tmp_path / "mural.mcap")
     assert main(["export", str(log_path), "--minari", "becca/mural-v0"]) == 0
@@ -50,6 +51,7 @@ def test_mural_log_round_trips_through_minari(tmp_path, capsys):
     assert dataset.observation_space.shape == (50,) and dataset.action_space.shape == (8,)
 
 
+@pytest.mark.slow
 def test_recover_environment_gives_the_env_whose_spaces_hold_the_steps(tmp_path):
     record("mural", 40, tmp_path / "mural.mcap")
     assert main(["export", str(tmp_path / "mural.mcap"), "--minari", "becca/mural-v0"]) == 0
@@ -99,6 +101,7 @@ def test_gym_world_datasets_say_their_observations_are_beccas_encoding(tmp_path)
         env.close()
 
 
+@pytest.mark.slow
 def test_gym_episodes_become_minari_episodes_with_terminations(tmp_path):
     runs = tmp_path / "runs"
     runs.mkdir()
@@ -130,6 +133,7 @@ def test_gym_episodes_become_minari_episodes_with_terminations(tmp_path):
     assert sum(bool(e.terminations[-1]) for e in episodes) == sum(falls)
 
 
+@pytest.mark.slow
 def test_existing_dataset_and_mixed_worlds_are_refused(tmp_path, capsys):
     mural = record("grid_1D", 20, tmp_path / "grid.mcap")
     assert main(["export", str(mural), "--minari", "grid-v0"]) == 0

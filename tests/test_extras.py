@@ -55,6 +55,7 @@ def run_without(module: str, argv: list[str], cwd) -> subprocess.CompletedProces
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("module", "argv", "needs", "install"),
     [

@@ -75,6 +75,7 @@ def _peak_bytes(call) -> int:
     return peak
 
 
+@pytest.mark.slow
 def test_a_zip_bomb_is_refused_from_the_archive_directory_before_decompressing(
     agent_file, tmp_path
 ):
@@ -106,6 +107,7 @@ def test_a_zip_bomb_is_refused_from_the_archive_directory_before_decompressing(
     assert _peak_bytes(lambda: Agent.load(bomb)) < 2**25
 
 
+@pytest.mark.slow
 def test_metadata_sizes_are_capped_before_allocating(agent_file, tmp_path):
     """An 18 KB file whose config says max_features=20000 would allocate 3.2 GB: refused at once."""
     config = json.loads(str(_members(agent_file)["meta"]))["config"]
@@ -136,6 +138,7 @@ def test_metadata_sizes_are_capped_before_allocating(agent_file, tmp_path):
         assert _peak_bytes(lambda path=path: Agent.load(path)) < 2**24
 
 
+@pytest.mark.slow
 def test_a_header_declaring_a_vast_shape_is_refused_without_a_memory_error(agent_file, tmp_path):
     header = io.BytesIO()
     np.lib.format.write_array_header_1_0(
@@ -438,6 +441,7 @@ def test_every_world_refuses_step_render_and_reset_after_close_with_one_line(nam
         assert str(error.value) == f"world {name!r}: {call} after close(); make a new world"
 
 
+@pytest.mark.slow
 def test_seed_minus_one_names_the_option():
     done = subprocess.run(
         [sys.executable, "-m", "testbed.cli", "run", "grid_1D", "--seed", "-1"],
@@ -453,6 +457,7 @@ def test_seed_minus_one_names_the_option():
 # --- Plugins ---------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_plugins_that_exit_interrupt_or_take_a_prefix_are_skipped_and_listed(tmp_path):
     from test_plugins import DEMO, distribution
 
@@ -540,6 +545,7 @@ def _wait_for(path: Path, process: subprocess.Popen) -> None:
         time.sleep(0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, after", _TRIALS)
 def test_sigint_and_sigterm_end_at_a_step_boundary_with_log_agent_and_summary_agreeing(
     tmp_path, name, after
@@ -578,6 +584,7 @@ def line_value(out: str, label: str) -> str:
     return line.split()[-1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("after", _KILL_AFTER[5:])
 def test_sigkill_leaves_the_previous_save_intact_and_the_log_readable(tmp_path, after):
     import signal
@@ -617,6 +624,7 @@ _SECOND_SIGNALS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("second, gap", _SECOND_SIGNALS)
 def test_a_second_signal_during_the_final_save_is_noted_and_the_agent_and_log_are_kept(
     tmp_path, second, gap
@@ -744,6 +752,7 @@ def _on_a_small_disk(argv: list[str], small: Path, size: int) -> subprocess.Comp
 _FULL = r"(No space left on device|File too large)"
 
 
+@pytest.mark.slow
 def test_a_full_disk_under_the_log_ends_the_run_at_a_step_boundary_and_keeps_the_agent(tmp_path):
     """The log on a 1 MiB filesystem, the agent and the plot on a healthy one: the run stops
     when the log's disk is full, saves the agent and the plot for the steps done, prints the
@@ -777,6 +786,7 @@ def test_a_full_disk_under_the_log_ends_the_run_at_a_step_boundary_and_keeps_the
             assert len(logs.read(record)) <= steps
 
 
+@pytest.mark.slow
 def test_a_full_disk_under_the_save_keeps_the_log_and_names_the_file(tmp_path):
     from testbed import logs
 
@@ -803,6 +813,7 @@ def test_a_full_disk_under_the_save_keeps_the_log_and_names_the_file(tmp_path):
 # --- Exact resume ----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("world, half", [("grid_2D", 400), ("mural", 150)])
 def test_save_then_resume_continues_exactly_as_one_run(tmp_path, capsys, world, half):
     """The world's snapshot is saved beside the agent: the two halves earn the rewards of
@@ -908,6 +919,7 @@ def test_bad_outputs_and_steps_are_refused_before_the_first_step(tmp_path, capsy
     assert err.count("\n") == 1 and message.format(tmp=tmp_path) in err, err
 
 
+@pytest.mark.slow
 def test_a_signal_in_the_middle_of_a_step_waits_for_its_end_and_a_vast_run_grows_as_it_goes():
     """SIGTERM sent from inside a callback (the middle of step 4999) lets that step finish,
     then the run ends; a run of 10^12 steps requested holds arrays for the steps done."""
@@ -935,6 +947,7 @@ def test_a_signal_in_the_middle_of_a_step_waits_for_its_end_and_a_vast_run_grows
 # --- Sweeps ----------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_vast_sweep_is_refused_before_it_is_expanded(tmp_path):
     from testbed import sweep
 
@@ -990,6 +1003,7 @@ worlds = ["grid_1D", "fruit"]
 """
 
 
+@pytest.mark.slow
 def test_two_sweeps_on_one_directory_keep_every_finished_cell(tmp_path):
     """Seeds 0-3 and 4-7 into one directory at once. The test holds the directory's lock until
     both sweeps are waiting for it (each names the holder), then lets go: both end well, one
@@ -1047,6 +1061,7 @@ def _descendants(pid: int) -> set[int]:
     return found
 
 
+@pytest.mark.slow
 def test_sweep_workers_exit_when_the_sweep_is_killed_before_its_caller_reaps_it(tmp_path):
     """A SIGKILLed sweep stays a zombie until its caller waits for it; its workers, forkserver
     and resource tracker end all the same (a signal to a zombie succeeds, so they must not
@@ -1130,6 +1145,7 @@ def _forged_log(
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "forge, message",
     [
@@ -1190,6 +1206,7 @@ def _flipped(recorded: Path, path: Path, offset: int, value: int | None = None) 
     return path
 
 
+@pytest.mark.slow
 def test_a_flipped_byte_is_reported_as_corruption_where_it_is(tmp_path, capsys, recorded):
     """Not as a recording cut off: in the metadata record, in a chunk, in the agent snapshot
     (whose CRC the mcap reader skips), each message names the byte where the damaged record
@@ -1223,6 +1240,7 @@ def test_a_flipped_byte_is_reported_as_corruption_where_it_is(tmp_path, capsys, 
     )
 
 
+@pytest.mark.slow
 def test_replay_refuses_a_video_it_cannot_write_before_reading_the_log(tmp_path, capsys, recorded):
     from testbed.cli import main
 
@@ -1239,6 +1257,7 @@ def test_replay_refuses_a_video_it_cannot_write_before_reading_the_log(tmp_path,
     assert main(["replay", str(recorded), "--video", str(tmp_path / "v.mp4")]) == 0
 
 
+@pytest.mark.slow
 def test_sigterm_ends_a_sweep_as_ctrl_c_keeping_the_finished_cells(tmp_path):
     import signal
     import time

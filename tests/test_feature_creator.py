@@ -41,6 +41,7 @@ def test_correlation_estimate_is_pearson_of_the_stream():
     assert corr[0, 0] == 0.0
 
 
+@pytest.mark.slow
 def test_correlated_inputs_nucleate_a_group_and_an_independent_input_never_joins():
     fc = FeatureCreator(4, Config(correlation_rate=0.02))
     stream = correlated_stream(np.random.default_rng(2), 3000)

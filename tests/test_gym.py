@@ -33,6 +33,7 @@ def test_every_registered_world_is_a_gymnasium_env():
     assert {"becca/reach-v0", "becca/arm_camera-v0", "becca/grid_1D-v0"} <= set(gymnasium.registry)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", BECCA_IDS)
 def test_check_env_passes(env_id):
     env = gymnasium.make(env_id)
@@ -68,6 +69,7 @@ def test_world_options_are_plain_keyword_arguments_of_gymnasium_make():
         gymnasium.make("becca/mural-v0", n_pixel=7)
 
 
+@pytest.mark.slow
 def test_multibinary_actions_and_rgb_array_render():
     env = gymnasium.make("becca/reach-v0", render_mode="rgb_array", action_type="multibinary")
     try:
@@ -124,6 +126,7 @@ def test_module_prefixed_id_imports_the_adapter_and_human_mode_is_refused():
         BeccaEnv("grid_1D", action_type="continuous")
 
 
+@pytest.mark.slow
 def test_import_worlds_registers_the_becca_namespace():
     # A fresh interpreter: nothing but `import worlds` has run.
     code = (
@@ -167,6 +170,7 @@ ASYNC_MURAL = (
 )
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(180)
 def test_async_vector_env_with_fork_renders_in_each_worker():
     # The renderer is made by the first frame, in the worker; the parent never renders.
@@ -176,6 +180,7 @@ def test_async_vector_env_with_fork_renders_in_each_worker():
     assert shapes == "(2, 50) (2,)" and float(spread) > 0.01
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(180)
 def test_fork_after_rendering_fails_clearly_instead_of_hanging():
     # Once this process has rendered, a forked worker cannot make an OpenGL context.

@@ -10,6 +10,8 @@ import subprocess
 import venv
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 
 CHECK = """
@@ -31,6 +33,7 @@ print(json.dumps({"third_party": third_party, "file": becca.__file__,
 """
 
 
+@pytest.mark.slow
 def test_pip_install_without_extras_gives_the_agent_with_numpy_alone(tmp_path):
     # Install from a copy of what the package is built from, so the checkout stays clean.
     source = tmp_path / "source"

@@ -167,6 +167,7 @@ def test_step_runs_the_whole_algorithm():
     assert rl.n_pairs > 0 and rl.attended == 49 % 4
 
 
+@pytest.mark.slow
 def test_value_target_bootstraps_from_the_chosen_action():
     """One context; action 0 earns 1 and every other slot (idle and actions 1, 2) earns 0, and
     every action is random (exploration 1). With discount 0.9, the targets of the action taken

@@ -186,6 +186,7 @@ def slider_log(tmp_path_factory):
     return path, result, store, agent
 
 
+@pytest.mark.slow
 def test_recorded_run_reads_back_bit_for_bit(slider_log):
     path, result, store, agent = slider_log
     episode = logs.read(path, images=True)
@@ -234,6 +235,7 @@ def test_recorded_run_reads_back_bit_for_bit(slider_log):
     )
 
 
+@pytest.mark.slow
 def test_iter_steps_matches_read(slider_log):
     path = slider_log[0]
     episode = logs.read(path, images=True)
@@ -456,6 +458,7 @@ def test_bad_recorder_options(tmp_path, options, match):
     assert not (tmp_path / "x.mcap").exists()
 
 
+@pytest.mark.slow
 def test_truncated_file_reads_its_complete_chunks_with_a_warning(tmp_path):
     full = tmp_path / "full.mcap"
     becca.run(
@@ -525,6 +528,7 @@ becca.run(becca.Agent(10, 2, seed=5), Walk(), 10**7, seed=6, callbacks=[Tell(), 
 """
 
 
+@pytest.mark.slow
 def test_sigkill_leaves_a_readable_prefix(tmp_path):
     path = tmp_path / "killed.mcap"
     script = KILLED_RUN.format(tests=str(Path(__file__).parent), path=str(path))

@@ -31,6 +31,7 @@ def _climb(agent, steps, rung=0, reward=0.0):
     return np.array(actions), rung, reward
 
 
+@pytest.mark.slow
 def test_climbing_pairs_raise_the_predicted_reward_and_moving_costs_once():
     # Random actions (exploration 1) visit every rung, so the known answer is learned everywhere.
     learner = _ladder(Config(effect_lookahead=1.0, exploration=1.0), 4000).learner
@@ -80,6 +81,7 @@ def test_a_lookahead_out_of_range_is_refused():
         Config(effect_lookahead=1.5)
 
 
+@pytest.mark.slow
 def test_the_lookahead_survives_a_save(tmp_path):
     agent = Agent(POSITIONS, 2, config=Config(effect_lookahead=1.0), seed=3)
     _, rung, reward = _climb(agent, 1500)
@@ -120,6 +122,7 @@ def _cliff(agent, steps):
     return np.array([np.mean(p) for p in predicted])
 
 
+@pytest.mark.slow
 def test_the_predicted_reward_is_that_of_the_step_a_context_leads_to():
     # r_hat must put the cliff's -1 at the top, not at the start it arrives with.
     agent = Agent(POSITIONS, 2, config=Config(effect_lookahead=1.0, exploration=1.0), seed=1)
@@ -130,6 +133,7 @@ def test_the_predicted_reward_is_that_of_the_step_a_context_leads_to():
     assert np.abs(np.delete(r_hat, top)).max() < 0.05
 
 
+@pytest.mark.slow
 def test_a_predicted_reward_lasts_as_long_as_it_has_been_seen_to():
     # On the ladder a rung's reward is held as long as the agent stays near it: r_hat changes
     # by a seventh a step, and most of a departure from its mean is left a step later. On the
@@ -184,6 +188,7 @@ def _pooled(pool_count):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pool_count", [0.5, 3.0, 1000.0])
 def test_a_pool_count_shrinks_the_predicting_pairs_mean_toward_the_pooled_one(pool_count):
     """With ``lookahead_pool_count`` k each action's effect is (its predicting pairs'

@@ -138,6 +138,7 @@ def test_gaze_stays_in_range_and_view_on_the_wall(mural):
     assert mural.render()[:, -4:].min() > 200
 
 
+@pytest.mark.slow
 def test_same_seed_same_observations():
     def trace(seed):
         world = worlds.make("mural", jump_fraction=0.1)
@@ -154,6 +155,7 @@ def test_same_seed_same_observations():
     assert not np.array_equal(first, other)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["mural", "mural_2d"])
 def test_expert_earns_far_more_than_random(name):
     world = worlds.make(name)
@@ -307,6 +309,7 @@ def test_unknown_option_is_refused():
         worlds.make("mural", colour="red")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "action, message",
     [
@@ -341,6 +344,7 @@ def run_mural(seed: int) -> np.ndarray:
     return np.array(observations)
 
 
+@pytest.mark.slow
 def test_world_works_in_a_spawned_process_pool():
     with ProcessPoolExecutor(
         max_workers=2, mp_context=multiprocessing.get_context("spawn")
@@ -376,6 +380,7 @@ def _run_backend(backend: str) -> dict:
     return json.loads(done.stdout)
 
 
+@pytest.mark.slow
 def test_egl_and_osmesa_render_the_same_picture_and_exit_cleanly():
     egl, osmesa = _run_backend("egl"), _run_backend("osmesa")
     frames = np.array(egl["frame"], int), np.array(osmesa["frame"], int)
@@ -389,6 +394,7 @@ def test_egl_and_osmesa_render_the_same_picture_and_exit_cleanly():
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 
+@pytest.mark.slow
 def test_reproduce_paper_runs_end_to_end(tmp_path):
     done = subprocess.run(
         [
@@ -477,6 +483,7 @@ def test_feature_images_expand_lower_features():
     assert image[0, 0] == 1.0 and image[2, 2] == 0.5
 
 
+@pytest.mark.slow
 def test_bench_worlds_times_the_named_worlds():
     done = subprocess.run(
         [sys.executable, str(SCRIPTS / "bench_worlds.py"), "mural_2d", "--steps", "10", "--no-doc"],

@@ -202,6 +202,7 @@ def test_compile_errors_name_the_scene_or_file(tmp_path):
         parts.compile_model(root)
 
 
+@pytest.mark.slow
 def test_eye_turns_a_camera_into_a_pixel_observation():
     from worlds.encoders import pixelize
 

@@ -127,6 +127,7 @@ def test_plugins_are_found_and_broken_ones_skipped_with_a_message(
         worlds.make("coins")
 
 
+@pytest.mark.slow
 def test_becca_worlds_lists_plugins_with_their_source_and_the_skipped_ones(site):
     env = {
         k: v

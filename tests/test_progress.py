@@ -12,6 +12,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 import becca
 import worlds
@@ -28,6 +29,7 @@ def becca_cli(*argv: str, cwd) -> subprocess.CompletedProcess:
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_run_warns_of_a_flat_reward_and_prints_lines_not_a_bar(tmp_path):
     done = becca_cli("run", "dmc:finger-spin", "--steps", "2100", "--agent", "random", "--seed", "0",
                      "--json", cwd=tmp_path)  # fmt: skip
@@ -46,6 +48,7 @@ def test_run_warns_of_a_flat_reward_and_prints_lines_not_a_bar(tmp_path):
     assert varied.stderr == "" and json.loads(varied.stdout)["flat_reward"] is None
 
 
+@pytest.mark.slow
 def test_bench_and_sweep_summaries_name_the_flat_cells(tmp_path):
     bench = becca_cli("bench", "--worlds", "dmc:finger-spin", "gym:CartPole-v1", "--agents", "random",
                       "--seeds", "2", "--steps", "2000", "--jobs", "1", "--out", "b", cwd=tmp_path)  # fmt: skip

@@ -121,6 +121,7 @@ def test_target_moves_on_schedule():
         np.testing.assert_array_equal(world.physics.target(), start)
 
 
+@pytest.mark.slow
 def test_render_and_state(reach):
     reach.reset(seed=2)
     frame = reach.render()

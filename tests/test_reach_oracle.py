@@ -9,6 +9,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # scripts/ is not 
 from scripts import reach_oracle  # noqa: E402
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rule", reach_oracle.RULES)
 def test_each_rule_reaches_the_target(rule):
     # A random agent is inside on about 5% of the steps and earns about 0.14 (docs/notebook/experiments.md).

@@ -1,6 +1,7 @@
 """Relevance (becca/relevance.py) and the general learner's contexts (becca/contexts.py): hand-made streams whose answer is known."""
 
 import numpy as np
+import pytest
 
 from becca import Agent, Config
 from becca.relevance import Relevance
@@ -63,6 +64,7 @@ def _noisy_grid(agent, steps, n_distractors, seed):
     return np.mean(total[steps // 2 :])
 
 
+@pytest.mark.slow
 def test_an_agent_with_relevant_contexts_ignores_distractors_and_keeps_a_small_model():
     agent = Agent(3 + 24, 2, seed=0)
     assert _noisy_grid(agent, 4000, 24, seed=0) > 0.8
@@ -74,6 +76,7 @@ def test_an_agent_with_relevant_contexts_ignores_distractors_and_keeps_a_small_m
     assert _noisy_grid(paper, 4000, 24, seed=0) < 0.5
 
 
+@pytest.mark.slow
 def test_relevance_state_round_trips_through_a_file(tmp_path):
     agent = Agent(3 + 8, 2, seed=3)
     _noisy_grid(agent, 700, 8, seed=1)
@@ -95,6 +98,7 @@ def test_relevance_state_round_trips_through_a_file(tmp_path):
         np.testing.assert_array_equal(agent.step(o, r), loaded.step(o, r))
 
 
+@pytest.mark.slow
 def test_a_drifting_sensor_is_not_taken_for_a_predictor_of_a_slowly_varying_reward():
     """Two random walks correlate by chance far beyond what independent samples allow; the
     test counts their samples as the effective sample size of two autocorrelated series."""
@@ -141,6 +145,7 @@ def test_centring_tells_apart_two_views_that_raw_cosine_calls_the_same():
         assert rl.n_pairs == expected_pairs, centred
 
 
+@pytest.mark.slow
 def test_created_features_count_in_contexts_by_their_factor():
     """A stream with a pair of always-equal coin sensors, so that the feature creator groups
     them and makes features; their weight in the contexts is the factor x their relevance."""
@@ -162,6 +167,7 @@ def test_created_features_count_in_contexts_by_their_factor():
         assert factor == 0.0 or rl.context_weights[p : p + nf].max() > 0
 
 
+@pytest.mark.slow
 def test_the_model_update_reuses_the_predictions_similarities_and_does_what_a_fresh_one_does():
     """The next step's model update takes its cause's similarities from the last prediction
     (the cause is that prediction's context); dropped when the weights change or pairs are
@@ -190,6 +196,7 @@ def test_the_model_update_reuses_the_predictions_similarities_and_does_what_a_fr
     np.testing.assert_array_equal(counts, fresh_counts)
 
 
+@pytest.mark.slow
 def test_the_similarity_to_every_pair_is_the_cosine_of_the_weighted_centred_contexts(tmp_path):
     """The similarity a step computes from the weighted inputs' rows (``weighted_rows``) and the
     per-pair terms equals its definition, the cosine of [w (x - m), bias] with [w (c - m), bias],

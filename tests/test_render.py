@@ -120,6 +120,7 @@ def test_no_working_backend_names_the_packages(monkeypatch):
         assert package in str(error.value)
 
 
+@pytest.mark.slow
 def test_unset_backend_is_chosen_and_exported():
     done = _run(
         """
@@ -149,6 +150,7 @@ print(json.dumps({{"backend": ensure_backend(), "frame": frame.tolist()}}))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", render.BACKENDS)
 def test_each_backend_renders_and_exits_cleanly(backend):
     _need(backend)
@@ -158,6 +160,7 @@ def test_each_backend_renders_and_exits_cleanly(backend):
     assert json.loads(done.stdout)["backend"] == backend
 
 
+@pytest.mark.slow
 def test_backends_render_the_same_picture():
     for backend in render.BACKENDS:
         _need(backend)

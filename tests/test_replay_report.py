@@ -44,6 +44,7 @@ def fruit_log(tmp_path_factory):
     return record("fruit", 300, tmp_path_factory.mktemp("replay") / "fruit.mcap")
 
 
+@pytest.mark.slow
 def test_replay_writes_a_playable_video_with_one_frame_per_step(mural_log, tmp_path):
     path, _ = mural_log
     video = tmp_path / "out" / "mural.mp4"
@@ -91,6 +92,7 @@ def test_replay_writes_a_playable_video_with_one_frame_per_step(mural_log, tmp_p
         )
 
 
+@pytest.mark.slow
 def test_replay_of_a_camera_without_a_view(tmp_path):
     path = record("grid_1D", 30, tmp_path / "grid.mcap")  # grid_1D renders a picture of its cells
     assert replay_video(path, tmp_path / "grid.mp4") == 30
@@ -99,6 +101,7 @@ def test_replay_of_a_camera_without_a_view(tmp_path):
     capture.release()
 
 
+@pytest.mark.slow
 def test_replay_range_and_bad_input(mural_log, fruit_log, tmp_path):
     path, _ = mural_log
     assert replay_video(path, tmp_path / "part.mp4", start=100, stop=200, every=10, fps=5) == 10
@@ -115,6 +118,7 @@ def test_replay_range_and_bad_input(mural_log, fruit_log, tmp_path):
         replay_video(path, tmp_path / "x.mp4", every=0)
 
 
+@pytest.mark.slow
 def test_report_writes_a_png_with_features_of_the_last_snapshot(mural_log, tmp_path):
     path, agent = mural_log
     episode = logs.read(path)
@@ -132,6 +136,7 @@ def test_report_writes_a_png_with_features_of_the_last_snapshot(mural_log, tmp_p
     assert picture.std() > 10  # something was drawn
 
 
+@pytest.mark.slow
 def test_report_of_a_world_without_pixels(fruit_log, tmp_path):
     episode = logs.read(fruit_log)
     assert feature_images(episode, fruit_log) == ([], "the observation is not pixels")
@@ -141,6 +146,7 @@ def test_report_of_a_world_without_pixels(fruit_log, tmp_path):
         write_report(fruit_log, tmp_path / "bad.png", window=0)
 
 
+@pytest.mark.slow
 def test_report_figure_is_a_figure_the_caller_saves(fruit_log, tmp_path):
     import matplotlib.pyplot as plt
     from matplotlib.figure import Figure
@@ -170,6 +176,7 @@ def test_moving_average_and_reward_bands():
     assert _bands(None, ["x"]) == {}
 
 
+@pytest.mark.slow
 def test_report_draws_the_relevance_of_the_snapshot_agent(tmp_path):
     """The relevance panel reads the log's last agent: real sensors count, coin flips do not."""
     world = worlds.make("grid_1D_noise", n_distractors=12)

@@ -15,6 +15,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from worlds import render
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,6 +38,7 @@ def run_python(code: str, timeout: float = 240) -> subprocess.CompletedProcess:
     return done
 
 
+@pytest.mark.slow
 def test_the_example_trains_ppo_on_the_mural():
     done = subprocess.run(
         [sys.executable, str(ROOT / "examples" / "sb3_mural.py"), "--steps", "512"],
@@ -49,6 +52,7 @@ def test_the_example_trains_ppo_on_the_mural():
     assert done.stdout.startswith("PPO after 512 steps: mean reward")
 
 
+@pytest.mark.slow
 def test_ppo_learns_after_a_render_with_triton_loaded():
     done = run_python(
         """
@@ -75,6 +79,7 @@ def test_ppo_learns_after_a_render_with_triton_loaded():
     assert result["triton"]  # torch has its triton here, loaded before Mesa
 
 
+@pytest.mark.slow
 def test_triton_after_mesa_is_refused_in_one_line_and_ppo_runs_without_it():
     done = run_python(
         """

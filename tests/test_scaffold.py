@@ -25,6 +25,7 @@ def environment(**variables: str) -> dict[str, str]:
     return {**env, **variables}
 
 
+@pytest.mark.slow
 def test_generated_worlds_pass_their_own_tests_and_the_checker(tmp_path, registry, capsys):
     names = [f"made_{template}" for template in TEMPLATES]
     for name, template in zip(names, TEMPLATES):
@@ -63,6 +64,7 @@ def test_generated_worlds_pass_their_own_tests_and_the_checker(tmp_path, registr
         assert "OK: no problems found" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_becca_run_finds_the_world_through_the_variable_and_the_default_directory(tmp_path):
     # BECCA_WORLDS_DIR names the directory...
     assert cli.main(["new-world", "railway", "--dir", str(tmp_path / "mine")]) == 0

@@ -22,6 +22,7 @@ def test_committed_scene_matches_the_code_and_compiles(world):
         assert getattr(from_file, count) == getattr(from_code, count), count
 
 
+@pytest.mark.slow
 def test_mural_runs_the_same_from_its_scene_file():
     path = export_scenes.SCENES / "mural.xml"
     actions = random_one_hot_actions(8, 30, seed=1)

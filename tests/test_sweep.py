@@ -263,6 +263,7 @@ def test_example_sweeps_load():
 # Running it ----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_local_sweep_table_scores_logs_and_plot(small):
     file, out, status = small
     assert status == 0
@@ -309,6 +310,7 @@ def test_local_sweep_table_scores_logs_and_plot(small):
     assert '"cells": 16' in meta and '"ran": 16' in meta
 
 
+@pytest.mark.slow
 def test_rerun_skips_finished_cells(small, capsys):
     file, out, _ = small
     before = (out / "results.csv").read_text()
@@ -319,6 +321,7 @@ def test_rerun_skips_finished_cells(small, capsys):
     assert captured.out.count("| becca |") == 4  # the summary: 2 worlds x 2 exploration rates
 
 
+@pytest.mark.slow
 def test_ray_backend_gives_the_same_table(small, tmp_path):
     pytest.importorskip(
         "ray",
@@ -346,6 +349,7 @@ def test_ray_backend_gives_the_same_table(small, tmp_path):
     assert all(Path(r["log"]).is_file() for r in ray if not r["reference"])
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_keeps_its_rows_and_resumes(small, tmp_path, monkeypatch):
     file, full, _ = small
     spec = sweep.load(file)
@@ -379,6 +383,7 @@ def test_interrupted_sweep_keeps_its_rows_and_resumes(small, tmp_path, monkeypat
     )
 
 
+@pytest.mark.slow
 def test_failing_cell_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     # CartPole has no expert: that cell fails, the three others run
     file = write(
@@ -411,6 +416,7 @@ def test_failing_cell_is_recorded_and_the_sweep_goes_on(tmp_path, capsys):
     assert len(sweep.read_table(out / "results.csv")) == 4
 
 
+@pytest.mark.slow
 def test_damaged_table_is_an_error_naming_the_line(tmp_path, small):
     _, out, _ = small
     lines = (out / "results.csv").read_text().splitlines(keepends=True)

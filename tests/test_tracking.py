@@ -29,6 +29,7 @@ def look_at_disc(world: Tracking) -> np.ndarray:
     return world._observe()
 
 
+@pytest.mark.slow
 def test_registered_and_keeps_the_rules(tracking):
     assert isinstance(tracking, Tracking) and "tracking" in worlds.available()
     assert (tracking.n_observations, tracking.n_actions) == (
@@ -68,6 +69,7 @@ def test_the_wall_fills_the_view_at_every_reachable_angle(tracking):
             assert tracking.render().min() == 255, f"background in view at pan {pan}, tilt {tilt}"
 
 
+@pytest.mark.slow
 def test_the_disc_wanders_at_its_speed_inside_its_area():
     with worlds.make("tracking", speed=0.05, turn=0.5, effort=0.0) as world:
         world.reset(seed=0)
@@ -87,6 +89,7 @@ def test_the_disc_wanders_at_its_speed_inside_its_area():
         assert np.ptp(path[:, 0]) > 0.5, "the disc should roam"
 
 
+@pytest.mark.slow
 def test_the_expert_tracks_and_random_does_not(tracking):
     rng = np.random.default_rng(0)
     scores = {}

@@ -122,6 +122,7 @@ def installed(tmp_path_factory):
     return python.parent, wheel, work, env
 
 
+@pytest.mark.slow
 def test_the_sdist_and_the_wheel_hold_the_assets_and_the_type_markers(installed):
     _, wheel, _, _ = installed
     (sdist,) = wheel.parent.glob("becca_testbed-*.tar.gz")
@@ -149,6 +150,7 @@ def test_the_sdist_and_the_wheel_hold_the_assets_and_the_type_markers(installed)
     assert not any(name.startswith(("scripts/", "tests/", "assets/")) for name in names)
 
 
+@pytest.mark.slow
 def test_installed_commands_run_outside_the_repository(installed):
     bin_dir, _, work, env = installed
     becca = str(bin_dir / "becca")
