@@ -30,7 +30,7 @@ from mcap_protobuf.decoder import DecoderFactory
 from zstandard import ZstdError
 
 from ..scratch import scratch_dir
-from .episodes import Episode, Snapshot, StepRecord
+from .episodes import Episode, Snapshot, StepRecord, stack_values, step_record
 from .schemas import FORMAT, FORMAT_VERSION, StateField
 
 __all__ = [
@@ -45,7 +45,6 @@ __all__ = [
 
 _STEP_TOPICS = ("/observation", "/action", "/reward", "/agent", "/world/state")
 _IMAGE_TOPICS = ("/camera", "/view")
-_CHANNELS = {"mono8": 1, "rgb8": 3, "rgba8": 4}
 # What the mcap package raises on a cut-off or damaged stream.
 _STREAM_ERRORS = (McapError, struct.error, CRCValidationError, ZstdError, UnicodeDecodeError)
 
@@ -308,61 +307,6 @@ def _check_metadata(name: str, meta: dict[str, Any]) -> None:
             )
 
 
-def _vector(values) -> np.ndarray:
-    return np.array(values, dtype=np.float64)
-
-
-def _image(message) -> np.ndarray:
-    channels = _CHANNELS.get(message.encoding)
-    if channels is None or len(message.data) != message.height * message.width * channels:
-        raise ValueError(
-            f"an image of encoding {message.encoding!r}, {message.height}x{message.width}, "
-            f"{len(message.data)} bytes: expected {', '.join(_CHANNELS)} of that size"
-        )
-    image = np.frombuffer(message.data, dtype=np.uint8).reshape(
-        message.height, message.width, channels
-    )
-    return image[:, :, 0] if channels == 1 else image
-
-
-def _state(message, fields: list[StateField]) -> dict[str, Any]:
-    state: dict[str, Any] = {}
-    for f in fields:
-        value = getattr(message, f.field)
-        if f.kind == "doubles":
-            array = _vector(value)
-            state[f.key] = array.reshape(f.shape) if array.size == int(np.prod(f.shape)) else array
-        elif f.kind == "strings":
-            state[f.key] = list(value)
-        else:
-            state[f.key] = value
-    return state
-
-
-def _step_record(
-    step: int, messages: dict[str, Any], fields: list[StateField], step_ns: int
-) -> StepRecord:
-    agent = messages["/agent"]
-    return StepRecord(
-        step=step,
-        time=(step + 1) * step_ns * 1e-9,
-        observation=_vector(messages["/observation"].values),
-        action=_vector(messages["/action"].values),
-        reward=messages["/reward"].value,
-        state=_state(messages["/world/state"], fields),
-        agent={
-            "attended_feature": agent.attended_feature,
-            "n_groups": agent.n_groups,
-            "n_features": agent.n_features,
-            "n_pairs": agent.n_pairs,
-            "active_features": np.array(agent.active_features, dtype=np.int64),
-            "activity": _vector(agent.activity),
-        },
-        frame=_image(messages["/camera"]) if "/camera" in messages else None,
-        view=_image(messages["/view"]) if "/view" in messages else None,
-    )
-
-
 def _iter_steps(scanner: _Scanner) -> Iterator[StepRecord]:
     current, messages = -1, {}
     count = 0
@@ -370,12 +314,12 @@ def _iter_steps(scanner: _Scanner) -> Iterator[StepRecord]:
         if step != current:
             if messages and all(t in messages for t in _STEP_TOPICS):
                 count += 1
-                yield _step_record(current, messages, scanner.state_fields, scanner.step_ns)
+                yield step_record(current, messages, scanner.state_fields, scanner.step_ns)
             current, messages = step, {}
         messages[topic] = message
     if messages and all(t in messages for t in _STEP_TOPICS):
         count += 1
-        yield _step_record(current, messages, scanner.state_fields, scanner.step_ns)
+        yield step_record(current, messages, scanner.state_fields, scanner.step_ns)
     if scanner.truncated:
         warnings.warn(
             f"{str(scanner.path)!r} is {scanner.damage}; read the {count} complete steps before it"
@@ -400,16 +344,6 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
     scanner = _Scanner(path, messages=False)
     scanner._file.close()
     return scanner.metadata
-
-
-def _stack(values: list, kind: str) -> Any:
-    if kind == "doubles":
-        shapes = {np.shape(v) for v in values}
-        return np.stack(values) if len(shapes) == 1 and values else values
-    if kind == "strings":
-        return values
-    dtype = {"double": np.float64, "int": np.int64, "bool": bool, "string": str}[kind]
-    return np.array(values, dtype=dtype)
 
 
 def read(path: str | Path, *, images: bool = False) -> Episode:
@@ -457,7 +391,7 @@ def read(path: str | Path, *, images: bool = False) -> Episode:
             len(steps), int(meta["n_actions"])
         ),
         rewards=np.array(columns["rewards"], dtype=np.float64),
-        states={f.key: _stack(states[f.key], f.kind) for f in scanner.state_fields},
+        states={f.key: stack_values(states[f.key], f.kind) for f in scanner.state_fields},
         agent={
             **{
                 k: np.array(columns[k], dtype=np.int64)
