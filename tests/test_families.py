@@ -62,6 +62,7 @@ def test_observations_lie_in_the_unit_interval_with_the_stated_shape(name, varia
 
 
 @pytest.mark.slow
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_the_expert_beats_random_actions_by_a_margin_in_every_variant(name):
     for variant in range(8):
@@ -144,6 +145,7 @@ def test_the_seeds_are_read_as_ranges_and_lists():
             bench_families.parse_seeds(bad)
 
 
+@pytest.mark.slow
 @pytest.mark.slow
 def test_the_benchmark_scores_each_class_and_says_which_seeds_it_used(tmp_path, capsys):
     out, doc = tmp_path / "cells.json", tmp_path / "benchmarks.md"
