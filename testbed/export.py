@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from testbed.logs import Episode, read
+from testbed.logs import Episode, no_steps_error, read
 
 __all__ = ["encodings", "env_spec", "export_minari", "log_episodes", "log_paths"]
 
@@ -153,6 +153,9 @@ def export_minari(source: str | Path, name: str, *, author: str | None = None) -
 
     paths = log_paths(source)
     logs = [read(path) for path in paths]
+    for path, log in zip(paths, logs):
+        if not len(log):
+            raise no_steps_error(path)
     first = logs[0]
     shape = (first.world, first.observations.shape[1], first.actions.shape[1])
     for path, log in zip(paths, logs):

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from testbed.logs import iter_steps, read_metadata
+from testbed.logs import has_steps, iter_steps, no_steps_error, read_metadata
 from testbed.logs.reader import StepRecord
 
 __all__ = ["replay_video", "compose_frame"]
@@ -100,6 +100,8 @@ def replay_video(
     if fps is not None and not (np.isfinite(fps) and 0 < fps <= 1000):
         raise ValueError(f"replay_video: fps must be in (0, 1000], got {fps!r}")
     meta = read_metadata(log_path)
+    if not has_steps(log_path):
+        raise no_steps_error(log_path)
     if meta.get("camera") is None and meta.get("view") is None:
         raise ValueError(
             f"{str(log_path)!r} has no camera or pixel-view images to replay (world {meta['world']!r} does not render, or it was recorded with camera=False)"

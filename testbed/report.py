@@ -25,7 +25,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from testbed.logs import Episode, load_snapshot, read
+from testbed.logs import Episode, load_snapshot, no_steps_error, read
 from testbed.scratch import scratch_dir
 
 __all__ = ["feature_images", "moving_average", "report_figure", "write_report"]
@@ -198,6 +198,8 @@ def report_figure(
             f"report: max_features must be an integer in [1, 400], got {max_features!r}"
         )
     episode = read(log_path)
+    if not len(episode):
+        raise no_steps_error(log_path)
     T = len(episode)
     window = window or int(np.clip(T // 20, 1, 1000))
 

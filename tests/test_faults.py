@@ -291,7 +291,10 @@ def test_a_file_that_is_not_an_npz_gets_our_message(tmp_path):
 )
 def test_loading_a_device_fifo_or_directory_is_refused_without_reading_it(tmp_path, target, kind):
     """/dev/zero would be read to no end (zipfile looks for the archive's end record) and a
-    FIFO would block: both are refused from the opened file's status, after links."""
+    FIFO would block: both are refused from the opened file's status, after links, by
+    Agent.load and logs.read alike."""
+    from testbed import logs
+
     path = {"link": tmp_path / "agent.npz", "fifo": tmp_path / "fifo", "directory": tmp_path}.get(
         target, Path(target)
     )
@@ -303,6 +306,8 @@ def test_loading_a_device_fifo_or_directory_is_refused_without_reading_it(tmp_pa
     with pytest.raises(ValueError, match=message + "; the agent file must be a regular file"):
         Agent.load(path)
     assert _peak_bytes(lambda: Agent.load(path)) < 2**24
+    with pytest.raises(ValueError, match=message + "; the log must be a regular file"):
+        logs.read(path)
 
 
 def test_the_file_records_the_world_it_was_trained_in(agent_file):
@@ -439,6 +444,32 @@ def test_every_world_refuses_step_render_and_reset_after_close_with_one_line(nam
         with pytest.raises(ValueError) as error:
             do()
         assert str(error.value) == f"world {name!r}: {call} after close(); make a new world"
+
+
+_INTERRUPT_WHILE_IMPORTING = """
+import importlib.abc, os, signal, sys
+
+class Interrupt(importlib.abc.MetaPathFinder):  # Ctrl-C while testbed.cli's imports run
+    def find_spec(self, name, path, target=None):
+        if name == "testbed.cli.main":
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+
+sys.meta_path.insert(0, Interrupt())
+sys.argv[0] = "becca"  # as the console script runs
+from testbed.cli import main
+sys.exit(main())
+"""
+
+
+def test_ctrl_c_while_the_command_starts_exits_130_without_a_traceback():
+    done = subprocess.run(
+        [sys.executable, "-c", _INTERRUPT_WHILE_IMPORTING, "run", "grid_1D", "--steps", "5"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert (done.returncode, done.stderr, done.stdout) == (130, "becca: interrupted\n", "")
 
 
 @pytest.mark.slow
@@ -919,6 +950,83 @@ def test_bad_outputs_and_steps_are_refused_before_the_first_step(tmp_path, capsy
     assert err.count("\n") == 1 and message.format(tmp=tmp_path) in err, err
 
 
+@pytest.mark.timeout(60)
+def test_paths_that_are_not_files_are_named_for_what_they_are(tmp_path, capsys):
+    """A directory, a FIFO or a device is not 'no such file'; a file where a directory
+    should be is not 'a directory that does not exist'."""
+    from testbed.cli import main
+
+    fifo, afile = tmp_path / "fifo", tmp_path / "existing.npz"
+    os.mkfifo(fifo)
+    afile.write_bytes(b"x")
+    cases = [
+        (["report", str(tmp_path)], f"log '{tmp_path}' is a directory, expected a file"),
+        (["report", str(fifo)], f"log '{fifo}' is a FIFO, expected a file"),
+        (
+            ["replay", "/dev/zero", "--video", str(tmp_path / "v.mp4")],
+            "log '/dev/zero' is a character device, expected a file",
+        ),
+        (
+            ["run", "grid_1D", "--steps", "5", "--resume", str(tmp_path)],
+            f"--resume '{tmp_path}' is a directory, expected a file",
+        ),
+        (
+            ["run", "grid_1D", "--steps", "5", "--record", f"{afile}/x.mcap"],
+            f"--record '{afile}/x.mcap': '{afile}' is a file, not a directory",
+        ),
+        (["sweep", str(fifo)], f"sweep file {fifo}: a FIFO, not a regular file"),
+        (
+            ["run", "mural", "--steps", "5", "--option", "n_pixels=0"],
+            "mural option 'n_pixels': got 0, outside the expected range [2, 20]",
+        ),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err, (argv, err)
+
+
+def test_a_resumed_run_says_which_seed_it_uses(tmp_path, capsys):
+    """A world restored from the file uses no seed (and --seed is said to be unused); a world
+    that restarts uses the seed for its reset alone."""
+    from testbed.cli import main
+
+    saved = tmp_path / "a.npz"
+    assert (
+        main(["run", "grid_1D", "--steps", "30", "--seed", "3", "--quiet", "--save", str(saved)])
+        == 0
+    )
+    capsys.readouterr()
+    assert (
+        main(["run", "grid_1D", "--steps", "30", "--seed", "5", "--quiet", "--resume", str(saved)])
+        == 0
+    )
+    out, err = capsys.readouterr()
+    assert out.splitlines()[0] == (
+        f"grid_1D: agent becca, resumed from '{saved}': the agent and the world continue from "
+        "their saved state (no seed is used)"
+    )
+    assert (
+        f"becca: note: --seed 5 is not used: --resume continues the agent and the world from '{saved}'"
+        in err
+    )
+    assert "drawn" not in out
+    assert (
+        main(["run", "grid_1D", "--steps", "30", "--quiet", "--resume", str(saved), "--json"]) == 0
+    )
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["seed"] is None and summary["seed_drawn"] is False
+    cartpole = tmp_path / "c.npz"
+    argv = ["run", "gym:CartPole-v1", "--steps", "20", "--quiet"]
+    assert main([*argv, "--seed", "1", "--save", str(cartpole)]) == 0
+    capsys.readouterr()
+    assert main([*argv, "--seed", "7", "--resume", str(cartpole)]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == (
+        f"gym:CartPole-v1: agent becca, resumed from '{cartpole}': the agent continues from its "
+        "saved state, the world restarts from reset with seed 7"
+    )
+
+
 @pytest.mark.slow
 def test_a_signal_in_the_middle_of_a_step_waits_for_its_end_and_a_vast_run_grows_as_it_goes():
     """SIGTERM sent from inside a callback (the middle of step 4999) lets that step finish,
@@ -1240,6 +1348,48 @@ def test_a_flipped_byte_is_reported_as_corruption_where_it_is(tmp_path, capsys, 
     )
 
 
+def test_report_replay_and_export_refuse_a_log_of_no_steps_alike(tmp_path, capsys):
+    from testbed import logs
+    from testbed.cli import main
+
+    world = worlds.make("mural")
+    agent = Agent(world.n_observations, world.n_actions, seed=0)
+    empty = tmp_path / "empty.mcap"
+    becca.run(agent, world, 0, seed=0, callbacks=[logs.Recorder(empty)])
+    world.close()
+    for argv in (
+        ["report", str(empty), "--out", str(tmp_path / "r.png")],
+        ["replay", str(empty), "--video", str(tmp_path / "v.mp4")],
+        ["export", str(empty), "--minari", "becca/empty-v0"],
+    ):
+        assert main(argv) == 2, argv
+        assert capsys.readouterr().err == (
+            f"becca: error: '{empty}' holds no steps: none was completed and recorded\n"
+        ), argv
+    assert not (tmp_path / "r.png").exists() and not (tmp_path / "v.mp4").exists()
+
+
+def test_a_warning_is_one_line_without_python_source(tmp_path):
+    """A log cut short warns: the command line shows it as one line of its own."""
+    from testbed import logs
+    from testbed.logs.recorder import STEPS_PER_CHUNK
+
+    world = worlds.make("grid_2D")
+    agent = Agent(world.n_observations, world.n_actions, seed=0)
+    whole, cut = tmp_path / "whole.mcap", tmp_path / "cut.mcap"
+    becca.run(agent, world, 3 * STEPS_PER_CHUNK, seed=0, callbacks=[logs.Recorder(whole)])
+    cut.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
+    done = subprocess.run(
+        [sys.executable, "-m", "testbed.cli", "report", str(cut), "--out", str(tmp_path / "r.png")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    (line,) = done.stderr.splitlines()
+    assert line.startswith(f"becca: warning: '{cut}' ends early") and ".py:" not in line
+
+
 @pytest.mark.slow
 def test_replay_refuses_a_video_it_cannot_write_before_reading_the_log(tmp_path, capsys, recorded):
     from testbed.cli import main
@@ -1287,7 +1437,7 @@ def test_sigterm_ends_a_sweep_as_ctrl_c_keeping_the_finished_cells(tmp_path):
     time.sleep(0.3)
     process.send_signal(signal.SIGTERM)
     _, err = process.communicate(timeout=60)
-    assert process.returncode == 130, err
+    assert process.returncode == 143, err  # 128 + SIGTERM, as becca run
     assert (
         "4 cells: 2 run, 0 already done, 0 failed, 2 not run (interrupted: rerun to go on)" in err
     )

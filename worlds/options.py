@@ -15,6 +15,8 @@ import warnings
 from collections.abc import Callable, Iterable
 from typing import Any
 
+import numpy as np
+
 from becca.checks import check_scalar
 
 
@@ -27,6 +29,9 @@ def check_option(
     e.g. ``grid_1D option 'jump_fraction': got 1.5, outside the expected range [0.0, 1.0]``.
     """
     what = f"{world} option {option!r}"
+    plain = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    if plain and np.isfinite(value) and not low <= value <= high:  # echoed as it was given
+        raise ValueError(f"{what}: got {value}, outside the expected range [{low}, {high}]")
     number = check_scalar(value, what=what, low=low, high=high)
     if integer:
         if number != int(number):

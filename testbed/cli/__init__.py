@@ -29,7 +29,11 @@ declares its arguments, and ``command``, which carries it out; :mod:`testbed.cli
 them together. What they share is in :mod:`testbed.cli.common`.
 """
 
-from .common import (
+from .startup import quiet_interrupts_while_starting
+
+quiet_interrupts_while_starting()  # first: the imports below take a while
+
+from .common import (  # noqa: E402
     EXIT_INTERRUPTED,
     EXIT_USAGE,
     UsageError,
@@ -39,8 +43,8 @@ from .common import (
     seed_value,
     sigterm_as_ctrl_c,
 )
-from .main import build_parser, main
-from .worlds import source_of
+from .main import build_parser, main  # noqa: E402
+from .worlds import source_of  # noqa: E402
 
 __all__ = [
     "EXIT_INTERRUPTED",

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .common import EXIT_INTERRUPTED, UsageError, sigterm_as_ctrl_c
+from .common import UsageError, sigterm_as_ctrl_c
 
 
 def add_parser(commands) -> None:
@@ -64,7 +64,7 @@ def command(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {args.out!r} is a file, expected a directory")
-    with sigterm_as_ctrl_c():
+    with sigterm_as_ctrl_c() as stop:
         results = bench.run_bench(
             args.worlds,
             args.agents,
@@ -92,5 +92,5 @@ def command(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     if results["meta"]["interrupted"]:
-        return EXIT_INTERRUPTED
+        return stop.status
     return 1 if any(c.get("error") for c in results["cells"]) else 0

@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .common import EXIT_INTERRUPTED, UsageError, seed_value, sigterm_as_ctrl_c
+from .common import UsageError, seed_value, sigterm_as_ctrl_c
 
 DEFAULT_AGENTS = ("becca", "random")
 
@@ -74,7 +74,7 @@ def command(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     result = None
     if not args.report_only:
-        with sigterm_as_ctrl_c():
+        with sigterm_as_ctrl_c() as stop:
             result = bsuite_sweep.run(
                 ids,
                 args.agents,
@@ -108,5 +108,5 @@ def command(args: argparse.Namespace) -> int:
         )
     print("\n".join(f"{name}: {path}" for name, path in paths.items()), file=sys.stderr)
     if result is not None and result["interrupted"]:
-        return EXIT_INTERRUPTED
+        return stop.status
     return 1 if result is not None and result["failed"] else 0

@@ -9,6 +9,7 @@ import contextlib
 import json
 import os
 import signal
+import stat
 import tempfile
 import threading
 from collections.abc import Sequence
@@ -19,6 +20,7 @@ EXIT_FAILED = 1
 """An output failed while the command ran (a full disk); one line on stderr names it."""
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 128 + 15
 
 
 def world_names(prefix: str = "", **_: object) -> list[str]:
@@ -27,6 +29,11 @@ def world_names(prefix: str = "", **_: object) -> list[str]:
     import worlds
 
     return sorted(entry.name for entry in worlds.entries() if entry.name.startswith(prefix))
+
+
+def describe(error: OSError) -> str:
+    """An ``OSError``'s reason without its number or file name: 'No space left on device'."""
+    return error.strerror or str(error) or type(error).__name__
 
 
 class UsageError(Exception):
@@ -96,6 +103,8 @@ def writable(
             f"{what} {path!r}: expected a name ending in {', '.join(suffixes)}, got {found}"
         )
     if not p.parent.is_dir():
+        if p.parent.exists():
+            raise UsageError(f"{what} {path!r}: {str(p.parent)!r} is a file, not a directory")
         raise UsageError(f"{what} {path!r}: directory {str(p.parent)!r} does not exist")
     if p.is_dir():
         raise UsageError(f"{what} {path!r} is a directory, expected a file name")
@@ -141,27 +150,56 @@ def plot_suffixes() -> tuple[str, ...]:
     return tuple(f".{kind}" for kind in sorted(FigureCanvasBase.get_supported_filetypes()))
 
 
+def input_file(path: str, what: str) -> Path:
+    """``path`` as a ``Path`` when it names a regular file (after links) to read; else a
+    ``UsageError`` saying what is there instead: nothing, a directory, a FIFO, a device."""
+    from becca.files import file_kind
+
+    p = Path(path)
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        raise UsageError(f"{what} {path!r}: no such file") from None
+    except OSError as error:
+        raise UsageError(f"{what} {path!r}: cannot read it ({error.strerror})") from None
+    if not stat.S_ISREG(mode):
+        raise UsageError(f"{what} {path!r} is {file_kind(mode)}, expected a file")
+    return p
+
+
 def existing_log(path: str) -> Path:
     """``path`` as a ``Path`` when it names a file (a log to read), else a ``UsageError``."""
-    p = Path(path)
-    if not p.is_file():
-        raise UsageError(f"log {path!r}: no such file")
-    return p
+    return input_file(path, "log")
 
 
 @contextlib.contextmanager
 def sigterm_as_ctrl_c():
     """SIGTERM raises ``KeyboardInterrupt`` inside: a benchmark or sweep ends as on Ctrl-C
-    (finished cells kept, running ones stopped) instead of dying with its table half written."""
+    (finished cells kept, running ones stopped) instead of dying with its table half written.
+    Yields a :class:`Stop`, whose ``status`` is the exit status of an interrupted command: 143
+    after SIGTERM, else 130."""
+    stop = Stop()
 
     def interrupt(number, frame):
+        stop.sigterm = True
         raise KeyboardInterrupt
 
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield stop
         return
     previous = signal.signal(signal.SIGTERM, interrupt)
     try:
-        yield
+        yield stop
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+class Stop:
+    """What :func:`sigterm_as_ctrl_c` saw: whether SIGTERM came, and so the exit status."""
+
+    def __init__(self) -> None:
+        self.sigterm = False
+
+    @property
+    def status(self) -> int:
+        return EXIT_TERMINATED if self.sigterm else EXIT_INTERRUPTED

@@ -6,10 +6,12 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 from . import bench, bsuite, check_world, export, new_world, replay, report, run, sweep, worlds
 from .common import EXIT_INTERRUPTED, EXIT_USAGE, UsageError
+from .startup import started
 from .stdout import PipeSafeStdout
 
 COMMANDS = (worlds, run, bench, sweep, bsuite, new_world, check_world, replay, report, export)
@@ -50,10 +52,19 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
     stdout = sys.stdout = PipeSafeStdout(sys.stdout)
+    formatwarning, warnings.formatwarning = warnings.formatwarning, one_line_warning
     try:
         return _main(argv)
     finally:
         sys.stdout = stdout.stream
+        warnings.formatwarning = formatwarning
+
+
+def one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning as the command line shows it: ``becca: warning: MESSAGE``, one line, without
+    the Python source it came from."""
+    text = str(message).strip().splitlines()
+    return f"becca: warning: {text[0] if text else category.__name__}\n"
 
 
 def complete(parser: argparse.ArgumentParser) -> None:
@@ -70,6 +81,7 @@ def complete(parser: argparse.ArgumentParser) -> None:
 def _main(argv: Sequence[str] | None) -> int:
     args = None
     try:
+        started()  # from here a Ctrl-C is a KeyboardInterrupt, answered below
         parser = build_parser()
         complete(parser)
         args = parser.parse_args(argv)

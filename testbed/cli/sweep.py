@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .common import EXIT_INTERRUPTED, UsageError, sigterm_as_ctrl_c
+from .common import UsageError, sigterm_as_ctrl_c
 
 
 def add_parser(commands) -> None:
@@ -57,7 +57,7 @@ def command(args: argparse.Namespace) -> int:
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"--out {args.out!r} is a file, expected a directory")
     spec = sweep.load(args.file)  # a SweepFileError (ValueError) names the file and key: exit 2
-    with sigterm_as_ctrl_c():
+    with sigterm_as_ctrl_c() as stop:
         result = sweep.run(
             spec,
             args.out,
@@ -76,5 +76,5 @@ def command(args: argparse.Namespace) -> int:
         done += f", {len(spec) - result.skipped - result.ran} not run (interrupted: rerun to go on)"
     print(f"\n{done}\ntable: {result.table}\nplot:  {result.plot}", file=sys.stderr)
     if result.interrupted:
-        return EXIT_INTERRUPTED
+        return stop.status
     return 1 if result.failed else 0

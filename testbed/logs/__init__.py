@@ -26,8 +26,10 @@ from .reader import (  # noqa: F401 (re-exported: reader.__all__ names them)
     Episode,
     Snapshot,
     StepRecord,
+    has_steps,
     iter_steps,
     load_snapshot,
+    no_steps_error,
     read,
     read_metadata,
 )

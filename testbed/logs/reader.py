@@ -29,6 +29,8 @@ from mcap.writer import MCAP0_MAGIC
 from mcap_protobuf.decoder import DecoderFactory
 from zstandard import ZstdError
 
+from becca.files import open_regular
+
 from ..scratch import scratch_dir
 from .episodes import Episode, Snapshot, StepRecord, stack_values, step_record
 from .schemas import FORMAT, FORMAT_VERSION, StateField
@@ -41,6 +43,8 @@ __all__ = [
     "iter_steps",
     "read_metadata",
     "load_snapshot",
+    "has_steps",
+    "no_steps_error",
 ]
 
 _STEP_TOPICS = ("/observation", "/action", "/reward", "/agent", "/world/state")
@@ -75,7 +79,7 @@ class _Scanner:
         self._previous_start = 0
         self.corrupt_attachments: dict[str, int] = {}
         """Attachments whose data fails their CRC, by name: the byte their record starts at."""
-        self._file = open(self.path, "rb")
+        self._file = open_regular(self.path, "log")  # never a device or a FIFO
         try:
             self._records = self._tracked(
                 StreamReader(self._file, emit_chunks=not messages, validate_crcs=True).records
@@ -328,6 +332,18 @@ def _iter_steps(scanner: _Scanner) -> Iterator[StepRecord]:
             RuntimeWarning,
             stacklevel=3,
         )
+
+
+def no_steps_error(path: str | Path) -> ValueError:
+    """The error of report, replay and export alike for a log that holds no step."""
+    return ValueError(f"{str(path)!r} holds no steps: none was completed and recorded")
+
+
+def has_steps(path: str | Path) -> bool:
+    """Whether the log at ``path`` holds at least one complete step (read up to the first)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a cut log's warning: not asked here
+        return next(iter(iter_steps(path, images=False)), None) is not None
 
 
 def iter_steps(path: str | Path, *, images: bool = True) -> Iterator[StepRecord]:

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from becca.files import open_regular
+
 from ..cell import check_steps
 
 TOP_KEYS = ("name", "steps", "seeds", "agents", "worlds", "config", "record", "reference", "out")
@@ -99,13 +101,18 @@ def load(path: str | os.PathLike) -> Sweep:
     """Read and validate the sweep file ``path``; :class:`SweepFileError` names the file and the key at fault."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        file = open_regular(path, "sweep file")
     except FileNotFoundError:
         raise SweepFileError(str(path), None, "no such file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise SweepFileError(str(path), None, f"cannot read it ({error})") from None
+    except ValueError as error:  # not a regular file (a directory, a FIFO, a device)
+        raise SweepFileError(str(path), None, str(error).split(": ", 1)[1]) from None
+    try:
+        with file:
+            data = tomllib.loads(file.read().decode())
     except tomllib.TOMLDecodeError as error:
         raise SweepFileError(str(path), None, f"not valid TOML: {error}") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise SweepFileError(str(path), None, f"cannot read it ({error})") from None
     return parse(data, source=str(path), default_name=path.stem)
 
 

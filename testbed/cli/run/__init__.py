@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..common import EXIT_INTERRUPTED, seed_value, world_names
+from ..common import EXIT_INTERRUPTED, EXIT_TERMINATED, seed_value, world_names
 from . import build, execute, report
-from .signals import RunSignals
 
 
 def add_parser(commands) -> None:
@@ -58,16 +57,18 @@ def command(args: argparse.Namespace) -> int:
     """``becca run``. SIGINT and SIGTERM end it at a step boundary; what it writes then covers
     the same completed steps, and signals during the final save are noted, not obeyed
     (see :mod:`.signals`)."""
+    from .signals import RunSignals  # imports becca (numpy): not before a run
+
     with RunSignals() as boundary:
         status = _run(args, boundary)
     if boundary.failures:
         return status
     if boundary.received == "SIGTERM":
-        return 128 + 15
+        return EXIT_TERMINATED
     return EXIT_INTERRUPTED if boundary.received else status
 
 
-def _run(args: argparse.Namespace, boundary: RunSignals) -> int:
+def _run(args: argparse.Namespace, boundary) -> int:
     plan = build.prepare(args)
     outcome = execute.run_loop(plan, args, boundary)
     return report.finish(plan, outcome, args)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..common import UsageError, distinct, parse_options, plot_suffixes, writable
+from ..common import UsageError, distinct, input_file, parse_options, plot_suffixes, writable
 
 
 @dataclass
@@ -34,9 +34,7 @@ def _resume(path: str, world, *, force: bool = False) -> Any:
     world of the same sizes than the one it was trained in needs ``force`` (and is warned about)."""
     import becca
 
-    p = Path(path)
-    if not p.is_file():
-        raise UsageError(f"--resume {path!r}: no such file")
+    p = input_file(path, "--resume")
     try:
         agent = becca.Agent.load(p)
     except (ValueError, OSError, KeyError, EOFError) as error:
@@ -63,18 +61,14 @@ def _resume(path: str, world, *, force: bool = False) -> Any:
 
 
 def _check_steps(steps: int, world) -> None:
-    """``UsageError`` when the run's per-step record (reward, action, timings) would not fit in memory."""
-    per_step = 8 * (3 + world.n_actions)
+    """``UsageError`` when the run's per-step record would not fit in memory (see
+    :func:`testbed.cell.check_steps`, the bound a sweep's steps are held to as well)."""
+    from ...cell import check_steps
+
     try:
-        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        memory = 2**40
-    if steps * per_step > memory:
-        raise UsageError(
-            f"--steps {steps}: the run's record would take {steps * per_step / 2**30:.0f} GiB, "
-            f"more than this machine's {memory / 2**30:.0f} GiB of memory; "
-            f"at most {memory // per_step} steps here"
-        )
+        check_steps(steps, world.n_actions)
+    except ValueError as error:
+        raise UsageError(f"--steps {steps}: {error}") from None
 
 
 _RUN_STATE = (
@@ -109,7 +103,8 @@ def _restore_world(world, agent, path: str) -> tuple[Any, float] | None:
 
 def prepare(args: argparse.Namespace) -> RunPlan:
     """Check ``args`` and make the run's world and agent; a ``UsageError`` names what is wrong.
-    Draws ``args.seed`` (and sets ``args.seed_drawn``) when no seed was given."""
+    Draws ``args.seed`` (and sets ``args.seed_drawn``) when no seed was given; sets it to None
+    when ``--resume`` restores the world, so that no seed is used (nor claimed) at all."""
     import worlds
 
     from ...bench import AGENTS, make_pair, split_seed
@@ -152,6 +147,14 @@ def prepare(args: argparse.Namespace) -> RunPlan:
         except BaseException:
             world.close()
             raise
+        if start is not None:  # the world continues from its snapshot: no seed is used at all
+            if not getattr(args, "seed_drawn", False):
+                print(
+                    f"becca: note: --seed {args.seed} is not used: --resume continues the agent "
+                    f"and the world from {args.resume!r}",
+                    file=sys.stderr,
+                )
+            args.seed, args.seed_drawn, world_seed = None, False, None
     else:
         world, agent, world_seed = make_pair(args.world, args.agent, args.seed, options=options)
     try:

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .build import RunPlan
-from .signals import RunSignals
+
+if TYPE_CHECKING:
+    from .signals import RunSignals
 
 
 @dataclass

@@ -8,10 +8,9 @@ import json
 import sys
 from pathlib import Path
 
-from ..common import EXIT_FAILED, EXIT_INTERRUPTED
+from ..common import EXIT_FAILED, EXIT_INTERRUPTED, describe
 from .build import RunPlan
 from .execute import RunOutcome
-from .signals import describe
 
 
 def plot_rewards(rewards, path: Path, title: str) -> None:
@@ -74,6 +73,23 @@ def finish(plan: RunPlan, outcome: RunOutcome, args: argparse.Namespace) -> int:
             print(f"becca: error: {failure}", file=sys.stderr)
 
 
+def _seed_line(args: argparse.Namespace, drawn: bool) -> str:
+    """What the run's seed was and what it seeded: a resumed agent continues from its saved
+    generator, a restored world from its snapshot."""
+    note = f" (drawn; --seed {args.seed} repeats this run)" if drawn else ""
+    if not args.resume:
+        return f"seed {args.seed}{note}"
+    if args.seed is None:
+        return (
+            f"resumed from {args.resume!r}: the agent and the world continue from their saved "
+            "state (no seed is used)"
+        )
+    return (
+        f"resumed from {args.resume!r}: the agent continues from its saved state, the world "
+        f"restarts from reset with seed {args.seed}{note}"
+    )
+
+
 def _summary(args, result, stats, drawn, plot, save, saved, record, world_state, failures) -> int:
     """Print the summary (text or JSON); the exit status."""
     from ...progress import flat_reward
@@ -112,8 +128,7 @@ def _summary(args, result, stats, drawn, plot, save, saved, record, world_state,
         + (f" by {result.stopped_by}" if result.stopped_by else "")
         + ")"
     )
-    seed_note = f" (drawn; --seed {args.seed} repeats this run)" if drawn else ""
-    print(f"{args.world}: agent {args.agent}, seed {args.seed}{seed_note}")
+    print(f"{args.world}: agent {args.agent}, {_seed_line(args, drawn)}")
     print(f"  steps           {done}")
     print(f"  mean reward     {result.mean_reward:+.4f}")
     print(f"  last-half mean  {result.last_half_mean:+.4f}")

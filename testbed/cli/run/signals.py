@@ -19,6 +19,8 @@ from typing import Any
 
 from becca.runner import Callback, StepBoundary, run
 
+from ..common import describe
+
 _LOOP = run.__code__  # a signal that comes while this frame runs comes between two calls
 
 ABANDON_AFTER = 3
@@ -85,11 +87,6 @@ class RunSignals(StepBoundary):
         ``OSError`` from it (a full disk) stops the run at a step boundary instead of
         aborting it, and is reported naming ``what`` and ``path``."""
         return _Output(self, callback, what, path)
-
-
-def describe(error: OSError) -> str:
-    """An ``OSError``'s reason without its number or file name: 'No space left on device'."""
-    return error.strerror or str(error) or type(error).__name__
 
 
 class _Output(Callback):
