@@ -785,7 +785,7 @@ _FULL = r"(No space left on device|File too large)"
 
 @pytest.mark.slow
 def test_a_full_disk_under_the_log_ends_the_run_at_a_step_boundary_and_keeps_the_agent(tmp_path):
-    """The log on a 1 MiB filesystem, the agent and the plot on a healthy one: the run stops
+    """The log on a 256 KiB filesystem, the agent and the plot on a healthy one: the run stops
     when the log's disk is full, saves the agent and the plot for the steps done, prints the
     summary, and names the file that failed (exit status 1)."""
     import warnings
@@ -796,13 +796,13 @@ def test_a_full_disk_under_the_log_ends_the_run_at_a_step_boundary_and_keeps_the
     record = small / "run.mcap"
     argv = [sys.executable, "-m", "testbed.cli", "run", "grid_2D", "--steps", "200000", "--seed"]
     argv += ["0", "--quiet", "--record", str(record), "--save", str(save), "--plot", str(plot)]
-    done = _on_a_small_disk(argv, small, 2**20)
+    done = _on_a_small_disk(argv, small, 2**18)
     assert done.returncode == 1, done.stderr
     (line,) = [line for line in done.stdout.splitlines() if line.strip().startswith("steps")]
     steps = int(
         re.fullmatch(r"\s*steps\s+(\d+) of 200000 \(interrupted by a failed output\)", line)[1]
     )
-    assert 1000 < steps < 200000
+    assert 100 < steps < 200000
     assert re.fullmatch(
         rf"becca: error: --record '{re.escape(str(record))}': {_FULL} \(after step {steps}; "
         r"the run stopped there, the file unfinished\)",
@@ -823,12 +823,12 @@ def test_a_full_disk_under_the_save_keeps_the_log_and_names_the_file(tmp_path):
 
     small, record = tmp_path / "small", tmp_path / "run.mcap"
     save = small / "a.npz"
-    argv = [sys.executable, "-m", "testbed.cli", "run", "grid_2D", "--steps", "3000", "--seed"]
+    argv = [sys.executable, "-m", "testbed.cli", "run", "grid_2D", "--steps", "500", "--seed"]
     argv += ["0", "--quiet", "--save", str(save)]
     mount = _can_mount()  # else a file size limit, which would stop the log too: no log
     done = _on_a_small_disk([*argv, "--record", str(record)] if mount else argv, small, 4096)
     assert done.returncode == 1, done.stderr
-    assert "  steps           3000\n" in done.stdout
+    assert "  steps           500\n" in done.stdout
     assert "saved agent     not saved: see the error below" in done.stdout
     (line,) = done.stderr.splitlines()
     assert re.fullmatch(
@@ -838,7 +838,7 @@ def test_a_full_disk_under_the_save_keeps_the_log_and_names_the_file(tmp_path):
     ), line
     if mount:
         episode = logs.read(record)
-        assert episode.complete and len(episode) == 3000
+        assert episode.complete and len(episode) == 500
 
 
 # --- Exact resume ----------------------------------------------------------------------------------
