@@ -23,26 +23,48 @@ from worlds.distracted import DistractedWorld
 
 from .base import Range, draw_parameters, variant_generator
 
-
-def _ring(family: str, p: dict[str, Any], **rules: Any) -> dict[str, Any]:
-    """GridWorld's arguments for a ring of ``p["n_cells"]`` with a rewarded and a punished cell drawn per variant."""
-    good, bad = variant_generator(p, family).choice(p["n_cells"], size=2, replace=False)
-    return {
-        "shape": (p["n_cells"],),
-        "magnitudes": (1, 2) if p["long_steps"] else (1,),
-        "cell_values": {(int(good),): 1.0, (int(bad),): -1.0},
-        "energy_cost": p["energy_cost"],
-        "jump_fraction": p["jump_fraction"],
-        **rules,
-    }
+# The parameters every ring family draws, after its own (in this order).
+RING_RANGES: dict[str, Range] = {
+    "n_cells": (5, 9, True),
+    "long_steps": (0, 1, True),
+    "jump_fraction": (0.05, 0.2, False),
+    "energy_cost": (0.01, 0.05, False),
+}
 
 
-class DelayedWorld(GridWorld):
-    """A ring of cells, one rewarded (+1) and one punished (-1), whose reward comes ``delay`` steps late.
+class _RingFamily(GridWorld):
+    """A ring of ``n_cells`` cells with one rewarded (+1) and one punished (-1) cell drawn per variant.
 
-    As :class:`~worlds.classic.grid.GridWorld` (one-hot cell, steps of 1 or of 1 and 2
-    cells each way, ``energy_cost`` per cell commanded, random jumps), with the reward of
-    each step delivered ``delay`` steps after it.
+    As :class:`~worlds.classic.grid.GridWorld`: one-hot cell, steps of 1 (or, with
+    ``long_steps``, of 1 and 2) cells each way, ``energy_cost`` per cell commanded, random
+    jumps. A family adds its own parameters before :data:`RING_RANGES` and its own rules
+    (:meth:`_rules`).
+    """
+
+    family = ""
+    ranges: ClassVar[dict[str, Range]] = RING_RANGES
+
+    def __init__(self, *, variant: int = 0, **given: Any) -> None:
+        p = draw_parameters(self.family, variant, self.ranges, given)
+        good, bad = variant_generator(p, self.family).choice(p["n_cells"], size=2, replace=False)
+        super().__init__(
+            f"family:{self.family}",
+            shape=(p["n_cells"],),
+            magnitudes=(1, 2) if p["long_steps"] else (1,),
+            cell_values={(int(good),): 1.0, (int(bad),): -1.0},
+            energy_cost=p["energy_cost"],
+            jump_fraction=p["jump_fraction"],
+            **self._rules(p),
+        )
+        self.options = p
+
+    def _rules(self, p: dict[str, Any]) -> dict[str, Any]:
+        """GridWorld arguments the family sets from its parameters ``p``."""
+        return {}
+
+
+class DelayedWorld(_RingFamily):
+    """A ring whose reward comes ``delay`` steps after the step that earned it, with random jumps.
 
     Parameters (drawn from ``variant`` when not given):
         delay: steps from a move to its reward, 1-5.
@@ -53,49 +75,27 @@ class DelayedWorld(GridWorld):
     """
 
     family = "delayed"
-    ranges: ClassVar[dict[str, Range]] = {
-        "delay": (1, 5, True),
-        "n_cells": (5, 9, True),
-        "long_steps": (0, 1, True),
-        "jump_fraction": (0.05, 0.2, False),
-        "energy_cost": (0.01, 0.05, False),
-    }
+    ranges: ClassVar[dict[str, Range]] = {"delay": (1, 5, True), **RING_RANGES}
 
-    def __init__(self, *, variant: int = 0, **given: Any) -> None:
-        p = draw_parameters(self.family, variant, self.ranges, given)
-        super().__init__(f"family:{self.family}", **_ring(self.family, p, delay=p["delay"]))
-        self.options = p
+    def _rules(self, p: dict[str, Any]) -> dict[str, Any]:
+        return {"delay": p["delay"]}
 
 
-class NoisyWorld(GridWorld):
-    """A ring of cells, one rewarded (+1) and one punished (-1), seen through noisy sensors.
-
-    As :class:`~worlds.classic.grid.GridWorld`, but each sensor of the one-hot cell reads
-    its value plus Gaussian noise of standard deviation ``noise``, clipped to [0, 1],
-    drawn afresh every step.
+class NoisyWorld(_RingFamily):
+    """A ring seen through noisy sensors: each sensor of the one-hot cell reads its value plus
+    Gaussian noise of standard deviation ``noise``, clipped to [0, 1], drawn afresh every step.
 
     Parameters (drawn from ``variant`` when not given):
         noise: standard deviation of the sensor noise, 0.05-0.3.
-        n_cells: cells in the ring, 5-9.
-        long_steps: 1 for steps of 1 and 2 cells, 0 for 1 only, 0-1.
-        jump_fraction: probability of a random jump per step, 0.05-0.2.
-        energy_cost: reward lost per cell commanded, 0.01-0.05.
+        n_cells, long_steps, jump_fraction, energy_cost: as :class:`DelayedWorld`'s.
     """
 
     family = "noise"
-    ranges: ClassVar[dict[str, Range]] = {
-        "noise": (0.05, 0.3, False),
-        "n_cells": (5, 9, True),
-        "long_steps": (0, 1, True),
-        "jump_fraction": (0.05, 0.2, False),
-        "energy_cost": (0.01, 0.05, False),
-    }
+    ranges: ClassVar[dict[str, Range]] = {"noise": (0.05, 0.3, False), **RING_RANGES}
 
     def __init__(self, *, variant: int = 0, **given: Any) -> None:
-        p = draw_parameters(self.family, variant, self.ranges, given)
-        super().__init__(f"family:{self.family}", **_ring(self.family, p))
-        self.options = p
-        self.noise = p["noise"]
+        super().__init__(variant=variant, **given)
+        self.noise = self.options["noise"]
 
     def _observe(self) -> np.ndarray:
         clean = np.zeros(self.n_cells)
