@@ -883,6 +883,40 @@ def test_save_then_resume_continues_exactly_as_one_run(tmp_path, capsys, world, 
     assert whole.rewards.std() > 0  # a run that earns different rewards, so the check could fail
 
 
+@pytest.mark.parametrize(
+    "world, attribute, value, message",
+    [
+        ("grid_1D", "position", np.array([10**12]), "has 1e+12 at index 0, expected 0 to 8"),
+        ("grid_2D", "position", np.array([0, 5]), "has 5 at index 1, expected 0 to 4"),
+        ("image_1D", "gaze", np.array(-3.0), "has -3 at index 0, expected"),
+        (
+            "family:continuous",
+            "position",
+            np.array([0.5, 2.0]),
+            "has 2 at index 1, expected 0 to 1",
+        ),
+    ],
+)
+def test_a_resumed_world_state_out_of_its_range_is_refused(
+    tmp_path, capsys, world, attribute, value, message
+):
+    """A position of 1e12 saved beside the agent was accepted silently on --resume."""
+    from testbed.cli import main
+
+    saved = tmp_path / "a.npz"
+    assert (
+        main(["run", world, "--steps", "20", "--seed", "0", "--quiet", "--save", str(saved)]) == 0
+    )
+    capsys.readouterr()
+    members = _members(saved)
+    assert f"world.attr.{attribute}" in members
+    members[f"world.attr.{attribute}"] = value
+    _write(saved, members)
+    assert main(["run", world, "--steps", "20", "--quiet", "--resume", str(saved)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"snapshot 'attr.{attribute}' {message}" in err, err
+
+
 def test_a_world_that_cannot_snapshot_says_it_restarts(tmp_path, capsys):
     from testbed.cli import main
 

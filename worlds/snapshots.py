@@ -30,6 +30,12 @@ class Snapshots:
     snapshot_attributes: tuple[str, ...] = ()
     snapshot_physics: bool = False
 
+    def snapshot_ranges(self) -> dict[str, Any]:
+        """The range each attribute of :attr:`snapshot_attributes` may take, checked by
+        :meth:`restore`: ``{name: (low, high)}``, or a list of ranges, one per element. An
+        attribute not named here is only checked to be finite."""
+        return {}
+
     def _mujoco_pair(self) -> tuple[Any, Any]:
         """The world's (MjModel, MjData); MuJoCo worlds with other attribute names override this."""
         return self.model, self.data
@@ -53,11 +59,14 @@ class Snapshots:
             return ValueError(f"world {self.name!r}: snapshot {key!r} {problem}")
 
         values = {}
+        ranges = self.snapshot_ranges()
         for name in self.snapshot_attributes:
             key = f"attr.{name}"
             if key not in snapshot:
                 raise bad(key, "is missing (saved by another world?)")
             current, saved = getattr(self, name), np.asarray(snapshot[key])
+            if saved.dtype.kind in "biuf":
+                _check_values(bad, key, saved, ranges.get(name))
             if isinstance(current, deque):
                 values[name] = deque(float(v) for v in saved.ravel())
             elif isinstance(current, np.ndarray):
@@ -83,3 +92,20 @@ class Snapshots:
         self.restore_generator(snapshot)
         for name, value in values.items():
             setattr(self, name, value)
+
+
+def _check_values(bad, key: str, saved: np.ndarray, ranges) -> None:
+    """``bad(key, ...)`` at the first value of ``saved`` that is not finite or not in ``ranges``
+    (``(low, high)`` for all, a list of them one per element, or None for finite only)."""
+    flat = saved.astype(np.float64).ravel()
+    if not np.isfinite(flat).all():
+        i = int(np.flatnonzero(~np.isfinite(flat))[0])
+        raise bad(key, f"has a non-finite value ({flat[i]}) at index {i}")
+    if ranges is None or not flat.size:
+        return
+    low, high = np.array(ranges if isinstance(ranges, list) else [ranges], dtype=float).T
+    outside = np.flatnonzero((flat < low) | (flat > high))
+    if outside.size:
+        i = int(outside[0])
+        lo, hi = (low[i], high[i]) if low.size > 1 else (low[0], high[0])
+        raise bad(key, f"has {flat[i]:g} at index {i}, expected {lo:g} to {hi:g}")

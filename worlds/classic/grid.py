@@ -61,6 +61,9 @@ class GridWorld(Closable, Snapshots, World):
 
     snapshot_attributes = ("position", "_pending")
 
+    def snapshot_ranges(self) -> dict:
+        return {"position": [(0, n - 1) for n in self.shape], "_pending": (-1, 1)}
+
     def __init__(
         self,
         name: str,

@@ -64,6 +64,9 @@ class Image1DWorld(Closable, Snapshots, World):
 
     snapshot_attributes = ("gaze",)
 
+    def snapshot_ranges(self) -> dict:
+        return {"gaze": self.gaze_range}
+
     name = "image_1D"
     n_actions = 8
 

@@ -49,6 +49,9 @@ class PointWorld(Closable, Snapshots, World):
     }
     snapshot_attributes = ("position",)
 
+    def snapshot_ranges(self) -> dict:
+        return {"position": (0.0, 1.0)}
+
     def __init__(self, *, variant: int = 0, **given: Any) -> None:
         p = draw_parameters(self.family, variant, self.ranges, given)
         super().__init__(**p)

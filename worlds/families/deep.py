@@ -43,6 +43,9 @@ class DeepChainWorld(Closable, Snapshots, World):
         "move_cost": (0.005, 0.02, False),
     }
     snapshot_attributes = ("position",)
+
+    def snapshot_ranges(self) -> dict:
+        return {"position": (0, self.length - 1)}
     n_actions = 2
 
     def __init__(self, *, variant: int = 0, **given: Any) -> None:
