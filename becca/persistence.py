@@ -6,7 +6,9 @@ the state arrays of :data:`_ARRAYS`, and optionally ``world.*`` (the world's sna
 :func:`save` writes one atomically (:func:`becca.files.atomic_write`). :func:`load` reads the
 zip directory and each member's .npy header first and checks them against the metadata, so a
 file cannot make the loader allocate more than the agent it describes needs (capped by
-:data:`LIMITS` and :data:`MAX_STATE_BYTES`), then checks every value (finite, indices in range).
+:data:`LIMITS` and :data:`MAX_STATE_BYTES`, 1 GiB), then checks every value (finite, indices in
+range). Loading peaks at that state's size and a few MiB: the largest member, the coactivity,
+is read straight into the new agent's array (:data:`_IN_PLACE`).
 Files of older versions upgrade in one place: their configs in :mod:`becca.upgrade`, and here
 the arrays each version first carried (:data:`_SINCE`) or no longer carries.
 """
@@ -68,22 +70,33 @@ def load(cls: type[A], path: str | os.PathLike) -> A:
         config, n_observations, n_actions = _checked_meta(path, meta)
         arrays = archive.state(config, n_observations, n_actions, meta["steps"], meta["version"])
         world_state = archive.world_state()
-    try:
-        agent = cls(n_observations, n_actions, config=config, seed=meta["seed"])
-        agent.rng.bit_generator.state = meta["rng"]
-        agent.steps = int(meta["steps"])
-        agent.action = np.array(arrays["action"], dtype=np.float64)
-        agent.feature_creator.load_arrays(
-            {k[3:]: v for k, v in arrays.items() if k.startswith("fc.")}
-        )
-        agent.learner.load_arrays({k[3:]: v for k, v in arrays.items() if k.startswith("rl.")})
-    except (KeyError, ValueError, TypeError) as error:
-        raise ValueError(
-            f"{path}: BECCA agent file is inconsistent or incomplete: {error}"
-        ) from None
+        try:
+            agent = cls(n_observations, n_actions, config=config, seed=meta["seed"])
+            agent.rng.bit_generator.state = meta["rng"]
+            agent.steps = int(meta["steps"])
+            agent.action = np.array(arrays["action"], dtype=np.float64)
+            agent.feature_creator.load_arrays(
+                {k[3:]: v for k, v in arrays.items() if k.startswith("fc.")}
+            )
+            agent.learner.load_arrays({k[3:]: v for k, v in arrays.items() if k.startswith("rl.")})
+        except (KeyError, ValueError, TypeError) as error:
+            raise ValueError(
+                f"{path}: BECCA agent file is inconsistent or incomplete: {error}"
+            ) from None
+        for name, place in _IN_PLACE.items():  # read last, straight into the agent's array
+            rows, columns = arrays[name].shape
+            archive.read_into(name, place(agent)[:rows, :columns])
     agent.trained_in = meta.get("world")
     agent.world_state = world_state
     return agent
+
+
+# Members read straight into the loaded agent's own array (a block of it) once the rest is in,
+# not into memory of their own first: the coactivity, n x n, is most of a large agent's state,
+# so that loading takes little more memory than the agent (a stand-in of zeros, which takes
+# none, goes to load_arrays in its place).
+_IN_PLACE = {"fc.coactivity": lambda agent: agent.feature_creator.coactivity}
+_READ_BYTES = 2**20  # what read_into reads at a time
 
 
 # --- The file format ------------------------------------------------------------------------------
@@ -404,6 +417,35 @@ class _Archive:
             raise self.bad(name, f"is truncated: {len(data)} of {nbytes} bytes")
         return np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
 
+    def read_into(self, name: str, target: np.ndarray) -> None:
+        """Read the 2-D float member ``name`` into ``target`` (of its shape) a row at a time,
+        checking each row is finite: the member takes no memory of its own."""
+        shape, dtype, fortran = self.header(name)
+        rows = target.T if fortran else target
+        row_bytes = dtype.itemsize * rows.shape[1]
+        info = self.members[name]
+        try:
+            with self.zip.open(info) as f:
+                np.lib.format.read_magic(f)
+                f.read(info.file_size - row_bytes * rows.shape[0] - f.tell())
+                step = max(1, _READ_BYTES // max(row_bytes, 1))  # rows a read
+                for i in range(0, rows.shape[0], step):
+                    count = min(step, rows.shape[0] - i)
+                    data = f.read(row_bytes * count)
+                    if len(data) != row_bytes * count:
+                        raise self.bad(name, f"is truncated at row {i} of {rows.shape[0]}")
+                    values = np.frombuffer(data, dtype=dtype)
+                    if not np.isfinite(values).all():
+                        j = int(np.flatnonzero(~np.isfinite(values))[0])
+                        raise self.bad(
+                            name,
+                            f"has a non-finite value ({values[j]}) at flat index "
+                            f"{i * rows.shape[1] + j}",
+                        )
+                    rows[i : i + count] = values.reshape(count, rows.shape[1])
+        except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as error:
+            raise self.bad(name, f"cannot be read (truncated or corrupt: {error})") from None
+
     def meta(self) -> dict[str, Any]:
         if "meta" not in self.members:
             raise ValueError(f"{self.path}: not a BECCA agent file (no metadata)")
@@ -465,6 +507,9 @@ class _Archive:
                     f"is {dtype} of shape {shape}, expected "
                     f"{'floats' if kind == 'f' else 'integers'} of shape {expected[name]}",
                 )
+            if name in _IN_PLACE:  # read by read_into, after the agent is made
+                arrays[name] = np.broadcast_to(np.zeros((), dtype), shape)
+                continue
             array = self.array(name, dtype.itemsize * math.prod(shape))
             if kind == "f":
                 self.check_finite(name, array)

@@ -262,6 +262,31 @@ def test_a_damaged_compressed_member_names_the_file_and_the_member(agent_file, t
         Agent.load(damaged)
 
 
+@pytest.mark.slow
+def test_loading_takes_no_more_memory_than_the_agent_and_a_little(tmp_path):
+    """4,000 observations: the coactivity (n x n, 64 MB in the file) is most of the state. It
+    is read straight into the agent's own array, so the peak is the state plus a few MiB
+    (it was the state plus every member, 1.7 times the state for 14,000 observations)."""
+    from becca.persistence import MAX_STATE_BYTES, _state_bytes
+
+    agent = Agent(4000, 8, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        agent.step((rng.random(4000) < 0.1).astype(float), 0.0)
+    path = tmp_path / "wide.npz"
+    agent.save(path)
+    state = _state_bytes(4000, 8, agent.config)
+    assert state < MAX_STATE_BYTES
+    loaded = []
+    peak = _peak_bytes(lambda: loaded.append(Agent.load(path)))
+    assert peak < state + 2**25, (peak / 2**20, state / 2**20)
+    n = agent.feature_creator.n_sensed + agent.feature_creator.n_features
+    np.testing.assert_array_equal(
+        loaded[0].feature_creator.coactivity[:n, :n], agent.feature_creator.coactivity[:n, :n]
+    )
+    assert loaded[0].feature_creator.coactivity[:n, :n].any()
+
+
 def test_a_file_that_is_not_an_npz_gets_our_message(tmp_path):
     text = tmp_path / "notes.npz"
     text.write_bytes(b"\x93NUMPY not really" + bytes(100))
