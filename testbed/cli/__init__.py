@@ -19,7 +19,9 @@ instead of the text summary, for scripts. When stdout is a pipe whose reader has
 finishes its work (the plot, the saved agent, the recording). A run ended by Ctrl-C or
 SIGTERM stops at a step boundary and keeps what it did: the summary, the plot, the saved
 agent and the recording cover the same completed steps, and the exit status is 130
-(SIGINT) or 143 (SIGTERM). ``--save`` stores the world's state beside the agent where the
+(SIGINT) or 143 (SIGTERM); a second signal is noted, not obeyed, while the run finishes its
+outputs, and a third stops at once (:mod:`testbed.cli.run.signals`). An output that fails
+during a run (a full disk) ends it the same way, and one line names the file (exit status 1). ``--save`` stores the world's state beside the agent where the
 world can snapshot it, and ``--resume`` then continues the run exactly; other worlds
 restart from ``reset(seed)``, as the command says. ``becca run`` without ``--seed``
 draws a seed, prints it and records it, so that ``--seed N`` repeats the r
