@@ -41,7 +41,7 @@ def test_run_warns_of_a_flat_reward_and_prints_lines_not_a_bar(tmp_path):
     assert lines[-1].startswith("dmc:finger-spin: step 2,100 of 2,100 (100%), ")
     assert json.loads(done.stdout)["flat_reward"] == 0.0
     quiet = becca_cli("run", "dmc:finger-spin", "--steps", "2100", "--agent", "random", "--quiet",
-                      cwd=tmp_path)  # fmt: skip
+                      "--seed", "0", cwd=tmp_path)  # fmt: skip
     assert quiet.returncode == 0 and quiet.stderr.count("\n") == 1 and FLAT in quiet.stderr
     varied = becca_cli("run", "gym:CartPole-v1", "--steps", "2100", "--agent", "random", "--json",
                        "--quiet", cwd=tmp_path)  # fmt: skip

@@ -247,7 +247,11 @@ def test_ecosystem_round_trips_from_the_wheel(installed, tmp_path):
     env = {**env, "MINARI_DATASETS_PATH": str(tmp_path / "datasets")}
     ran = run([becca, "run", "gym:InvertedPendulum-v5", "--steps", "100", "--quiet"], work, env)
     assert "steps           100" in ran.stdout  # a MuJoCo Gymnasium task, from the worlds extra
-    flat = run([becca, "run", "dmc:finger-spin", "--steps", "2000", "--agent", "random"], work, env)
+    flat = run(
+        [becca, "run", "dmc:finger-spin", "--steps", "2000", "--agent", "random", "--seed", "0"],
+        work,
+        env,
+    )
     assert "the reward was 0 on each of the first 2,000 steps" in flat.stderr
     assert "\r" not in flat.stderr and "step 2,000 of 2,000 (100%)" in flat.stderr
     log = str(work / "mural.mcap")
