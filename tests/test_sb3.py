@@ -80,13 +80,19 @@ def test_ppo_learns_after_a_render_with_triton_loaded():
 
 
 @pytest.mark.slow
-def test_triton_after_mesa_is_refused_in_one_line_and_ppo_runs_without_it():
+@pytest.mark.parametrize(
+    "imports",
+    [
+        "from dm_control import suite; import worlds",  # Mesa's LLVM before worlds is imported
+        "import worlds; from dm_control import suite",  # and after, not through a world
+    ],
+)
+def test_triton_after_mesa_is_refused_in_one_line_and_ppo_runs_without_it(imports):
     done = run_python(
-        """
+        f"""
         import json
-        from dm_control import suite  # loads Mesa's LLVM before worlds can load triton first
+        {imports}
         import gymnasium
-        import worlds
         try:
             import triton
             message = None
@@ -98,7 +104,7 @@ def test_triton_after_mesa_is_refused_in_one_line_and_ppo_runs_without_it():
         from stable_baselines3 import PPO
         model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, verbose=0)
         model.learn(total_timesteps=128)
-        print(json.dumps({"message": message, "steps": int(model.num_timesteps)}))
+        print(json.dumps({{"message": message, "steps": int(model.num_timesteps)}}))
         """
     )
     result = json.loads(done.stdout.strip().splitlines()[-1])
@@ -106,3 +112,16 @@ def test_triton_after_mesa_is_refused_in_one_line_and_ppo_runs_without_it():
     message = result["message"]
     assert message is not None and "\n" not in message
     assert "Mesa's libLLVM" in message and "import worlds (or triton) before dm_control" in message
+
+
+@pytest.mark.slow
+def test_importing_worlds_alone_leaves_triton_unloaded():
+    done = run_python(
+        """
+        import sys
+        import worlds
+        worlds.make("grid_1D").reset(seed=0)  # a world that does not render
+        print("triton" in sys.modules)
+        """
+    )
+    assert done.stdout.strip() == "False"

@@ -33,14 +33,15 @@ import importlib.util
 
 from worlds import registry
 from worlds.registry import *  # noqa: F403  (the registry's public names: make, register, ...)
-from worlds.render import load_before_mesa
+from worlds.render import guard_imports
 from worlds.world_checker import check_world as check
 
 __all__ = [*registry.__all__, "check", "registry"]
 
-# Before any world loads Mesa's LLVM: libraries whose own LLVM would crash after it (triton,
-# which torch imports; worlds/render.py says why).
-load_before_mesa()
+# Libraries whose own LLVM crashes the process when loaded after Mesa's (triton, which torch
+# imports) are refused with one line instead, and imported before a world's first render
+# (worlds/render.py says why).
+guard_imports()
 
 # After `import worlds`, gymnasium.make("becca/<name>-v0") works for the built-in worlds; plugin
 # and file worlds are registered too once the registry has loaded them (first use, or refresh()).

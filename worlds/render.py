@@ -22,11 +22,11 @@ Libraries with an LLVM of their own: Mesa's software EGL and OSMesa load Mesa's
 ``libLLVM`` with their first context (``import dm_control.suite`` makes one). Loaded
 after it, triton's bundled LLVM crashes the process (SIGSEGV, no Python error); torch
 imports triton with ``torch._dynamo``, so PPO of stable-baselines3 with pip's torch
-crashed in a process that had rendered. :func:`load_before_mesa` (run by ``import
-worlds`` and by :func:`ensure_backend`) imports triton first when it is installed
-(about 0.1 s); where Mesa's LLVM is already loaded, it makes ``import triton`` raise
-an ImportError that names the fix instead, which torch and stable-baselines3 on a CPU
-take as "no triton" and run without.
+crashed in a process that had rendered. ``import worlds`` guards triton's import
+(:func:`guard_imports`: where Mesa's LLVM is loaded by then, ``import triton`` raises an
+ImportError that names the fix, which torch and stable-baselines3 on a CPU
+take as "no triton" and run without), and :func:`ensure_backend` imports triton before a
+process's first context when it is installed (:func:`load_before_mesa`), so torch keeps it.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ import weakref
 
 import numpy as np
 
-__all__ = ["BACKENDS", "OffscreenCamera", "ensure_backend", "load_before_mesa"]
+__all__ = ["BACKENDS", "OffscreenCamera", "ensure_backend", "guard_imports", "load_before_mesa"]
 
 # Backends that render without a window, in the order they are tried.
 BACKENDS = ("egl", "osmesa")
@@ -114,20 +114,22 @@ def mesa_llvm_loaded() -> bool:
         return False
 
 
-class _Refused(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Finds ``name`` and its submodules and makes their import raise ImportError (:data:`TOO_LATE`).
+class _Guard(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """On ``sys.meta_path`` (:func:`guard_imports`): the import of ``name`` raises ImportError
+    (:data:`TOO_LATE`) when Mesa's libLLVM is loaded by then, and goes on as usual otherwise.
 
-    ``importlib.util.find_spec(name)`` still finds it, so libraries that check for it first
-    (torch does) import it and take the ImportError as its absence.
+    A refused ``importlib.util.find_spec(name)`` still finds it, so libraries that check for it
+    first (torch does) import it and take the ImportError as its absence.
     """
 
     def __init__(self, name: str) -> None:
-        self.name = name
+        self.name, self.refused = name, False
 
     def find_spec(self, fullname, path=None, target=None):
-        if fullname == self.name or fullname.startswith(self.name + "."):
-            return importlib.machinery.ModuleSpec(fullname, self)
-        return None
+        if fullname != self.name or not (self.refused or mesa_llvm_loaded()):
+            return None  # its submodules import only after it
+        self.refused = True
+        return importlib.machinery.ModuleSpec(fullname, self)
 
     def create_module(self, spec):
         return None
@@ -136,24 +138,34 @@ class _Refused(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         raise ImportError(TOO_LATE.format(name=self.name), name=self.name)
 
 
-def load_before_mesa() -> None:
-    """Import each of :data:`BEFORE_MESA` that is installed and not imported yet, before Mesa's LLVM.
+def _installed_not_imported(name: str) -> bool:
+    if name in sys.modules:
+        return False
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
 
-    Where Mesa's libLLVM is already loaded, importing it would crash the process: its import
-    is refused with an ImportError instead (:data:`TOO_LATE`). Cheap after the first call.
-    """
+
+def guard_imports() -> None:
+    """Guard the import of each of :data:`BEFORE_MESA` that is installed and not imported yet
+    (:class:`_Guard`): run by ``import worlds``; it costs nothing until that import."""
+    guarded = {f.name for f in sys.meta_path if isinstance(f, _Guard)}
     for name in BEFORE_MESA:
-        if name in sys.modules or any(
-            isinstance(finder, _Refused) and finder.name == name for finder in sys.meta_path
-        ):
-            continue
-        if importlib.util.find_spec(name) is None:
-            continue
-        if mesa_llvm_loaded():
-            sys.meta_path.insert(0, _Refused(name))
-            continue
-        with contextlib.suppress(ImportError):  # a broken install fails its own imports, not ours
-            importlib.import_module(name)
+        if name not in guarded and _installed_not_imported(name):
+            sys.meta_path.insert(0, _Guard(name))
+
+
+def load_before_mesa() -> None:
+    """Import each of :data:`BEFORE_MESA` that is installed and not imported yet, while Mesa's
+    LLVM is not loaded (run by :func:`ensure_backend`, before a process's first context: about
+    0.1 s and 80 MB for triton, in processes that render only). Where Mesa's LLVM is loaded
+    already, its import is refused instead (:func:`guard_imports`)."""
+    guard_imports()
+    for name in BEFORE_MESA:
+        if _installed_not_imported(name) and not mesa_llvm_loaded():
+            with contextlib.suppress(ImportError):  # a broken install fails its own imports
+                importlib.import_module(name)
 
 
 def ensure_backend() -> str:
