@@ -241,6 +241,7 @@ print(json.dumps({
 """
 
 
+@pytest.mark.slow
 def test_ecosystem_round_trips_from_the_wheel(installed, tmp_path):
     bin_dir, _, work, env = installed
     becca = str(bin_dir / "becca")
