@@ -33,6 +33,8 @@ from pathlib import Path
 
 import pytest
 
+from helpers import bash_complete
+
 ROOT = Path(__file__).resolve().parents[1]
 # Set to 1 to install the dependencies from the package index rather than from the dev environment.
 FULL_INSTALL = "BECCA_WHEEL_TEST_FULL_INSTALL"
@@ -264,3 +266,6 @@ def test_ecosystem_round_trips_from_the_wheel(installed, tmp_path):
     assert result["ppo_steps"] == 256 and result["recovered_holds_steps"]
     assert result["encoding"].startswith("the observation vector of the BECCA world 'mural'")
     assert result["figure"] == "Figure" and result["layout"]
+    # Shell completion, from the wheel's own becca (argcomplete is in the testbed extra).
+    register = f"{bin_dir / 'python'} -m argcomplete.scripts.register_python_argcomplete"
+    assert bash_complete("becca run mu", work, bin_dir, env, register) == ["mural", "mural_2d"]
