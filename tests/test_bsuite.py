@@ -122,6 +122,16 @@ def test_the_agent_reward_is_scaled_while_the_csv_keeps_the_true_reward(tmp_path
     assert float(rows[-1]["total_return"]) == pytest.approx(raw_total)
 
 
+def test_cartpole_pays_a_balanced_step_zero_and_the_fall_minus_one_as_gym_cartpole():
+    world = worlds.make("bsuite:cartpole/0", warmup=10)
+    assert (
+        world.agent_reward(1.0, np.zeros(6)) == 0.0 and world.agent_reward(0.0, np.zeros(6)) == -1.0
+    )
+    scaled = worlds.make("bsuite:cartpole_scale/0", warmup=10)  # reward_scale 0.001
+    assert scaled.agent_reward(0.001, np.zeros(6)) == 0.0
+    assert scaled.agent_reward(0.0, np.zeros(6)) == pytest.approx(-0.001)
+
+
 def test_mountain_car_pays_the_goal_and_not_the_cost_in_the_settings_unit():
     world = worlds.make("bsuite:mountain_car/0")
     assert world.agent_reward(-1.0, np.array([0.1, 0.0, 0.5])) == 0.0

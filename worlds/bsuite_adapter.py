@@ -27,14 +27,17 @@ of them) becomes a world built on bsuite's own ``dm_env`` environment, following
   experiment's "do nothing" action where it has one (cartpole's and mountain_car's
   action 1), else action 0. As in the ``gym:`` adapter for Discrete actions.
 - **Reward.** bsuite's CSV logger (``results_dir``) wraps the raw task, so it records
-  the true reward. The agent gets ``clip(reward_scale * reward + bonus, -1, 1)`` where,
-  by :data:`REWARD_DEFAULTS`: ``reward_scale`` is 1 except discounting_chain (1/1.1,
-  so that its 1.1 bonus stays apart from 1); for the mountain_car experiments, whose
-  native reward is a cost of -1 (times the setting's ``reward_scale``) on every step and
-  so carries nothing for an agent that never sees an episode end, ``bonus`` removes that
-  cost and pays one reward unit on the step that reaches the goal (position >= 0.5).
-  Noise is kept; scale is not undone (the ``_scale`` experiments' small rewards stay
-  small and large ones saturate at +-1), except in mountain_car's per-step cost.
+  the true reward. The agent gets ``clip(reward_scale * reward - offset * unit + goal *
+  unit * reached, -1, 1)``, where ``unit`` is the setting's ``reward_scale`` (1 where it
+  has none) and, by :data:`REWARD_DEFAULTS`: ``reward_scale`` is 1 except
+  discounting_chain's 1/1.1 (its best arm pays 1.1, which clipping would make equal to 1);
+  cartpole's ``offset`` is 1, so a balanced step is 0 and the fall -1, as ``gym:CartPole``'s
+  default mapping (bsuite pays 1 on every balanced step and 0 on the fall); mountain_car's
+  native reward is a cost of -1 on every step, nothing for an agent that never sees an
+  episode end, so its ``offset`` of -1 removes it and ``goal`` pays one unit on the step
+  that reaches the goal (position >= 0.5). Noise is kept, and the ``_scale`` experiments
+  are not undone (their small rewards stay small, large ones saturate at +-1) except in
+  the offset and the goal, which are in their unit.
 - **Episodes.** The continual agent steps across episode ends: when bsuite's episode
   ends, the world returns that step's reward with the first observation of the next
   episode (the terminal observation is not shown) and counts it in
@@ -139,12 +142,15 @@ ELEMENTS = {
 #: Families whose observations are discrete (no ``warmup`` element and no physics): the
 #: ones where the tabular Q-learning baseline applies.
 TABULAR = ("bandit", "catch", "deep_sea", "memory", "umbrella", "discounting_chain")
-#: The agent's reward map by family: ``reward_scale`` and, for mountain_car, the per-step
-#: cost removed and the goal paid (``goal``), in the experiment's reward unit.
+#: The agent's reward map by family (see the module docstring): ``reward_scale``, and the
+#: ``offset`` removed from every step and the ``goal`` paid, in the setting's reward unit.
 REWARD_DEFAULTS: dict[str, dict[str, Any]] = {
     "discounting_chain": {"reward_scale": 1.0 / 1.1},
-    "mountain_car": {"goal": True},
+    "cartpole": {"offset": 1.0},
+    "mountain_car": {"offset": -1.0, "goal": 1.0},
 }
+#: Whether a step's raw observation reached the goal that ``goal`` pays, by family.
+AT_GOAL = {"mountain_car": lambda raw: raw[0] >= 0.5}
 #: Each family's "do nothing" action, the default when no element is pressed.
 NO_OP = {"cartpole": 1, "mountain_car": 1}
 # Longest episode of each family, steps, for runners' budgets: f(setting).
@@ -303,9 +309,10 @@ class BsuiteWorld(Closable, World):
         super().__init__(**options)
         self.setting = dict(sweep.SETTINGS[bsuite_id])
         self.reward_scale = options["reward_scale"]
-        # mountain_car: the per-step cost (in the setting's reward unit) is removed and the goal paid.
+        # The offset and the goal are in the setting's reward unit (its reward_scale, else 1).
         self.unit = float(self.setting.get("reward_scale", 1.0))
-        self.goal = bool(defaults.get("goal", False))
+        self.offset = float(defaults.get("offset", 0.0))
+        self.goal = float(defaults.get("goal", 0.0))
         env = _load(self.experiment, self.setting, options["warmup_seed"])
         self.bsuite_num_episodes = int(env.bsuite_num_episodes)
         self.n_actions = int(env.action_spec().num_values)
@@ -393,10 +400,10 @@ class BsuiteWorld(Closable, World):
 
     def agent_reward(self, reward: float, raw: np.ndarray) -> float:
         """The agent's reward, in [-1, 1], for bsuite's ``reward`` on a step that showed ``raw``."""
-        bonus = 0.0
-        if self.goal:  # mountain_car: remove the per-step cost; pay the goal
-            bonus = self.unit + (self.unit if raw[0] >= 0.5 else 0.0)
-        return float(np.clip(self.reward_scale * reward + bonus, -1.0, 1.0))
+        shift = -self.offset * self.unit
+        if self.goal and AT_GOAL[self.family](raw):
+            shift += self.goal * self.unit
+        return float(np.clip(self.reward_scale * reward + shift, -1.0, 1.0))
 
     # The World interface ----------------------------------------------------------------------
 
