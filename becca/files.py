@@ -89,7 +89,7 @@ def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
         return removed
     for candidate in candidates:
         pid_text = candidate.name[len(prefix) :].split(".", 1)[0]
-        if not pid_text.isdigit() or _running(int(pid_text)):
+        if not pid_text.isdigit() or process_running(int(pid_text)):
             continue
         with contextlib.suppress(OSError):
             candidate.unlink()
@@ -102,7 +102,8 @@ def glob_escape(text: str) -> str:
     return "".join(f"[{c}]" if c in "*?[" else c for c in text)
 
 
-def _running(pid: int) -> bool:
+def process_running(pid: int) -> bool:
+    """Whether a process with id ``pid`` runs on this machine (this one included)."""
     if pid == os.getpid():
         return True
     try:

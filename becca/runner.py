@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import signal
+import sys
 import threading
 import time
 from collections.abc import Iterable
@@ -312,13 +313,22 @@ def single_threaded_blas():
 
 
 class ProgressBar(Callback):
-    """A tqdm progress bar showing steps per second and the mean reward so far."""
+    """Progress of a run on stderr: a tqdm bar (steps per second, mean reward so far) where
+    stderr is a terminal; elsewhere (a file, a pipe) a line every ``interval`` seconds and
+    one at the end, ``NAME: step i of N (p%), R steps/s, mean reward +x``, never a bar's
+    carriage returns."""
 
-    def __init__(self, every: int = 100) -> None:
+    def __init__(self, every: int = 100, interval: float = 10.0) -> None:
         self.every = every
+        self.interval = interval
         self.total = 0.0
 
     def on_start(self, agent, world, observation, steps, seed) -> None:
+        self.total, self.steps, self.name = 0.0, steps, world.name
+        self.bar = None
+        self.started = self.last = time.monotonic()
+        if not sys.stderr.isatty():
+            return
         try:
             from tqdm import tqdm
         except ImportError:
@@ -328,14 +338,33 @@ class ProgressBar(Callback):
             ) from None
 
         self.bar = tqdm(total=steps, desc=world.name, unit="step", dynamic_ncols=True)
-        self.total = 0.0
 
     def on_step(self, step: Step, agent, world) -> None:
         self.total += step.reward
-        if (step.index + 1) % self.every == 0:
+        if (step.index + 1) % self.every:
+            return
+        if self.bar is not None:
             self.bar.update(self.every)
             self.bar.set_postfix(mean_reward=f"{self.total / (step.index + 1):+.3f}")
+        elif time.monotonic() - self.last >= self.interval:
+            self._line(step.index + 1)
 
     def on_end(self, result: RunResult, agent, world) -> None:
+        if self.bar is None:
+            self._line(result.steps)
+            return
         self.bar.update(result.steps - self.bar.n)
         self.bar.close()
+
+    def _line(self, done: int) -> None:
+        now = time.monotonic()
+        self.last = now
+        rate = done / max(now - self.started, 1e-9)
+        share = 100.0 * done / self.steps if self.steps else 100.0
+        mean = self.total / done if done else 0.0
+        print(
+            f"{self.name}: step {done} of {self.steps} ({share:.0f}%), {rate:.0f} steps/s, "
+            f"mean reward {mean:+.3f}",
+            file=sys.stderr,
+            flush=True,
+        )

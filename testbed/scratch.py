@@ -14,7 +14,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from becca.files import _running, glob_escape
+from becca.files import glob_escape, process_running
 
 
 def scratch_dir(kind: str, *, keep: bool = False) -> tempfile.TemporaryDirectory | Path:
@@ -42,7 +42,7 @@ def remove_stale(kind: str, directory: str | os.PathLike | None = None) -> list[
         return removed
     for candidate in candidates:
         pid_text = candidate.name[len(prefix) :].split("-", 1)[0]
-        if not pid_text.isdigit() or _running(int(pid_text)) or not candidate.is_dir():
+        if not pid_text.isdigit() or process_running(int(pid_text)) or not candidate.is_dir():
             continue
         shutil.rmtree(candidate, ignore_errors=True)
         if not candidate.exists():

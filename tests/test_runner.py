@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -173,11 +175,22 @@ def test_bad_step_count(steps):
         becca.run(FirstAction(), Counter(), steps)
 
 
-def test_progress_bar_writes_to_stderr(capsys):
+def test_progress_bar_writes_to_stderr_on_a_terminal(capsys, monkeypatch):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     result = becca.run(FirstAction(), Counter(), 250, progress=True)
     err = capsys.readouterr().err
     assert result.steps == 250
     assert "counter" in err and "250/250" in err and "mean_reward" in err
+
+
+def test_progress_to_a_file_is_lines_without_carriage_returns(capsys):
+    """Where stderr is not a terminal (here pytest's capture) the progress is whole lines: one
+    at the end of a short run, none of a bar's redraws."""
+    becca.run(FirstAction(), Counter(), 250, progress=True)
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    assert err.splitlines() == [err.splitlines()[0]] and "counter: step 250 of 250 (100%)" in err
+    assert "mean reward" in err
 
 
 # Bad worlds give clear errors ----------------------------------------------------------------
