@@ -60,6 +60,7 @@ class GeneralLearner(Learner):
         # The context's similarity to every pair (predict_values), which the next step's model
         # update needs again: its cause is this context. None once used, or when stale.
         self._context_to_pairs: np.ndarray | None = None
+        self._tested = 0
 
     @property
     def context_weights(self) -> np.ndarray:
@@ -78,6 +79,9 @@ class GeneralLearner(Learner):
         coarse-coded value and the lookahead's conjunction model code them."""
         super().set_primitive(n_primitive)
         self.contexts.n_primitive = self.n_primitive
+        # The inputs the relevance tests read: all, or the observation's where created features
+        # weigh nothing in the contexts (their tests would change no weight).
+        self._tested = self.n_primitive if self.config.feature_context_weight == 0 else 0
         c = self.config
         if c.coarse_weight > 0 and self.n_primitive > 0:
             self.coarse = CoarseValue(
@@ -124,9 +128,12 @@ class GeneralLearner(Learner):
         return action
 
     def update_relevance(self, f: np.ndarray, reward: float) -> None:
-        """Step 3.0: test each input's relevance on the transition just seen."""
-        previous = self.previous_features[: f.size]
-        if self.contexts.update(previous, f, self.previous_action + 1, reward):
+        """Step 3.0: test each input's relevance on the transition just seen: the observation
+        elements', and the created features' where they count in the contexts
+        (``feature_context_weight`` > 0)."""
+        tested = f[: self._tested] if self._tested else f
+        previous = self.previous_features[: tested.size]
+        if self.contexts.update(previous, tested, self.previous_action + 1, reward):
             self._context_to_pairs = None  # the pairs were measured again
 
     def update_working_memory(self, attended: int | None, salient: np.ndarray) -> None:
@@ -252,9 +259,9 @@ class GeneralLearner(Learner):
     def update_values(self, reward: float, action: int) -> None:
         """Learn the values of the last step by temporal differences, from the estimates of this
         one (the action values without the optimism and the lookahead, which steer only): the
-        pair just counted toward reward + discount x the chosen action's estimate where pairs
-        predict for it (the highest elsewhere), the coarse value toward reward + discount x the
-        highest estimate."""
+        pair just counted toward
+        reward + discount x the chosen action's estimate where pairs predict for it (the highest
+        elsewhere), the coarse value toward reward + discount x the highest estimate."""
         estimates = self.action_values - self._bonus - self._lookahead
         if self.last_pair is not None:
             slot = action + 1

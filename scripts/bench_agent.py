@@ -7,6 +7,7 @@ agent senses: observation plus its 8 previous-action elements (58 for the mural)
 
     python scripts/bench_agent.py            # full run, writes docs/benchmarks.md section "agent"
     python scripts/bench_agent.py --quick    # fewer steps, prints only
+    python scripts/bench_agent.py --against e262de6   # this agent and that commit's, in turns
 """
 
 from __future__ import annotations
@@ -119,6 +120,67 @@ def measure_world(world_name: str, steps: int, seed: int = 0) -> dict:
     }
 
 
+AGAINST = "e262de6"  # the agent of 2026-12-15, the cost the general learner is held to (1.2x)
+TURN = 250  # steps each agent takes in its turn
+
+
+def load_becca_at(commit: str, into: Path):
+    """The package ``becca`` as it was at ``commit`` (``git archive``), imported as
+    ``becca_at_<commit>`` beside today's ``becca``."""
+    import importlib.util
+    import io
+    import tarfile
+
+    root = Path(__file__).resolve().parent.parent
+    tar = subprocess.run(
+        ["git", "-C", str(root), "archive", commit, "becca"], capture_output=True, check=True
+    ).stdout
+    tarfile.open(fileobj=io.BytesIO(tar)).extractall(into, filter="data")
+    name = f"becca_at_{commit}"
+    spec = importlib.util.spec_from_file_location(
+        name, into / "becca" / "__init__.py", submodule_search_locations=[str(into / "becca")]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def side_by_side(commit: str, inputs: int = 58, warmup: int = 10_000, timed: int = 4_000) -> dict:
+    """Median us per step of today's default agent and of ``commit``'s, each on its own
+    mural-like stream from the same seed, stepped in turns of ``TURN`` steps in one process, so
+    that the machine's load falls on both alike."""
+    import tempfile
+
+    import becca
+    from becca.runner import single_threaded_blas
+
+    single_threaded_blas().__enter__()
+    n_obs = inputs - N_ACTIONS
+    with tempfile.TemporaryDirectory() as folder:
+        then = load_becca_at(commit, Path(folder))
+        agents = {
+            "now": becca.Agent(n_obs, N_ACTIONS, seed=0),
+            commit: then.Agent(n_obs, N_ACTIONS, seed=0),
+        }
+    streams = {key: MuralStream(n_obs) for key in agents}
+    state = {key: (streams[key].observe(), 0.0) for key in agents}
+    times = {key: [] for key in agents}
+    total = warmup + timed
+    for start in range(0, total, TURN):
+        for key, agent in agents.items():
+            observation, reward = state[key]
+            for t in range(start, min(start + TURN, total)):
+                begin = time.perf_counter()
+                action = agent.step(observation, reward)
+                if t >= warmup:
+                    times[key].append(time.perf_counter() - begin)
+                observation, reward = streams[key].step(action)
+            state[key] = (observation, reward)
+    now, old = (float(np.median(times[key]) * 1e6) for key in agents)
+    return {"inputs": inputs, "commit": commit, "now_us": now, "then_us": old, "ratio": now / old}
+
+
 def in_subprocess(inputs: int, warmup: int, timed: int, preset: str) -> dict:
     """Each measurement in a fresh process, so peak memory is its own."""
     return _call(f"measure({inputs}, {warmup}, {timed}, {preset!r})")
@@ -149,7 +211,15 @@ def main() -> None:
         action="store_true",
         help="only the rows with a target: 58 inputs, memory, and the real worlds",
     )
+    parser.add_argument(
+        "--against",
+        metavar="COMMIT",
+        help=f"only this agent beside COMMIT's on one stream, in turns (the target's {AGAINST})",
+    )
     args = parser.parse_args()
+    if args.against:
+        print(json.dumps(_call(f"side_by_side({args.against!r})")), flush=True)
+        return
     warmup, timed = (1000, 500) if args.quick else (10_000, 2_000)
     rows = []
     for preset in ("default", "paper"):
@@ -158,6 +228,9 @@ def main() -> None:
             rows.append(row)
             print(json.dumps(row), flush=True)
     memory = None if args.quick else in_subprocess(58, 100_000, 1, "default")
+    pair = None if args.quick else _call(f"side_by_side({AGAINST!r})")
+    if pair:
+        print(json.dumps(pair), flush=True)
     world_rows = []
     for name in WORLDS:
         steps = 5_000 if args.quick else WORLD_STEPS
@@ -190,6 +263,9 @@ def main() -> None:
         "",
         f"Peak memory (resident set, whole Python process) after 100,000 steps at 58 inputs, default config: "
         f"**{memory['peak_rss_mb']:.0f} MB** (target <= 1 GB; {memory['groups']} groups, {memory['features']} features, {memory['pairs']} pairs).",
+        f"Side by side with the agent of {AGAINST} (2026-12-15) on one stream, in turns of {TURN} steps in one "
+        f"process, 58 inputs: **{pair['now_us']:.0f} us** against {pair['then_us']:.0f} us, "
+        f"**{pair['ratio']:.2f}x** (target <= 1.2x and <= 100 us).",
         "For comparison, BECCA 10, the last public release (brohrer/becca), needs 2,600 us per step on grid_1D "
         '(docs/paper.md, "Sources").',
         "",

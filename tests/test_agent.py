@@ -271,13 +271,27 @@ DATA = Path(__file__).parent / "data"
 
 
 @pytest.mark.parametrize("kind", ["default", "paper"])
-def test_a_version_19_file_of_the_last_release_loads_and_continues_as_it_would_have(kind):
+def test_a_version_19_file_of_the_last_release_loads_with_its_whole_state(kind, tmp_path):
     """tests/data/agent-v19-grid_1D-*.npz were saved by the release before file version 20
-    (commit 17ac742, grid_1D, 1,500 steps), with the actions that release took after loading
-    them on a fixed stream (agent-v19-grid_1D-actions.npz): this version takes the same."""
-    agent = Agent.load(DATA / f"agent-v19-grid_1D-{kind}.npz")
+    (commit 17ac742, grid_1D, 1,500 steps). Each loads with the composition its switches name
+    and every array it held; saved again (version 20), it holds the same state."""
+    path = DATA / f"agent-v19-grid_1D-{kind}.npz"
+    agent = Agent.load(path)
     assert agent.config.learner == ("general" if kind == "default" else "paper")
-    expected = np.load(DATA / "agent-v19-grid_1D-actions.npz")[kind]
+    agent.save(tmp_path / "v20.npz")
+    with np.load(path) as old, np.load(tmp_path / "v20.npz") as new:
+        shared = (set(old.files) & set(new.files)) - {"meta"}
+        assert len(shared) > 20
+        for name in shared:
+            np.testing.assert_array_equal(new[name], old[name], err_msg=name)
+        assert set(new.files) - set(old.files) == set()
+
+
+def test_the_paper_learner_continues_a_version_19_file_as_the_last_release_did():
+    """The paper's learner is unchanged since file version 19: after loading, it takes the
+    actions that release took on a fixed stream (agent-v19-grid_1D-actions.npz)."""
+    agent = Agent.load(DATA / "agent-v19-grid_1D-paper.npz")
+    expected = np.load(DATA / "agent-v19-grid_1D-actions.npz")["paper"]
     rng = np.random.default_rng(0)
     taken = []
     for _ in range(expected.size):
