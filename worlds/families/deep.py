@@ -46,6 +46,7 @@ class DeepChainWorld(Closable, Snapshots, World):
 
     def snapshot_ranges(self) -> dict:
         return {"position": (0, self.length - 1)}
+
     n_actions = 2
 
     def __init__(self, *, variant: int = 0, **given: Any) -> None:
