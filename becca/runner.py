@@ -204,8 +204,11 @@ def run(
         result.observation, result.reward = observation, reward
         if world.episodes is not None:
             result.extra["episodes"] = int(world.episodes)
+        boundary.finishing = True  # a signal now would cut a log's closing in half: noted
         for callback in callbacks:
             callback.on_end(result, agent, world)
+        if boundary.late:
+            result.extra["signals_while_finishing"] = list(boundary.late)
     return result
 
 
@@ -219,13 +222,19 @@ class StepBoundary:
     thread of a main process whose handlers are Python's defaults (or an outer
     :class:`StepBoundary`): elsewhere (pool workers, threads, programs with their own
     handlers) they behave as before. Contexts nest; an inner one passes what it
-    received to the outer one.
+    received to the outer one. Once :attr:`finishing` is set, one more signal is noted
+    and the next raises.
     """
 
     SIGNALS = ("SIGINT", "SIGTERM")
 
     def __init__(self) -> None:
         self.received: str | None = None
+        self.finishing = False
+        """Set once the work inside has ended and what remains finishes it (callbacks that close
+        a log, say): from then on signals are noted in :attr:`late`, not obeyed, until a second
+        of them, which raises ``KeyboardInterrupt``."""
+        self.late: list[str] = []
         self._previous: dict[int, Any] = {}
 
     def __enter__(self) -> StepBoundary:
@@ -247,9 +256,15 @@ class StepBoundary:
         return self
 
     def _hold(self, number: int, frame: Any) -> None:
+        name = signal.Signals(number).name
+        if self.finishing:
+            self.late.append(name)
+            if len(self.late) >= 2:
+                raise KeyboardInterrupt
+            return
         if self.received is not None:
             raise KeyboardInterrupt
-        self.received = signal.Signals(number).name
+        self.received = name
 
     def __exit__(self, *exc: object) -> None:
         for number, handler in self._previous.items():

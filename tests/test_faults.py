@@ -701,7 +701,12 @@ def test_a_second_signal_during_the_final_save_is_noted_and_the_agent_and_log_ar
     out, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     if "noted" in err:  # else the run had ended before the second signal came
-        assert f"becca: {second} noted: finishing the log and saving the agent first" in err
+        # Noted during the final save, or (on a loaded machine, the step under way outlasting
+        # the gap) during the last step: either way nothing is cut short.
+        assert (
+            f"becca: {second} noted: finishing the log and saving the agent first" in err
+            or f"becca: {second} noted: the run ends after the step under way" in err
+        ), err
     assert save.exists(), (out, err)
     episode = logs.read(record)
     assert episode.complete and Agent.load(save).steps == episode.end["steps"] == len(episode)

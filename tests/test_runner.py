@@ -294,3 +294,32 @@ def test_keyboard_interrupt_in_agent():
     log = Log()
     result = becca.run(Impatient(), Counter(), 10, callbacks=[log])
     assert result.interrupted and result.steps == 5 and log.ended is result
+
+
+class _SignalsWhileEnding(Callback):
+    """Sends itself ``count`` SIGINTs while the run's end is being written, then finishes."""
+
+    def __init__(self, count: int) -> None:
+        self.count, self.finished = count, False
+
+    def on_end(self, result, agent, world) -> None:
+        import os
+        import signal
+
+        for _ in range(self.count):
+            os.kill(os.getpid(), signal.SIGINT)
+        self.finished = True
+
+
+def test_a_signal_while_the_run_ends_is_noted_and_the_end_is_written():
+    ending = _SignalsWhileEnding(1)
+    result = becca.run(FirstAction(), Counter(), 50, callbacks=[ending])
+    assert ending.finished and result.steps == 50
+    assert result.extra["signals_while_finishing"] == ["SIGINT"]
+
+
+def test_a_second_signal_while_the_run_ends_stops_it():
+    ending = _SignalsWhileEnding(2)
+    with pytest.raises(KeyboardInterrupt):
+        becca.run(FirstAction(), Counter(), 50, callbacks=[ending])
+    assert not ending.finished
