@@ -57,7 +57,7 @@ class RelevantContexts:
         self.weights[:] = relevance.weights
         self.weights[self.n_primitive :] *= self.feature_weight
         self.centre[:] = relevance.mean
-        self.refresh(current.size)
+        self.refresh()
         return True
 
     def similarity(self, context: np.ndarray, pairs: np.ndarray | None = None) -> np.ndarray:
@@ -107,13 +107,16 @@ class RelevantContexts:
         norm2 = square - 2.0 * model.cause_centre[pairs] + self._centre_spread
         model.cause_norm[pairs] = np.sqrt(np.maximum(norm2, 0.0) + self.bias2)
 
-    def refresh(self, width: int) -> None:
-        """Measure every pair's cause again under the current weights and centre (inputs beyond
-        ``width`` have not been seen and weigh nothing)."""
+    def refresh(self) -> None:
+        """Measure every pair's cause again under the current weights and centre."""
         self.copy_weighted_rows()
-        self._centre_spread = float(self.weights[:width] ** 2 @ self.centre[:width] ** 2)
+        self._centre_spread = self._spread()
         if self.model.n_pairs:
             self.measure(slice(0, self.model.n_pairs))
+
+    def _spread(self) -> float:
+        """sum_i w_i^2 m_i^2 over the weighted inputs (the same sum however it is reached)."""
+        return float(self._weights2 @ self._centre_rows**2)
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         arrays = {"context_weights": self.weights, "context_center": self.centre}
@@ -123,8 +126,8 @@ class RelevantContexts:
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         self.weights = np.array(arrays["context_weights"], dtype=np.float64)
         self.centre = np.array(arrays["context_center"], dtype=np.float64)
-        self._centre_spread = float(self.weights**2 @ self.centre**2)
         self.relevance.load_arrays(
             {k[10:]: v for k, v in arrays.items() if k.startswith("relevance.")}
         )
         self.copy_weighted_rows()
+        self._centre_spread = self._spread()

@@ -124,7 +124,7 @@ def run(
     steps: int,
     *,
     seed: int | None = None,
-    progress: bool = False,
+    progress: bool | str = False,
     callbacks: Iterable[Callback] = (),
     start: tuple[np.ndarray, float] | None = None,
 ) -> RunResult:
@@ -133,7 +133,8 @@ def run(
     The world is reset with ``seed``, and the agent's first step sees the first
     observation with reward 0; or, with ``start`` = (observation, reward), the world is
     taken as it is (restored from a snapshot) and the agent's first step sees those.
-    ``progress`` shows a progress bar (steps per second, mean reward so far).
+    ``progress`` shows the run's progress on stderr (:class:`ProgressBar`): True a bar where
+    stderr is a terminal and lines elsewhere, ``"bar"`` or ``"lines"`` the one named.
     ``callbacks`` see every step, in order; to record the run to an MCAP file, pass
     ``callbacks=[testbed.logs.Recorder(path)]``.
 
@@ -147,8 +148,10 @@ def run(
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
         raise ValueError(f"steps must be a non-negative integer, got {steps!r}")
     callbacks = list(callbacks)
+    if progress not in (False, True, "bar", "lines"):
+        raise ValueError(f"progress must be True, False, 'bar' or 'lines', got {progress!r}")
     if progress:
-        callbacks.append(ProgressBar())
+        callbacks.append(ProgressBar(bar=None if progress is True else progress == "bar"))
 
     columns = _Columns(steps, world.n_actions)
     error: str | None = None
@@ -329,20 +332,21 @@ def single_threaded_blas():
 
 class ProgressBar(Callback):
     """Progress of a run on stderr: a tqdm bar (steps per second, mean reward so far) where
-    stderr is a terminal; elsewhere (a file, a pipe) a line every ``interval`` seconds and
-    one at the end, ``NAME: step i of N (p%), R steps/s, mean reward +x``, never a bar's
-    carriage returns."""
+    stderr is a terminal (or ``bar`` is True); elsewhere (a file, a pipe) a line every
+    ``interval`` seconds and one at the end, ``NAME: step i of N (p%), R steps/s, mean
+    reward +x``, never a bar's carriage returns."""
 
-    def __init__(self, every: int = 100, interval: float = 10.0) -> None:
+    def __init__(self, every: int = 100, interval: float = 10.0, bar: bool | None = None) -> None:
         self.every = every
         self.interval = interval
+        self.use_bar = bar  # None: a bar where stderr is a terminal
         self.total = 0.0
 
     def on_start(self, agent, world, observation, steps, seed) -> None:
         self.total, self.steps, self.name = 0.0, steps, world.name
         self.bar = None
         self.started = self.last = time.monotonic()
-        if not sys.stderr.isatty():
+        if not (sys.stderr.isatty() if self.use_bar is None else self.use_bar):
             return
         try:
             from tqdm import tqdm

@@ -267,7 +267,7 @@ def test_loading_takes_no_more_memory_than_the_agent_and_a_little(tmp_path):
     """4,000 observations: the coactivity (n x n, 64 MB in the file) is most of the state. It
     is read straight into the agent's own array, so the peak is the state plus a few MiB
     (it was the state plus every member, 1.7 times the state for 14,000 observations)."""
-    from becca.persistence import MAX_STATE_BYTES, _state_bytes
+    from becca.agent_file import MAX_STATE_BYTES, state_bytes
 
     agent = Agent(4000, 8, seed=0)
     rng = np.random.default_rng(0)
@@ -275,7 +275,7 @@ def test_loading_takes_no_more_memory_than_the_agent_and_a_little(tmp_path):
         agent.step((rng.random(4000) < 0.1).astype(float), 0.0)
     path = tmp_path / "wide.npz"
     agent.save(path)
-    state = _state_bytes(4000, 8, agent.config)
+    state = state_bytes(4000, 8, agent.config)
     assert state < MAX_STATE_BYTES
     loaded = []
     peak = _peak_bytes(lambda: loaded.append(Agent.load(path)))

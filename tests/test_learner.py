@@ -44,7 +44,7 @@ def test_a_repeated_pair_increments_its_count_and_a_new_one_is_added(kind):
     rl = learner(PAPER if kind == "paper" else Config())
     if kind == "general":  # every input counts in the contexts
         rl.contexts.weights[:] = 1.0
-        rl.contexts.refresh(4)
+        rl.contexts.refresh()
     wm = np.array([1.0, 0.0, 0.0, 0.0])
     model = rl.model
     first = rl.update_model(0, wm, effect=2)

@@ -129,7 +129,7 @@ def _relevant_learner(**changes):
 
 def _centre(rl, centre):
     rl.contexts.centre[:] = centre
-    rl.contexts.refresh(rl.width)
+    rl.contexts.refresh()
 
 
 def test_centring_tells_apart_two_views_that_raw_cosine_calls_the_same():

@@ -62,7 +62,7 @@ def run_loop(plan: RunPlan, args: argparse.Namespace, signals: RunSignals) -> Ru
             world,
             args.steps,
             seed=plan.world_seed,
-            progress=bar,
+            progress="bar" if bar else False,
             callbacks=callbacks,
             start=plan.start,
         )
