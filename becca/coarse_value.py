@@ -22,16 +22,12 @@ value starts at 0 and rises by (r - r_best) / (1 - discount) whenever a reward r
 best seen so far (r_best, starting at 0) arrives, the R-max bound with the bound learned.
 Values are in reward units (discounted sums of rewards in [-1, 1]).
 
-It also counts experience the way it generalizes value (``coarse_counts``; pseudo-counts in
-the sense of Bellemare et al., 2016): each slot keeps the sum of the unit codes of the steps
+It also counts experience the way it generalizes value (pseudo-counts in the sense of
+Bellemare et al., 2016): each slot keeps the sum of the unit codes of the steps
 it was taken in, and its count at a context is that sum's dot product with the context's unit
 code, the sum over those steps of the cosine between their code and this one (the constant
 element left out, so that codes sharing nothing count nothing). A step at the same code counts
-1, a neighbouring one a fraction; the learner's optimism fades with it. With
-``count_code="conjunctions"`` the count is taken in the products only (where any is active):
-two population codes whose inputs overlap by a fraction c share about c^2 of their products,
-so a neighbour counts about the square of what it counts in the whole code, and experience
-fades the optimism only close to where it was had.
+1, a neighbouring one a fraction; the learner's optimism fades with it.
 
 With a reward potential (``potential`` > 0, :attr:`becca.Config.reward_potential`) every
 slot's value also holds a part all slots share, the potential of the context,
@@ -91,8 +87,6 @@ class CoarseValue:
         rate: the normalized step size of the update, in (0, 1].
         discount: the learner's discount; the optimism is the best reward seen / (1 - discount).
         trace: lambda of the eligibility traces, in [0, 1); 0 moves the last code only.
-        count_code: the code the pseudo-counts are taken in, ``"code"`` (the whole code) or
-            ``"conjunctions"`` (its products, or its inputs where no product is active).
         potential: the weight of the reward potential Phi in every value, in [0, 1]; 0 is off.
         potential_rate: the normalized step size of the reward regression, in (0, 1].
         persistence: how long a predicted reward is taken to last, ``"kept"`` (for ever) or
@@ -109,19 +103,15 @@ class CoarseValue:
         rate: float,
         discount: float,
         trace: float = 0.0,
-        count_code: str = "code",
         potential: float = 0.0,
         potential_rate: float = 0.05,
         fit_reward: bool = False,
         persistence: str = "kept",
         fit_floor: float = 0.0,
     ) -> None:
-        if count_code not in ("code", "conjunctions"):
-            raise ValueError(f"count_code is {count_code!r}, expected 'code' or 'conjunctions'")
         if persistence not in ("kept", "learned"):
             raise ValueError(f"persistence is {persistence!r}, expected 'kept' or 'learned'")
         self.n_inputs = int(n_inputs)
-        self.count_code = count_code
         self.rate = float(rate)
         crossed = min(self.n_inputs, MAX_CONJUNCTION_INPUTS)
         # The two factors of each pairwise product i < j, row by row of the upper triangle.
@@ -288,13 +278,10 @@ class CoarseValue:
         return self.potential * trust * worth
 
     def unit_code(self, phi: np.ndarray) -> np.ndarray:
-        """The code the pseudo-counts are taken in: phi without its constant element (with
-        ``count_code="conjunctions"``, without its inputs too when any product is active),
-        scaled to length 1 (all zeros when nothing is coded)."""
+        """The code the pseudo-counts are taken in: phi without its constant element, scaled to
+        length 1 (all zeros when nothing is coded)."""
         unit = phi.copy()
         unit[-1] = 0.0
-        if self.count_code == "conjunctions" and unit[self.n_inputs : -1].any():
-            unit[: self.n_inputs] = 0.0
         norm = float(np.sqrt(unit @ unit))
         if norm > 0.0:
             unit /= norm

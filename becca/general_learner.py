@@ -89,10 +89,9 @@ class GeneralLearner(Learner):
                 self.n_actions + 1,
                 c.coarse_rate,
                 c.discount,
-                c.coarse_trace,
-                "code",
-                c.reward_potential,
-                REWARD_POTENTIAL_RATE,
+                trace=c.coarse_trace,
+                potential=c.reward_potential,
+                potential_rate=REWARD_POTENTIAL_RATE,
                 fit_reward=c.effect_lookahead > 0,
                 persistence="learned",
                 fit_floor=c.reward_fit_floor,
@@ -259,9 +258,9 @@ class GeneralLearner(Learner):
     def update_values(self, reward: float, action: int) -> None:
         """Learn the values of the last step by temporal differences, from the estimates of this
         one (the action values without the optimism and the lookahead, which steer only): the
-        pair just counted toward
-        reward + discount x the chosen action's estimate where pairs predict for it (the highest
-        elsewhere), the coarse value toward reward + discount x the highest estimate."""
+        pair just counted toward reward + discount x the chosen action's estimate where pairs
+        predict for it (the highest elsewhere), the coarse value toward reward + discount x the
+        highest estimate."""
         estimates = self.action_values - self._bonus - self._lookahead
         if self.last_pair is not None:
             slot = action + 1

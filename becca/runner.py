@@ -13,7 +13,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -330,23 +330,60 @@ def single_threaded_blas():
     return threadpool_limits(limits=1, user_api="blas")
 
 
-class ProgressBar(Callback):
-    """Progress of a run on stderr: a tqdm bar (steps per second, mean reward so far) where
-    stderr is a terminal (or ``bar`` is True); elsewhere (a file, a pipe) a line every
-    ``interval`` seconds and one at the end, ``NAME: step i of N (p%), R steps/s, mean
-    reward +x``, never a bar's carriage returns."""
+class ProgressLines(Callback):
+    """Progress as whole lines on stderr (or ``stream``), for logs and pipes where a bar's
+    carriage returns would pile up: one every ``every`` seconds and one at the end,
+    ``grid_1D: step 2,000 of 20,000 (10%), 1,530 steps/s, mean reward +0.012``."""
 
-    def __init__(self, every: int = 100, interval: float = 10.0, bar: bool | None = None) -> None:
-        self.every = every
-        self.interval = interval
-        self.use_bar = bar  # None: a bar where stderr is a terminal
-        self.total = 0.0
+    def __init__(
+        self,
+        every: float = 10.0,
+        stream: Any = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.every, self.stream, self.clock = float(every), stream, clock
 
     def on_start(self, agent, world, observation, steps, seed) -> None:
-        self.total, self.steps, self.name = 0.0, steps, world.name
-        self.bar = None
-        self.started = self.last = time.monotonic()
+        self.name, self.total, self.sum = world.name, int(steps), 0.0
+        self.started = self.last = self.clock()
+        self.done = 0
+
+    def on_step(self, step: Step, agent, world) -> None:
+        self.sum += step.reward
+        self.done = step.index + 1
+        if self.done % 100 == 0 and self.clock() - self.last >= self.every:
+            self._line()
+
+    def on_end(self, result: RunResult, agent, world) -> None:
+        self.done = result.steps
+        self._line()
+
+    def _line(self) -> None:
+        now = self.last = self.clock()
+        rate = self.done / max(now - self.started, 1e-9)
+        share = f" ({100 * self.done / self.total:.0f}%)" if self.total else ""
+        mean = f", mean reward {self.sum / self.done:+.3f}" if self.done else ""
+        line = (
+            f"{self.name}: step {self.done:,} of {self.total:,}{share}, {rate:,.0f} steps/s{mean}"
+        )
+        print(line, file=self.stream or sys.stderr, flush=True)
+
+
+class ProgressBar(Callback):
+    """Progress of a run on stderr: a tqdm bar (steps per second, mean reward so far) where
+    stderr is a terminal (or ``bar`` is True); elsewhere :class:`ProgressLines`."""
+
+    def __init__(self, every: int = 100, bar: bool | None = None) -> None:
+        self.every = every
+        self.use_bar = bar  # None: a bar where stderr is a terminal
+        self.total = 0.0
+        self.lines: ProgressLines | None = None
+
+    def on_start(self, agent, world, observation, steps, seed) -> None:
+        self.total = 0.0
         if not (sys.stderr.isatty() if self.use_bar is None else self.use_bar):
+            self.lines = ProgressLines()
+            self.lines.on_start(agent, world, observation, steps, seed)
             return
         try:
             from tqdm import tqdm
@@ -359,31 +396,17 @@ class ProgressBar(Callback):
         self.bar = tqdm(total=steps, desc=world.name, unit="step", dynamic_ncols=True)
 
     def on_step(self, step: Step, agent, world) -> None:
-        self.total += step.reward
-        if (step.index + 1) % self.every:
+        if self.lines is not None:
+            self.lines.on_step(step, agent, world)
             return
-        if self.bar is not None:
+        self.total += step.reward
+        if (step.index + 1) % self.every == 0:
             self.bar.update(self.every)
             self.bar.set_postfix(mean_reward=f"{self.total / (step.index + 1):+.3f}")
-        elif time.monotonic() - self.last >= self.interval:
-            self._line(step.index + 1)
 
     def on_end(self, result: RunResult, agent, world) -> None:
-        if self.bar is None:
-            self._line(result.steps)
+        if self.lines is not None:
+            self.lines.on_end(result, agent, world)
             return
         self.bar.update(result.steps - self.bar.n)
         self.bar.close()
-
-    def _line(self, done: int) -> None:
-        now = time.monotonic()
-        self.last = now
-        rate = done / max(now - self.started, 1e-9)
-        share = 100.0 * done / self.steps if self.steps else 100.0
-        mean = self.total / done if done else 0.0
-        print(
-            f"{self.name}: step {done} of {self.steps} ({share:.0f}%), {rate:.0f} steps/s, "
-            f"mean reward {mean:+.3f}",
-            file=sys.stderr,
-            flush=True,
-        )

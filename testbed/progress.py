@@ -22,7 +22,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from becca.runner import Callback
+from becca.runner import Callback, ProgressLines
 
 __all__ = [
     "EVERY_SECONDS",
@@ -64,42 +64,9 @@ def _write(line: str) -> None:
         tqdm.write(line, file=sys.stderr)
 
 
-class StepLines(Callback):
-    """A :class:`becca.Callback` printing one progress line every ``every`` seconds and one at the end:
-    ``grid_1D: step 2,000 of 20,000 (10%), 1,530 steps/s, mean reward +0.012``."""
-
-    def __init__(
-        self,
-        every: float = EVERY_SECONDS,
-        stream: TextIO | None = None,
-        clock: Callable[[], float] = time.monotonic,
-    ) -> None:
-        self.every, self.stream, self.clock = float(every), stream, clock
-
-    def on_start(self, agent, world, observation, steps, seed) -> None:
-        self.name, self.total, self.sum = world.name, int(steps), 0.0
-        self.started = self.last = self.clock()
-        self.done = 0
-
-    def on_step(self, step, agent, world) -> None:
-        self.sum += step.reward
-        self.done = step.index + 1
-        if self.done % 100 == 0 and self.clock() - self.last >= self.every:
-            self._line()
-
-    def on_end(self, result, agent, world) -> None:
-        self.done = result.steps
-        self._line()
-
-    def _line(self) -> None:
-        now = self.last = self.clock()
-        rate = self.done / max(now - self.started, 1e-9)
-        share = f" ({100 * self.done / self.total:.0f}%)" if self.total else ""
-        mean = f", mean reward {self.sum / self.done:+.3f}" if self.done else ""
-        line = (
-            f"{self.name}: step {self.done:,} of {self.total:,}{share}, {rate:,.0f} steps/s{mean}"
-        )
-        print(line, file=self.stream or sys.stderr, flush=True)
+StepLines = ProgressLines
+"""A :class:`becca.Callback` printing one progress line every ``every`` seconds and one at the
+end (:class:`becca.runner.ProgressLines`, which ``becca.run(progress="lines")`` uses too)."""
 
 
 class CountLines:

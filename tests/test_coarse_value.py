@@ -160,39 +160,6 @@ def test_a_pseudo_count_is_the_sum_of_cosines_with_the_codes_an_action_was_taken
     np.testing.assert_array_equal(nothing, 0.0)  # nothing coded: no direction, no count
 
 
-def test_in_the_conjunctions_a_neighbour_counts_about_the_square_of_its_cosine():
-    """Two contexts of two population-coded inputs, one input moved a little: in the whole code
-    they share a cosine c; in the conjunctions (``count_code="conjunctions"``) the neighbour
-    counts less, about c^2, and the same context still counts 1. A one-hot input has no active
-    product: its count is taken in the inputs, so an exact repeat still counts."""
-    whole = CoarseValue(20, 1, rate=0.1, discount=0.9)
-    conj = CoarseValue(20, 1, rate=0.1, discount=0.9, count_code="conjunctions")
-    ones = np.ones(20)
-    here, near = (np.concatenate([population(0.3), population(x)]) for x in (0.6, 0.65))
-    cosine = float(
-        whole.unit_code(whole.code(here, ones)) @ whole.unit_code(whole.code(near, ones))
-    )
-    u_here, u_near = (conj.unit_code(conj.code(x, ones)) for x in (here, near))
-    assert not u_here[:20].any() and abs(np.linalg.norm(u_here) - 1.0) < 1e-12
-    conj.visit(u_here, 0)
-    assert abs(float(conj.counts(u_here)[0]) - 1.0) < 1e-12
-    count_near = float(conj.counts(u_near)[0])
-    assert 0.0 < count_near < cosine
-    assert abs(count_near - cosine**2) < 0.2 * cosine**2
-    one_hot = np.eye(20)[3]
-    u_hot = conj.unit_code(conj.code(one_hot, ones))
-    np.testing.assert_array_equal(u_hot[:20], one_hot)
-    conj.visit(u_hot, 0)
-    assert abs(float(conj.counts(u_hot)[0]) - 1.0) < 1e-12
-
-
-def test_an_unknown_count_code_is_refused():
-    with pytest.raises(
-        ValueError, match="count_code is 'tiles', expected 'code' or 'conjunctions'"
-    ):
-        CoarseValue(4, 2, rate=0.1, discount=0.9, count_code="tiles")
-
-
 def _bonus_after_counted_experience(config, neighbours):
     """The bonus at the context 0.5 of an agent whose action 0 was counted (in the coarse code
     only, no pair made) once at each context of ``neighbours``."""
