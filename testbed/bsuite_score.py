@@ -234,7 +234,8 @@ def doc_markdown(out: str | Path, command: str) -> str:
         "each run on one core under `nice -n 10`, beside other work. How the bsuite: worlds "
         "encode observations, choose actions and scale rewards, and the DQN and PPO settings: "
         "[ecosystem.md](ecosystem.md#bsuite). Radar: [figures/bsuite-radar.png]"
-        "(figures/bsuite-radar.png).\n\n" + body
+        "(figures/bsuite-radar.png); bar plot of the same run, per experiment: "
+        "[figures/bsuite-bar.png](figures/bsuite-bar.png).\n\n" + body
     )
 
 

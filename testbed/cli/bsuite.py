@@ -53,7 +53,7 @@ def add_parser(commands) -> None:
     p.add_argument(
         "--doc",
         action="store_true",
-        help="write the tables into docs/benchmarks.md (section bsuite) and the radar into docs/figures/",
+        help="write the tables into docs/benchmarks.md (section bsuite) and the radar and bar plots into docs/figures/",
     )
     p.add_argument("--quiet", action="store_true", help="no line per finished run")
     p.set_defaults(func=command)
@@ -96,8 +96,9 @@ def command(args: argparse.Namespace) -> int:
             " ".join(["becca", *sys.argv[1:]]) if sys.argv[1:2] == ["bsuite"] else "becca bsuite"
         )
         benchdoc.update_section("bsuite", bsuite_score.doc_markdown(args.out, command))
-        if "radar" in paths:
-            shutil.copyfile(paths["radar"], benchdoc.docs_dir() / "figures" / "bsuite-radar.png")
+        for plot in ("radar", "bar"):
+            if plot in paths:
+                shutil.copyfile(paths[plot], benchdoc.docs_dir() / "figures" / f"bsuite-{plot}.png")
         print(f"docs: {benchdoc.DOC}", file=sys.stderr)
     if result is not None:
         print(
