@@ -2,11 +2,20 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 
 import pytest
 
 import worlds
+
+
+def pytest_sessionstart(session):
+    """Give SIGINT back its default where the suite was started with it ignored (a shell's
+    background job): every child would inherit the ignoring, and the fault tests send SIGINT.
+    A Python handler, unlike an ignored signal, is reset to the default in a child on exec."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
